@@ -1,0 +1,75 @@
+# phevlife build. `make` builds build/phevlife; `make test` installs what is missing, builds with
+# ASan+UBSan and runs every test; `make bench` prints the benchmark figures; `make run` runs the
+# main job; `make format` formats the sources.
+CC ?= cc
+CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli
+WARN := -Wall -Wextra -Werror
+OPT ?= -O2 -g
+CFLAGS_REL := $(CSTD) $(WARN) $(OPT) -fno-math-errno -pthread
+CFLAGS_SAN := $(CSTD) $(WARN) -O1 -g -fno-math-errno -fno-omit-frame-pointer -fsanitize=address,undefined \
+	-fno-sanitize-recover=all -pthread
+LIBS := -ljansson -lm -pthread
+
+CORE_SRC := $(sort $(wildcard core/*.c))
+API_SRC := $(sort $(wildcard api/*.c))
+CLI_SRC := $(sort $(wildcard cli/*.c))
+LIB_SRC := $(CORE_SRC) $(API_SRC) $(filter-out cli/main.c,$(CLI_SRC))
+UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
+HDRS := $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h)
+
+REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
+SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
+UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
+
+.PHONY: all test unit cli-test bench run format deps clean check-format
+
+all: build/phevlife
+
+build/rel/%.o: %.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_REL) -c $< -o $@
+
+build/san/%.o: %.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_SAN) -c $< -o $@
+
+build/phevlife: $(REL_OBJ) build/rel/cli/main.o
+	$(CC) $(CFLAGS_REL) $^ -o $@ $(LIBS)
+
+build/san/phevlife: $(SAN_OBJ) build/san/cli/main.o
+	$(CC) $(CFLAGS_SAN) $^ -o $@ $(LIBS)
+
+build/san/tests/%: tests/unit/%.c $(SAN_OBJ) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
+
+build/bench: tests/bench/bench.c $(REL_OBJ) $(HDRS)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_REL) $< $(REL_OBJ) -o $@ $(LIBS)
+
+deps:
+	@sh tools/install-deps.sh
+
+test: deps
+	@$(MAKE) --no-print-directory unit cli-test
+
+unit: $(UNIT_BIN) build/san/phevlife
+	@sh tests/run-unit.sh $(UNIT_BIN)
+
+cli-test: build/san/phevlife
+	@sh tests/cli/run.sh build/san/phevlife
+
+bench: deps build/bench build/phevlife
+	@build/bench
+
+run: deps build/phevlife
+	build/phevlife compare --vehicle sedan-lfp --cycle commute
+
+format:
+	clang-format -i $(CORE_SRC) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h tests/bench/*.c)
+
+check-format:
+	@clang-format --dry-run --Werror $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC)
+
+clean:
+	rm -rf build

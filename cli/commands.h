@@ -1,0 +1,14 @@
+/* The `phevlife` subcommands. Each returns the process exit status: 0 success, 1 a failure of
+ * the computation, 2 bad input (with one line on stderr naming the field). */
+#ifndef PHEV_CLI_COMMANDS_H
+#define PHEV_CLI_COMMANDS_H
+
+int phev_cmd_run(int argc, char **argv);
+int phev_cmd_compare(int argc, char **argv);
+int phev_cmd_presets(int argc, char **argv);
+int phev_cmd_bank(int argc, char **argv);
+
+/* Prints "phevlife: FIELD: MESSAGE" and returns 2. */
+int phev_cli_bad_input(const char *field, const char *message);
+
+#endif

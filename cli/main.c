@@ -1,0 +1,35 @@
+/* phevlife: lifetime-optimal power split of a fuel-cell plug-in hybrid (see README.md). */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+
+static void usage(FILE *f) {
+    fputs("usage: phevlife COMMAND [options]\n"
+          "  run      --vehicle V --cycle C|--bank B --strategy S [--prices P] [--days N]\n"
+          "           [--dp decision_s=200,soc_points=N,u_points=N] [--threads N]\n"
+          "           [--objective linear|quadratic] [--schedule u1,u2,...]\n"
+          "           [--strategy-params k=v,...] [--replace-at DELTA] [--profile]\n"
+          "  compare  --vehicle V --cycle C|--bank B [--strategies ddp,sr,cdcs,unmanaged] [--json]\n"
+          "  presets  [--show NAME]\n"
+          "  bank     --seed-cycle C --count N --target-km KM --seed S [--speed-bin-kmh B]\n"
+          "           [--accel-bin A] --out BANK.json\n"
+          "  bank     --show BANK.json|NAME [--index I --csv]\n"
+          "See README.md for every option.\n",
+          f);
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    const char *cmd = argv[1];
+    if (!strcmp(cmd, "run")) return phev_cmd_run(argc - 2, argv + 2);
+    if (!strcmp(cmd, "compare")) return phev_cmd_compare(argc - 2, argv + 2);
+    if (!strcmp(cmd, "presets")) return phev_cmd_presets(argc - 2, argv + 2);
+    if (!strcmp(cmd, "bank")) return phev_cmd_bank(argc - 2, argv + 2);
+    fprintf(stderr, "phevlife: unknown command '%s'\n", cmd);
+    usage(stderr);
+    return 2;
+}

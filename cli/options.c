@@ -1,0 +1,272 @@
+#include "options.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bank_json.h"
+#include "vehicle_json.h"
+
+#define MAX_FILE_BYTES (64L << 20)
+
+char *phev_read_file(const char *path, long max_bytes, const char *field, phev_error *err) {
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        phev_fail(err, field, "cannot open '%s': %s", path, strerror(errno));
+        return NULL;
+    }
+    char *buf = NULL;
+    long n = 0;
+    if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && n <= max_bytes &&
+        fseek(f, 0, SEEK_SET) == 0) {
+        buf = malloc((size_t)n + 1);
+        if (buf && fread(buf, 1, (size_t)n, f) == (size_t)n) buf[n] = '\0';
+        else {
+            free(buf);
+            buf = NULL;
+        }
+    }
+    fclose(f);
+    if (!buf) phev_fail(err, field, "cannot read '%s' (at most %ld bytes)", path, max_bytes);
+    return buf;
+}
+
+static int looks_like_path(const char *s, const char *ext) {
+    size_t n = strlen(s), e = strlen(ext);
+    return strchr(s, '/') || (n > e && !strcmp(s + n - e, ext));
+}
+
+static int parse_double(const char *s, double *v) {
+    char *end;
+    errno = 0;
+    *v = strtod(s, &end);
+    return (end == s || *end || errno || !isfinite(*v)) ? -1 : 0;
+}
+
+static int parse_int(const char *s, int *v) {
+    char *end;
+    errno = 0;
+    long x = strtol(s, &end, 10);
+    if (end == s || *end || errno || x < -2000000000L || x > 2000000000L) return -1;
+    *v = (int)x;
+    return 0;
+}
+
+static int load_cycle(const char *arg, phev_cycle *c, phev_error *err) {
+    if (!looks_like_path(arg, ".csv")) return phev_cycle_builtin(arg, c, err);
+    char *text = phev_read_file(arg, MAX_FILE_BYTES, "/cycle", err);
+    if (!text) return -1;
+    const char *base = strrchr(arg, '/');
+    int rc = phev_cycle_from_csv(text, base ? base + 1 : arg, c, err);
+    free(text);
+    return rc;
+}
+
+static int load_bank(const char *arg, phev_bank *b, phev_error *err) {
+    if (!looks_like_path(arg, ".json")) return phev_bank_preset(arg, b, err);
+    return phev_bank_load_file(arg, b, err);
+}
+
+/* Splits "k=v,k=v" and hands each pair to `set`. */
+typedef int (*kv_setter)(phev_cli_options *o, const char *key, const char *val, phev_error *err);
+
+static int parse_kv_list(const char *list, kv_setter set, phev_cli_options *o, const char *field,
+                         phev_error *err) {
+    char buf[1024];
+    if (strlen(list) >= sizeof buf) return phev_fail(err, field, "option value too long");
+    strcpy(buf, list);
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
+         tok = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(tok, '=');
+        if (!eq) return phev_fail(err, field, "expected key=value, got '%s'", tok);
+        *eq = '\0';
+        if (set(o, tok, eq + 1, err)) return -1;
+    }
+    return 0;
+}
+
+static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error *err) {
+    char field[96];
+    snprintf(field, sizeof field, "/dp/%s", k);
+    int iv;
+    double dv;
+    if (!strcmp(k, "decision_s") || !strcmp(k, "soc_points") || !strcmp(k, "u_points")) {
+        if (parse_int(v, &iv)) return phev_fail(err, field, "'%s' is not an integer", v);
+        if (!strcmp(k, "decision_s")) o->strategy.decision_s = o->dp.decision_s = iv;
+        else if (!strcmp(k, "soc_points")) o->dp.soc_points = iv;
+        else o->dp.u_points = iv;
+        return 0;
+    }
+    if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
+    if (!strcmp(k, "soc_grid_min")) o->dp.soc_grid_min = dv;
+    else if (!strcmp(k, "soc_grid_max")) o->dp.soc_grid_max = dv;
+    else if (!strcmp(k, "soft_weight") && dv >= 0.0) o->objective.soft_weight = dv;
+    else if (!strcmp(k, "soft_width") && dv > 0.0) o->objective.soft_width = dv;
+    else
+        return phev_fail(err, field,
+                         "unknown or out-of-range DP parameter (decision_s, soc_points, u_points, "
+                         "soc_grid_min, soc_grid_max, soft_weight >= 0, soft_width > 0)");
+    return 0;
+}
+
+static int set_strategy_param(phev_cli_options *o, const char *k, const char *v,
+                              phev_error *err) {
+    char field[96];
+    snprintf(field, sizeof field, "/strategy_params/%s", k);
+    double dv;
+    if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
+    if (!strcmp(k, "soc_cs")) o->strategy.soc_cs = dv;
+    else if (!strcmp(k, "soc_on")) o->strategy.soc_on = dv;
+    else if (!strcmp(k, "soc_off")) o->strategy.soc_off = dv;
+    else if (!strcmp(k, "u_sr")) o->strategy.u_sr = dv;
+    else if (!strcmp(k, "fallback_cs")) o->strategy.fallback_cs = dv != 0.0;
+    else
+        return phev_fail(err, field,
+                         "unknown strategy parameter (soc_cs, soc_on, soc_off, u_sr, fallback_cs)");
+    return 0;
+}
+
+static int parse_schedule(const char *list, phev_cli_options *o, phev_error *err) {
+    int cap = 1;
+    for (const char *p = list; *p; p++) cap += *p == ',';
+    if (cap > PHEV_SCHEDULE_MAX)
+        return phev_fail(err, "/schedule", "at most %d commands", PHEV_SCHEDULE_MAX);
+    free(o->schedule);
+    o->schedule = calloc((size_t)cap, sizeof(double));
+    if (!o->schedule) return phev_fail(err, "/schedule", "out of memory");
+    char *buf = strdup(list);
+    int n = 0, rc = 0;
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok && !rc;
+         tok = strtok_r(NULL, ",", &save))
+        if (parse_double(tok, &o->schedule[n++]))
+            rc = phev_fail(err, "/schedule", "command %d ('%s') is not a number", n, tok);
+    free(buf);
+    o->strategy.schedule = o->schedule;
+    o->strategy.n_schedule = n;
+    return rc;
+}
+
+static int parse_strategy_list(const char *list, phev_cli_options *o, phev_error *err) {
+    char buf[256];
+    if (strlen(list) >= sizeof buf) return phev_fail(err, "/strategies", "list too long");
+    strcpy(buf, list);
+    o->n_strategies = 0;
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
+         tok = strtok_r(NULL, ",", &save)) {
+        if (o->n_strategies == PHEV_CLI_MAX_STRATEGIES)
+            return phev_fail(err, "/strategies", "at most %d strategies",
+                             PHEV_CLI_MAX_STRATEGIES);
+        if (phev_strategy_parse(tok, &o->strategies[o->n_strategies++], err)) return -1;
+    }
+    if (o->n_strategies == 0) return phev_fail(err, "/strategies", "no strategy given");
+    return 0;
+}
+
+static void set_defaults(phev_cli_options *o, int compare) {
+    memset(o, 0, sizeof *o);
+    o->strategy = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    o->objective = phev_objective_default();
+    o->dp = phev_dp_params_default();
+    if (compare) {
+        const phev_strategy_kind def[] = {PHEV_STRATEGY_DDP, PHEV_STRATEGY_SR, PHEV_STRATEGY_CDCS,
+                                          PHEV_STRATEGY_UNMANAGED};
+        o->n_strategies = 4;
+        memcpy(o->strategies, def, sizeof def);
+    }
+}
+
+/* One option and its value; returns 1 if the option takes no value. */
+static int parse_option(phev_cli_options *o, const char *opt, const char *val, int compare,
+                        const char **vehicle, const char **prices, phev_error *err) {
+    if (!strcmp(opt, "--profile")) return o->profile = 1;
+    if (!strcmp(opt, "--json")) return o->json = 1;
+    if (!val) return phev_fail(err, opt, "needs a value");
+    if (!strcmp(opt, "--vehicle")) *vehicle = val;
+    else if (!strcmp(opt, "--prices")) *prices = val;
+    else if (!strcmp(opt, "--cycle")) {
+        if (o->has_cycle) phev_cycle_free(&o->cycle);
+        o->has_cycle = 0;
+        if (load_cycle(val, &o->cycle, err)) return -1;
+        o->has_cycle = 1;
+    } else if (!strcmp(opt, "--bank")) {
+        if (o->has_bank) phev_bank_free(&o->bank);
+        o->has_bank = 0;
+        if (load_bank(val, &o->bank, err)) return -1;
+        o->has_bank = 1;
+    } else if (!strcmp(opt, "--strategy") && !compare) {
+        if (phev_strategy_parse(val, &o->strategy.kind, err)) return -1;
+    } else if (!strcmp(opt, "--strategies") && compare) {
+        if (parse_strategy_list(val, o, err)) return -1;
+    } else if (!strcmp(opt, "--strategy-params")) {
+        if (parse_kv_list(val, set_strategy_param, o, "/strategy_params", err)) return -1;
+    } else if (!strcmp(opt, "--dp")) {
+        if (parse_kv_list(val, set_dp, o, "/dp", err)) return -1;
+    } else if (!strcmp(opt, "--schedule")) {
+        if (parse_schedule(val, o, err)) return -1;
+    } else if (!strcmp(opt, "--days")) {
+        if (parse_int(val, &o->days) || o->days < 1 || o->days > PHEV_MAX_DAYS)
+            return phev_fail(err, "/max_days", "--days must be 1 to %d", PHEV_MAX_DAYS);
+    } else if (!strcmp(opt, "--replace-at")) {
+        if (parse_double(val, &o->replace_at))
+            return phev_fail(err, "/replace_at", "'%s' is not a number", val);
+    } else if (!strcmp(opt, "--threads")) {
+        if (parse_int(val, &o->dp.threads))
+            return phev_fail(err, "/dp/threads", "'%s' is not an integer", val);
+    } else if (!strcmp(opt, "--objective")) {
+        if (!strcmp(val, "linear")) o->objective.kind = PHEV_OBJECTIVE_LINEAR;
+        else if (!strcmp(val, "quadratic")) o->objective.kind = PHEV_OBJECTIVE_QUADRATIC;
+        else return phev_fail(err, "/objective", "must be linear or quadratic");
+    } else {
+        return phev_fail(err, opt, "unknown option");
+    }
+    return 0;
+}
+
+int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev_error *err) {
+    set_defaults(o, compare);
+    const char *vehicle = NULL, *prices = NULL;
+    for (int i = 0; i < argc; i++) {
+        int rc = parse_option(o, argv[i], i + 1 < argc ? argv[i + 1] : NULL, compare, &vehicle,
+                              &prices, err);
+        if (rc < 0) return -1;
+        if (rc == 0) i++;
+    }
+    if (!vehicle) return phev_fail(err, "/vehicle", "--vehicle PRESET|FILE.json is required");
+    if (phev_vehicle_load(vehicle, &o->vehicle, err)) return -1;
+    if (!o->has_cycle && !o->has_bank)
+        return phev_fail(err, "/cycle", "--cycle NAME|FILE.csv or --bank NAME|FILE.json is required");
+    if (o->has_cycle && o->has_bank)
+        return phev_fail(err, "/bank", "give either --cycle or --bank, not both");
+    o->prices = phev_prices_default();
+    const char *price_set = prices ? prices : phev_vehicle_preset_prices(vehicle);
+    if (phev_prices_load(price_set, &o->prices, err)) return -1;
+    if (o->profile && o->days != 1)
+        return phev_fail(err, "--profile", "--profile needs --days 1");
+    if (o->has_cycle) return phev_dp_check(&o->dp, o->cycle.n - 1, err);
+    return phev_dp_check(&o->dp, 1, err);
+}
+
+void phev_cli_options_free(phev_cli_options *o) {
+    if (o->has_cycle) phev_cycle_free(&o->cycle);
+    if (o->has_bank) phev_bank_free(&o->bank);
+    free(o->schedule);
+    memset(o, 0, sizeof *o);
+}
+
+phev_run_spec phev_cli_spec(const phev_cli_options *o, phev_strategy_kind kind) {
+    phev_run_spec s;
+    memset(&s, 0, sizeof s);
+    s.vehicle = &o->vehicle;
+    s.prices = &o->prices;
+    s.cycle = o->has_cycle ? &o->cycle : NULL;
+    s.bank = o->has_bank ? &o->bank : NULL;
+    s.strategy = o->strategy;
+    s.strategy.kind = kind;
+    s.objective = o->objective;
+    s.dp = o->dp;
+    s.max_days = o->days;
+    s.replace_at = o->replace_at;
+    return s;
+}

@@ -1,0 +1,39 @@
+/* Command-line options of `phevlife run` and `phevlife compare`: parsed into the engine's run
+ * specification, with every bad value reported as a phev_error naming the option or field. */
+#ifndef PHEV_CLI_OPTIONS_H
+#define PHEV_CLI_OPTIONS_H
+
+#include "bank.h"
+#include "lifetime.h"
+
+#define PHEV_CLI_MAX_STRATEGIES 8
+
+typedef struct {
+    phev_vehicle vehicle;
+    phev_prices prices;
+    phev_cycle cycle;
+    int has_cycle;
+    phev_bank bank;
+    int has_bank;
+    phev_strategy strategy;
+    double *schedule;
+    phev_objective objective;
+    phev_dp_params dp;
+    int days;
+    double replace_at;
+    int profile;
+    int json; /* compare: print JSON instead of the table */
+    int n_strategies;
+    phev_strategy_kind strategies[PHEV_CLI_MAX_STRATEGIES];
+} phev_cli_options;
+
+/* Parses argv (after the subcommand). `compare` selects the --strategies form. */
+int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev_error *err);
+void phev_cli_options_free(phev_cli_options *o);
+/* The run specification for one strategy of the options. */
+phev_run_spec phev_cli_spec(const phev_cli_options *o, phev_strategy_kind kind);
+
+/* Reads a whole file (at most max_bytes) into a NUL-terminated malloc'd string. */
+char *phev_read_file(const char *path, long max_bytes, const char *field, phev_error *err);
+
+#endif

@@ -1,0 +1,71 @@
+/* `phevlife presets`: what is built in, and any preset as a JSON starting point. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bank.h"
+#include "commands.h"
+#include "cycle.h"
+#include "vehicle.h"
+#include "vehicle_json.h"
+
+static const char *const price_sets[] = {"default", "paper1", NULL};
+
+static void list_all(void) {
+    printf("vehicles:\n");
+    for (const char *const *n = phev_vehicle_preset_names(); *n; n++)
+        printf("  %-14s %s\n", *n, phev_vehicle_preset_description(*n));
+    printf("prices:\n");
+    printf("  %-14s H2 2.88 /kg, battery 500 /kWh, grid 0.11 /kWh, fuel cell 55 /kW (CAD, papers 2-3)\n",
+           "default");
+    printf("  %-14s the same with grid 0.10 /kWh (paper 1)\n", "paper1");
+    printf("cycles:\n");
+    for (const char *const *n = phev_cycle_builtin_names(); *n; n++) {
+        phev_cycle c;
+        phev_error err;
+        if (phev_cycle_builtin(*n, &c, &err)) continue;
+        printf("  %-14s %7.2f km %6d s driving %6.0f s parked  %s\n", *n,
+               phev_cycle_distance_m(&c) / 1000.0, c.n - 1, phev_cycle_pause_s(&c),
+               phev_cycle_builtin_description(*n));
+        phev_cycle_free(&c);
+    }
+    printf("banks:\n");
+    for (const char *const *n = phev_bank_preset_names(); *n; n++)
+        printf("  %-14s Markov bank (see `phevlife bank --show %s`)\n", *n, *n);
+}
+
+static int in_list(const char *const *list, const char *name) {
+    for (; *list; list++)
+        if (!strcmp(*list, name)) return 1;
+    return 0;
+}
+
+static int show(const char *name) {
+    json_t *j = NULL;
+    phev_error err;
+    if (in_list(phev_vehicle_preset_names(), name)) {
+        phev_vehicle v;
+        if (phev_vehicle_preset(name, &v, &err)) return phev_cli_bad_input(err.field, err.message);
+        j = phev_vehicle_to_json(&v);
+    } else if (in_list(price_sets, name)) {
+        phev_prices p = phev_prices_default();
+        if (phev_prices_load(name, &p, &err)) return phev_cli_bad_input(err.field, err.message);
+        j = phev_prices_to_json(&p);
+    } else {
+        return phev_cli_bad_input("--show", "not a vehicle or price preset (see `phevlife presets`)");
+    }
+    char *s = json_dumps(j, JSON_REAL_PRECISION(17) | JSON_INDENT(2));
+    puts(s);
+    free(s);
+    json_decref(j);
+    return 0;
+}
+
+int phev_cmd_presets(int argc, char **argv) {
+    if (argc == 0) {
+        list_all();
+        return 0;
+    }
+    if (argc == 2 && !strcmp(argv[0], "--show")) return show(argv[1]);
+    return phev_cli_bad_input(argv[0], "usage: phevlife presets [--show NAME]");
+}

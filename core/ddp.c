@@ -1,0 +1,534 @@
+#include "ddp.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define J_PER_KWH 3.6e6
+#define BLOCK 8 /* grid points stepped together: independent chains hide the sqrt latency */
+#define GRID_SNAP 1e-9 /* a SOC this close (in grid cells) to a grid point is on it */
+
+/* One day's problem as the workers see it. */
+typedef struct {
+    const phev_day_env *env;
+    const phev_pack_day *pack;
+    const phev_objective *obj;
+} day_job;
+
+struct phev_dp {
+    phev_dp_params p;
+    int max_steps, max_stages;
+    /* per day */
+    int n_stages, n_prev;
+    double gmin, dx;
+    double *grid;                      /* soc_points */
+    double *fc_bus_w, *u;              /* u_points */
+    double *c_h2, *c_fc_fixed;         /* [stage][level], money */
+    double *soc_end, *wear, *pen;      /* [stage][level][point] */
+    double *cost_to_go;                /* [stage + 1][prev][point] */
+    double *schedule;                  /* max_stages */
+    int *i_lo, *i_hi;                  /* per stage: grid points reachable from today's start */
+    double *trace_soc, *trace_wall, *trace_cal; /* terminal-cost charge trace */
+    double state_seconds;
+    /* workers */
+    int n_threads;
+    pthread_t *threads;
+    pthread_barrier_t start, done;
+    int quit;
+    day_job job;
+};
+
+phev_dp_params phev_dp_params_default(void) {
+    phev_dp_params p = {200, 101, 11, NAN, NAN, 1};
+    return p;
+}
+
+static int n_stages_for(int n_steps, int decision_s) {
+    return (n_steps + decision_s - 1) / decision_s;
+}
+
+int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
+    if (p->decision_s < 1 || p->decision_s > PHEV_DP_MAX_DECISION_S)
+        return phev_fail(err, "/dp/decision_s", "must be 1 to %d s, got %d",
+                         PHEV_DP_MAX_DECISION_S, p->decision_s);
+    if (p->soc_points < 3 || p->soc_points > PHEV_DP_MAX_SOC_POINTS)
+        return phev_fail(err, "/dp/soc_points", "must be 3 to %d, got %d",
+                         PHEV_DP_MAX_SOC_POINTS, p->soc_points);
+    if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
+        return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
+                         p->u_points);
+    if (p->threads < 1 || p->threads > PHEV_DP_MAX_THREADS)
+        return phev_fail(err, "/dp/threads", "must be 1 to %d, got %d", PHEV_DP_MAX_THREADS,
+                         p->threads);
+    if (!isnan(p->soc_grid_min) || !isnan(p->soc_grid_max)) {
+        if (!(p->soc_grid_min >= 0.0 && p->soc_grid_max <= 1.0 &&
+              p->soc_grid_min < p->soc_grid_max))
+            return phev_fail(err, "/dp/soc_grid_min",
+                             "the SOC grid needs 0 <= soc_grid_min < soc_grid_max <= 1");
+    }
+    double cells = (double)n_stages_for(n_steps, p->decision_s) * p->u_points * p->soc_points;
+    if (cells > PHEV_DP_MAX_CELLS)
+        return phev_fail(err, "/dp/decision_s",
+                         "stages x u_points x soc_points = %.0f exceeds the limit %d: use "
+                         "longer decision intervals or a coarser grid",
+                         cells, PHEV_DP_MAX_CELLS);
+    double work = (double)n_steps * p->u_points * p->soc_points;
+    if (work > PHEV_DP_MAX_STATE_SECONDS)
+        return phev_fail(err, "/dp/soc_points",
+                         "driving seconds x u_points x soc_points = %.3g exceeds the limit %.3g",
+                         work, PHEV_DP_MAX_STATE_SECONDS);
+    return 0;
+}
+
+static size_t cell(const phev_dp *dp, int s, int j, int i) {
+    return ((size_t)s * dp->p.u_points + (size_t)j) * dp->p.soc_points + (size_t)i;
+}
+
+static size_t ctg(const phev_dp *dp, int s, int prev, int i) {
+    return ((size_t)s * dp->n_prev + (size_t)prev) * dp->p.soc_points + (size_t)i;
+}
+
+/* One second of the pack from the optimiser's side: the limits check and the step share a
+ * single table lookup. Returns the new SOC; sets *bad when a hard limit is broken. */
+static inline double dp_second(const phev_pack_day *pk, double soc, double p, double regen,
+                               double *wear, int *bad) {
+    double t = soc * PHEV_LUT_N;
+    if (t <= 0.0) t = 0.0;
+    if (t >= PHEV_LUT_N) t = PHEV_LUT_N - 1e-9;
+    int i = (int)t;
+    double f = t - i;
+    const phev_lut_row *r = &pk->lut[i];
+    double p_max = soc <= pk->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
+    double p_min = soc >= pk->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
+    if (p < p_min) p += regen < p_min - p ? regen : p_min - p;
+    if (p > p_max || p < p_min) {
+        *bad = 1;
+        p = 0.0; /* keep the chain finite; the point is discarded */
+    }
+    double em = PHEV_LERP(r, em, f), dq;
+    *wear += PHEV_LERP(r, cal, f);
+    if (p >= 0.0) {
+        double res = PHEV_LERP(r, r_dis, f);
+        double disc = em * em - 4.0 * res * p;
+        double cur = 2.0 * p / (em + sqrt(disc > 0.0 ? disc : 0.0));
+        dq = cur;
+        if (pk->has_rate) {
+            double x = cur * pk->rate_scale;
+            if (x > PHEV_RATE_LUT_N - 1e-9) x = PHEV_RATE_LUT_N - 1e-9;
+            int k = (int)x;
+            dq = cur * (pk->inv_rate[k] + (x - k) * (pk->inv_rate[k + 1] - pk->inv_rate[k]));
+        }
+        *wear += cur * PHEV_LERP(r, phi, f) * pk->inv_kmax_as;
+    } else {
+        double res = PHEV_LERP(r, r_chg, f);
+        dq = PHEV_LERP(r, eps, f) * 2.0 * p / (em + sqrt(em * em - 4.0 * res * p));
+    }
+    return soc - dq * pk->inv_capacity_as;
+}
+
+/* Simulates one stage with constant fuel-cell bus power from `n` start SOCs (n <= BLOCK).
+ * A broken hard limit makes the point infeasible: its end SOC becomes NAN. */
+static void simulate_block(const day_job *job, int k0, int k1, double p_fc_bus, const double *soc0,
+                           int n, double *soc_out, double *wear_out, double *pen_out) {
+    const phev_pack_day *pk = job->pack;
+    const phev_demand *d = job->env->demand;
+    const phev_cycle *c = job->env->cycle;
+    const phev_battery *b = &job->env->vehicle->battery;
+    const phev_objective *o = job->obj;
+    double soc[BLOCK], wear[BLOCK], pen[BLOCK];
+    int bad[BLOCK];
+    for (int q = 0; q < n; q++) {
+        soc[q] = soc0[q];
+        wear[q] = pen[q] = 0.0;
+        bad[q] = 0;
+    }
+    int pause = 0;
+    while (pause < c->n_pauses && c->pauses[pause].at < k0) pause++;
+    for (int k = k0; k < k1; k++) {
+        for (; pause < c->n_pauses && c->pauses[pause].at == k; pause++)
+            for (int q = 0; q < n; q++)
+                wear[q] += phev_pack_calendar_rate(pk, soc[q]) * c->pauses[pause].duration_s;
+        const double p = d->bus_w[k] - p_fc_bus, regen = d->regen_w[k];
+        for (int q = 0; q < n; q++) {
+            if (soc[q] < b->soc_min || soc[q] > b->soc_max)
+                pen[q] += phev_soft_penalty(o, b->soc_min, b->soc_max, soc[q]);
+            soc[q] = dp_second(pk, soc[q], p, regen, &wear[q], &bad[q]);
+        }
+    }
+    for (int q = 0; q < n; q++) {
+        bad[q] |= soc[q] < b->soc_hard_min || soc[q] > b->soc_hard_max;
+        soc_out[q] = bad[q] ? NAN : soc[q];
+        wear_out[q] = wear[q];
+        pen_out[q] = pen[q];
+    }
+}
+
+static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
+    *k0 = s * dp->p.decision_s;
+    *k1 = *k0 + dp->p.decision_s;
+    if (*k1 > n_steps) *k1 = n_steps;
+}
+
+/* All grid points of one (stage, level) task. */
+static void run_task(phev_dp *dp, int task) {
+    int s = task / dp->p.u_points, j = task % dp->p.u_points, k0, k1;
+    stage_bounds(dp, s, dp->job.env->demand->n_steps, &k0, &k1);
+    for (int i = 0; i < dp->i_lo[s]; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
+    for (int i = dp->i_hi[s] + 1; i < dp->p.soc_points; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
+    for (int i = dp->i_lo[s]; i <= dp->i_hi[s]; i += BLOCK) {
+        int n = dp->i_hi[s] + 1 - i < BLOCK ? dp->i_hi[s] + 1 - i : BLOCK;
+        size_t c = cell(dp, s, j, i);
+        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &dp->grid[i], n, &dp->soc_end[c],
+                       &dp->wear[c], &dp->pen[c]);
+    }
+}
+
+static void run_share(phev_dp *dp, int worker) {
+    int tasks = dp->n_stages * dp->p.u_points;
+    for (int t = worker; t < tasks; t += dp->n_threads) run_task(dp, t);
+}
+
+typedef struct {
+    phev_dp *dp;
+    int worker;
+} worker_arg;
+
+static void *worker_main(void *arg) {
+    worker_arg a = *(worker_arg *)arg;
+    free(arg);
+    for (;;) {
+        pthread_barrier_wait(&a.dp->start);
+        if (a.dp->quit) return NULL;
+        run_share(a.dp, a.worker);
+        pthread_barrier_wait(&a.dp->done);
+    }
+}
+
+static int alloc_all(phev_dp *dp) {
+    int ns = dp->p.soc_points, nu = dp->p.u_points, st = dp->max_stages;
+    size_t cells = (size_t)st * nu * ns;
+    dp->grid = calloc((size_t)ns, sizeof(double));
+    dp->fc_bus_w = calloc((size_t)nu, sizeof(double));
+    dp->u = calloc((size_t)nu, sizeof(double));
+    dp->c_h2 = calloc((size_t)st * nu, sizeof(double));
+    dp->c_fc_fixed = calloc((size_t)st * nu, sizeof(double));
+    dp->soc_end = calloc(cells, sizeof(double));
+    dp->wear = calloc(cells, sizeof(double));
+    dp->pen = calloc(cells, sizeof(double));
+    dp->cost_to_go = calloc((size_t)(st + 1) * nu * ns, sizeof(double));
+    dp->schedule = calloc((size_t)st, sizeof(double));
+    dp->i_lo = calloc((size_t)st, sizeof(int));
+    dp->i_hi = calloc((size_t)st, sizeof(int));
+    dp->trace_soc = calloc(PHEV_DAY_S + 1, sizeof(double));
+    dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
+    dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
+    return dp->grid && dp->fc_bus_w && dp->u && dp->c_h2 && dp->c_fc_fixed && dp->soc_end &&
+                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi && dp->trace_soc &&
+                   dp->trace_wall && dp->trace_cal
+               ? 0
+               : -1;
+}
+
+static void free_all(phev_dp *dp) {
+    free(dp->grid);
+    free(dp->fc_bus_w);
+    free(dp->u);
+    free(dp->c_h2);
+    free(dp->c_fc_fixed);
+    free(dp->soc_end);
+    free(dp->wear);
+    free(dp->pen);
+    free(dp->cost_to_go);
+    free(dp->schedule);
+    free(dp->i_lo);
+    free(dp->i_hi);
+    free(dp->trace_soc);
+    free(dp->trace_wall);
+    free(dp->trace_cal);
+}
+
+int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_error *err) {
+    *out = NULL;
+    if (phev_dp_check(p, max_steps, err)) return -1;
+    phev_dp *dp = calloc(1, sizeof *dp);
+    if (!dp) return phev_fail(err, "/dp", "out of memory");
+    dp->p = *p;
+    dp->max_steps = max_steps;
+    dp->max_stages = n_stages_for(max_steps, p->decision_s);
+    if (alloc_all(dp)) {
+        free_all(dp);
+        free(dp);
+        return phev_fail(err, "/dp", "out of memory for the DP tables");
+    }
+    dp->n_threads = p->threads;
+    if (dp->n_threads > 1) {
+        pthread_barrier_init(&dp->start, NULL, (unsigned)dp->n_threads);
+        pthread_barrier_init(&dp->done, NULL, (unsigned)dp->n_threads);
+        dp->threads = calloc((size_t)dp->n_threads, sizeof *dp->threads);
+        for (int t = 1; t < dp->n_threads; t++) {
+            worker_arg *a = malloc(sizeof *a);
+            a->dp = dp;
+            a->worker = t;
+            pthread_create(&dp->threads[t], NULL, worker_main, a);
+        }
+    }
+    *out = dp;
+    return 0;
+}
+
+void phev_dp_destroy(phev_dp *dp) {
+    if (!dp) return;
+    if (dp->n_threads > 1) {
+        dp->quit = 1;
+        pthread_barrier_wait(&dp->start);
+        for (int t = 1; t < dp->n_threads; t++) pthread_join(dp->threads[t], NULL);
+        pthread_barrier_destroy(&dp->start);
+        pthread_barrier_destroy(&dp->done);
+        free(dp->threads);
+    }
+    free_all(dp);
+    free(dp);
+}
+
+static double stage_objective(const phev_objective *o, double c_h2, double c_b, double c_fc,
+                              double pen) {
+    if (o->kind == PHEV_OBJECTIVE_LINEAR) return c_h2 + c_b + c_fc + pen;
+    return c_h2 * c_h2 + c_b * c_b + c_fc * c_fc + pen;
+}
+
+/* Cost-to-go of level j's table at a SOC, linear between grid points; +inf off the grid. A SOC
+ * within GRID_SNAP cells of a grid point reads that point alone (as grid_index rounds). */
+static double interp_ctg(const phev_dp *dp, int s, int prev, double soc) {
+    if (isnan(soc)) return INFINITY;
+    double t = (soc - dp->gmin) / dp->dx;
+    int n = dp->p.soc_points;
+    if (t < -GRID_SNAP || t > n - 1 + GRID_SNAP) return INFINITY;
+    const double *row = &dp->cost_to_go[ctg(dp, s, prev, 0)];
+    double nearest = floor(t + 0.5);
+    if (fabs(t - nearest) <= GRID_SNAP) return row[(int)nearest];
+    int i = (int)t;
+    double f = t - i;
+    return row[i] + f * (row[i + 1] - row[i]);
+}
+
+/* Pauses strictly inside a stage stop and restart a running stack; one at its first step means
+ * the stage starts with the stack off. */
+static int pause_at(const phev_cycle *c, int k) {
+    for (int i = 0; i < c->n_pauses; i++)
+        if (c->pauses[i].at == k) return 1;
+    return 0;
+}
+
+static int pauses_inside(const phev_cycle *c, int k0, int k1) {
+    int n = 0;
+    for (int i = 0; i < c->n_pauses; i++) n += c->pauses[i].at > k0 && c->pauses[i].at < k1;
+    return n;
+}
+
+/* Levels, grid, and the state-independent money of each (stage, level). */
+static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *carry) {
+    const phev_vehicle *v = env->vehicle;
+    const phev_fuelcell *fc = &v->fuelcell;
+    int n_steps = env->demand->n_steps;
+    dp->n_stages = n_stages_for(n_steps, dp->p.decision_s);
+    dp->n_prev = env->fc_cost > 0.0 ? dp->p.u_points : 1;
+    double lo = isnan(dp->p.soc_grid_min) ? v->battery.soc_hard_min : dp->p.soc_grid_min;
+    double hi = isnan(dp->p.soc_grid_max) ? v->battery.soc_hard_max : dp->p.soc_grid_max;
+    dp->gmin = lo;
+    dp->dx = (hi - lo) / (dp->p.soc_points - 1);
+    for (int i = 0; i < dp->p.soc_points; i++) dp->grid[i] = lo + i * dp->dx;
+    dp->grid[dp->p.soc_points - 1] = hi;
+    for (int j = 0; j < dp->p.u_points; j++) {
+        dp->u[j] = (double)j / (dp->p.u_points - 1);
+        dp->fc_bus_w[j] = phev_fc_bus_w(fc, dp->u[j]);
+    }
+    for (int s = 0; s < dp->n_stages; s++) {
+        int k0, k1;
+        stage_bounds(dp, s, n_steps, &k0, &k1);
+        int restarts = pauses_inside(env->cycle, k0, k1);
+        for (int j = 0; j < dp->p.u_points; j++) {
+            double len = k1 - k0, u = dp->u[j];
+            double uv = phev_fc_time_uv_per_s(fc, u) * len;
+            if (u > 0.0) uv += restarts * phev_fc_transition_uv(fc, 0.0, u);
+            dp->c_h2[s * dp->p.u_points + j] =
+                env->prices->h2_per_kg * phev_fc_h2_kg_s(fc, u, carry->delta_fc) * len;
+            dp->c_fc_fixed[s * dp->p.u_points + j] = env->fc_cost * phev_fc_delta_of_uv(fc, uv);
+        }
+    }
+}
+
+/* Terminal cost on the grid: recharge money and the rest of the day's calendar wear, read off
+ * one charge from the bottom of the grid (a charge from any SOC is the tail of that one). */
+static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
+                          const phev_objective *obj) {
+    const phev_vehicle *v = env->vehicle;
+    phev_charge_trace tr = {PHEV_DAY_S + 1, 0, dp->trace_soc, dp->trace_wall, dp->trace_cal};
+    phev_charge_result ch;
+    phev_charge(&v->charger, &v->battery, pack, dp->grid[0], PHEV_DAY_S, &ch, &tr);
+    double rest = env->rest_s, wear_price = obj->battery_wear ? env->battery_cost : 0.0;
+    for (int i = 0; i < dp->p.soc_points; i++) {
+        double x = dp->grid[i], wall = 0.0, cal = 0.0, t_charge = 0.0, soc_after = x;
+        if (x < v->battery.soc_full && tr.n > 1) {
+            int lo = 0, hi = tr.n - 1; /* first trace second at or above x */
+            while (lo < hi) {
+                int mid = (lo + hi) / 2;
+                if (tr.soc[mid] >= x) hi = mid;
+                else lo = mid + 1;
+            }
+            double start = lo;
+            if (lo > 0 && tr.soc[lo] > tr.soc[lo - 1])
+                start = lo - (tr.soc[lo] - x) / (tr.soc[lo] - tr.soc[lo - 1]);
+            double end = fmin((double)(tr.n - 1), start + rest);
+            int e = (int)end;
+            double ef = end - e;
+            int si = (int)start;
+            double sf = start - si;
+#define AT(a, i, f) ((a)[i] + ((f) > 0.0 ? (f) * ((a)[(i) + 1] - (a)[i]) : 0.0))
+            wall = AT(tr.wall_j, e, ef) - AT(tr.wall_j, si, sf);
+            cal = AT(tr.wear_cal, e, ef) - AT(tr.wear_cal, si, sf);
+            soc_after = AT(tr.soc, e, ef);
+#undef AT
+            t_charge = end - start;
+        }
+        double rest_wear = cal + (rest - t_charge) * phev_pack_calendar_rate(pack, soc_after);
+        double c_g = env->prices->grid_per_kwh * wall / J_PER_KWH, c_b = wear_price * rest_wear;
+        double j = obj->kind == PHEV_OBJECTIVE_LINEAR ? c_g + c_b : c_g * c_g + c_b * c_b;
+        for (int p = 0; p < dp->n_prev; p++) dp->cost_to_go[ctg(dp, dp->n_stages, p, i)] = j;
+    }
+}
+
+/* The objective of taking level j at stage s from a simulated (soc_end, wear, pen), arriving
+ * from level `prev`, plus the cost-to-go. */
+static double choice_value(const phev_dp *dp, const phev_day_env *env, const phev_objective *obj,
+                           int s, int prev, int j, double soc_end, double wear, double pen) {
+    if (isnan(soc_end)) return INFINITY;
+    const phev_fuelcell *fc = &env->vehicle->fuelcell;
+    double c_fc = dp->c_fc_fixed[s * dp->p.u_points + j];
+    if (dp->n_prev > 1)
+        c_fc += env->fc_cost * phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[prev],
+                                                                             dp->u[j]));
+    double c_b = obj->battery_wear ? env->battery_cost * wear : 0.0;
+    double g = stage_objective(obj, dp->c_h2[s * dp->p.u_points + j], c_b, c_fc, pen);
+    return g + interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, soc_end);
+}
+
+static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective *obj) {
+    int n_steps = env->demand->n_steps;
+    for (int s = dp->n_stages - 1; s >= 0; s--) {
+        int k0, k1;
+        stage_bounds(dp, s, n_steps, &k0, &k1);
+        int off_at_start = pause_at(env->cycle, k0);
+        for (int p = 0; p < dp->n_prev; p++) {
+            int prev = off_at_start ? 0 : p;
+            for (int i = 0; i < dp->p.soc_points; i++) {
+                double best = INFINITY;
+                for (int j = 0; j < dp->p.u_points; j++) {
+                    size_t c = cell(dp, s, j, i);
+                    double v = choice_value(dp, env, obj, s, prev, j, dp->soc_end[c], dp->wear[c],
+                                            dp->pen[c]);
+                    if (v < best) best = v;
+                }
+                dp->cost_to_go[ctg(dp, s, p, i)] = best;
+            }
+        }
+    }
+}
+
+/* From the real initial state, re-minimise each stage with the exact model at the real SOC. */
+static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carry,
+                    const phev_objective *obj) {
+    int n_steps = env->demand->n_steps, prev = 0;
+    double soc = carry->soc;
+    for (int s = 0; s < dp->n_stages; s++) {
+        int k0, k1;
+        stage_bounds(dp, s, n_steps, &k0, &k1);
+        if (pause_at(env->cycle, k0)) prev = 0;
+        double best = INFINITY, best_soc = soc;
+        int best_j = dp->p.u_points - 1; /* nothing feasible: the most fuel-cell support */
+        for (int j = 0; j < dp->p.u_points; j++) {
+            double e, w, pn;
+            simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &soc, 1, &e, &w, &pn);
+            double v = choice_value(dp, env, obj, s, prev, j, e, w, pn);
+            if (v < best) {
+                best = v;
+                best_j = j;
+                best_soc = e;
+            }
+        }
+        dp->schedule[s] = dp->u[best_j];
+        prev = best_j;
+        soc = isnan(best_soc) ? soc : best_soc;
+    }
+}
+
+/* The grid points each stage can start from. The stage map is increasing in SOC and in u, so
+ * every state reachable from the evaluated points of stage s lies between the image of the
+ * lowest one under u = 0 and of the highest under u = 1; the next stage evaluates the grid
+ * points bracketing that interval, so every interpolation reads evaluated points only. A broken
+ * limit on either bounding path opens that side to the grid's edge. */
+static int grid_index(const phev_dp *dp, double soc, int round_up) {
+    double t = (soc - dp->gmin) / dp->dx;
+    t = round_up ? ceil(t - GRID_SNAP) : floor(t + GRID_SNAP);
+    int last = dp->p.soc_points - 1;
+    return t < 0 ? 0 : t > last ? last : (int)t;
+}
+
+static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
+    int n_steps = env->demand->n_steps, last = dp->p.soc_points - 1;
+    int a = grid_index(dp, soc0, 0), b = grid_index(dp, soc0, 1);
+    for (int s = 0; s < dp->n_stages; s++) {
+        dp->i_lo[s] = a;
+        dp->i_hi[s] = b;
+        int k0, k1;
+        stage_bounds(dp, s, n_steps, &k0, &k1);
+        double lo, hi, w, pn;
+        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[0], &dp->grid[a], 1, &lo, &w, &pn);
+        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[dp->p.u_points - 1], &dp->grid[b], 1, &hi,
+                       &w, &pn);
+        a = isnan(lo) ? 0 : grid_index(dp, lo, 0);
+        b = isnan(hi) ? last : grid_index(dp, hi, 1);
+        if (a > b) a = b;
+    }
+}
+
+int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
+                const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
+                phev_profile *profile, phev_error *err) {
+    int n_steps = env->demand->n_steps;
+    if (n_steps > dp->max_steps)
+        return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d",
+                         n_steps, dp->max_steps);
+    prepare_day(dp, env, carry);
+    dp->job = (day_job){env, pack, obj};
+    reachable_range(dp, env, carry->soc);
+    if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
+    run_share(dp, 0);
+    if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
+    dp->state_seconds = 0.0;
+    for (int s = 0; s < dp->n_stages; s++) {
+        int k0, k1;
+        stage_bounds(dp, s, n_steps, &k0, &k1);
+        dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
+    }
+    terminal_cost(dp, env, pack, obj);
+    backward(dp, env, obj);
+    forward(dp, env, carry, obj);
+    phev_strategy s = phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP
+                                                              : PHEV_STRATEGY_DDP_NODEG);
+    s.decision_s = dp->p.decision_s;
+    s.n_schedule = dp->n_stages;
+    s.schedule = dp->schedule;
+    phev_day_run(env, pack, carry, &s, obj, out, profile);
+    double estimate = interp_ctg(dp, 0, 0, carry->soc);
+    out->dp_gap = out->objective != 0.0 ? (estimate - out->objective) / fabs(out->objective) : 0.0;
+    if (!isfinite(out->dp_gap)) out->dp_gap = NAN;
+    return 0;
+}
+
+const double *phev_dp_schedule(const phev_dp *dp, int *n) {
+    *n = dp->n_stages;
+    return dp->schedule;
+}
+
+double phev_dp_state_seconds(const phev_dp *dp) { return dp->state_seconds; }

@@ -1,0 +1,74 @@
+/* The lifetime run (model.md section 11): days repeated until the battery or the fuel cell
+ * reaches end of life (delta >= 1) or max_days, each day's cycle taken from a fixed cycle or a
+ * bank, each day solved by the strategy, the state carried to the next day. Optional preemptive
+ * replacement of the pack at a delta_b threshold (2017 paper).
+ *
+ * A run is a sequence of phev_run_next() calls; the state between two days is the small
+ * phev_run_carry, so a run stored after any day resumes bit-identically (the service relies on
+ * this). */
+#ifndef PHEV_LIFETIME_H
+#define PHEV_LIFETIME_H
+
+#include "bank.h"
+#include "day.h"
+#include "ddp.h"
+#include "error.h"
+#include "strategy.h"
+#include "vehicle.h"
+
+#define PHEV_MAX_DAYS 20000 /* ~55 years: the cap when no end of life comes */
+
+typedef struct {
+    const phev_vehicle *vehicle;
+    const phev_prices *prices;
+    const phev_cycle *cycle; /* every day this cycle, or NULL with a bank */
+    const phev_bank *bank;
+    phev_strategy strategy;
+    phev_objective objective;
+    phev_dp_params dp;
+    int max_days;      /* 0: until end of life (capped at PHEV_MAX_DAYS) */
+    double replace_at; /* 0: never; else replace the pack when delta_b reaches it */
+} phev_run_spec;
+
+/* Everything needed to continue a run after day `day`. */
+typedef struct {
+    int day; /* days completed */
+    phev_carry state;
+    int replacements;
+} phev_run_carry;
+
+typedef struct {
+    int days;
+    const char *eol_reason; /* "battery", "fuelcell", "max_days", or NULL while running */
+    double distance_km, h2_kg, grid_kwh;
+    double cost_h2, cost_battery, cost_grid, cost_fc, cost_replacement, cost_total;
+    double fc_hours;
+    long fc_starts;
+    long infeasible_s;
+    int infeasible_days;
+    int replacements;
+    double delta_b, delta_fc;
+    double compute_ms;
+} phev_summary;
+
+typedef struct phev_run phev_run;
+
+int phev_run_create(const phev_run_spec *spec, phev_run **out, phev_error *err);
+void phev_run_destroy(phev_run *r);
+/* Continue from a stored carry (resume). */
+void phev_run_restore(phev_run *r, const phev_run_carry *c);
+phev_run_carry phev_run_get_carry(const phev_run *r);
+
+/* Computes the next day. Returns 1 when the run has ended with this day (or had already ended:
+ * then out->day is 0), 0 when more days follow, -1 on error. `profile` may be NULL. */
+int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev_error *err);
+
+/* The longest drive of any day of this run, in steps (for sizing profiles). */
+int phev_run_max_steps(const phev_run *r);
+
+void phev_summary_add(phev_summary *s, const phev_day_result *d);
+/* The end-of-life reason after a day, or NULL if the run goes on. */
+const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d,
+                                int day_count);
+
+#endif

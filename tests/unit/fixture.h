@@ -1,0 +1,70 @@
+/* Shared set-up for the engine's unit tests: a preset vehicle on a built-in cycle, ready to
+ * simulate single days. */
+#ifndef PHEV_TEST_FIXTURE_H
+#define PHEV_TEST_FIXTURE_H
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "day.h"
+#include "ddp.h"
+#include "lifetime.h"
+
+typedef struct {
+    phev_vehicle vehicle;
+    phev_prices prices;
+    phev_cycle cycle;
+    phev_demand demand;
+    phev_day_env env;
+    phev_pack_day pack;
+    phev_objective obj;
+} fixture;
+
+/* Builds the fixture for a preset and a cycle; `cut` > 0 keeps only the first `cut` samples. */
+static inline fixture *fixture_new(const char *vehicle, const char *cycle, int cut) {
+    fixture *f = calloc(1, sizeof *f);
+    phev_error err;
+    assert_int_equal(phev_vehicle_preset(vehicle, &f->vehicle, &err), 0);
+    f->prices = phev_prices_default();
+    assert_int_equal(phev_cycle_builtin(cycle, &f->cycle, &err), 0);
+    if (cut > 0 && cut < f->cycle.n) f->cycle.n = cut;
+    assert_int_equal(phev_demand_build(&f->vehicle.drivetrain, &f->cycle, &f->demand, &err), 0);
+    assert_int_equal(
+        phev_day_env_init(&f->env, &f->vehicle, &f->prices, &f->cycle, &f->demand, &err), 0);
+    phev_pack_day_build(&f->vehicle.battery, 0.0, &f->pack);
+    f->obj = phev_objective_default();
+    return f;
+}
+
+/* Re-reads the prices and the degradation after a test changed them. */
+static inline void fixture_refresh(fixture *f, double delta_b) {
+    phev_error err;
+    assert_int_equal(
+        phev_day_env_init(&f->env, &f->vehicle, &f->prices, &f->cycle, &f->demand, &err), 0);
+    phev_pack_day_build(&f->vehicle.battery, delta_b, &f->pack);
+}
+
+static inline void fixture_free(fixture *f) {
+    phev_demand_free(&f->demand);
+    phev_cycle_free(&f->cycle);
+    free(f);
+}
+
+static inline phev_carry fresh_carry(const fixture *f, double soc) {
+    phev_carry c = {soc, 0.0, 0.0};
+    (void)f;
+    return c;
+}
+
+/* Every result field but the wall-clock compute time. */
+static inline void assert_days_identical(phev_day_result a, phev_day_result b) {
+    a.compute_ms = b.compute_ms = 0.0;
+    assert_memory_equal(&a, &b, sizeof a);
+}
+
+#endif

@@ -1,0 +1,213 @@
+/* The optimiser (model.md section 10): proven against exhaustive enumeration of schedules on
+ * small cases, consistent with ddp_nodeg, deterministic over thread counts, and refusing grids
+ * beyond its limits. */
+#include "fixture.h"
+
+#include <math.h>
+
+typedef struct {
+    double objective;
+    double schedule[8];
+} best_schedule;
+
+static phev_day_result schedule_day(fixture *f, const double *sched, int n, int decision_s,
+                                    double soc) {
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SCHEDULE);
+    s.decision_s = decision_s;
+    s.schedule = sched;
+    s.n_schedule = n;
+    phev_carry c = fresh_carry(f, soc);
+    phev_day_result d;
+    phev_day_run(&f->env, &f->pack, &c, &s, &f->obj, &d, NULL);
+    return d;
+}
+
+/* Every command sequence on n_u levels; days that broke a hard limit do not count. */
+static best_schedule brute_force(fixture *f, int n_int, int n_u, int decision_s, double soc) {
+    best_schedule best = {INFINITY, {0}};
+    int total = 1;
+    for (int i = 0; i < n_int; i++) total *= n_u;
+    for (int code = 0; code < total; code++) {
+        double sched[8];
+        for (int i = 0, c = code; i < n_int; i++, c /= n_u) sched[i] = (double)(c % n_u) / (n_u - 1);
+        phev_day_result d = schedule_day(f, sched, n_int, decision_s, soc);
+        if (d.infeasible_s || d.curtailed_s) continue;
+        if (d.objective < best.objective) {
+            best.objective = d.objective;
+            memcpy(best.schedule, sched, sizeof sched);
+        }
+    }
+    return best;
+}
+
+static phev_day_result ddp_day(fixture *f, phev_dp_params p, double soc) {
+    phev_dp *dp;
+    phev_error err;
+    assert_int_equal(phev_dp_create(&p, f->demand.n_steps, &dp, &err), 0);
+    phev_carry c = fresh_carry(f, soc);
+    phev_day_result d;
+    assert_int_equal(phev_dp_day(dp, &f->env, &f->pack, &c, &f->obj, &d, NULL, &err), 0);
+    phev_dp_destroy(dp);
+    return d;
+}
+
+typedef struct {
+    const char *vehicle, *cycle;
+    int cut, decision_s, n_u;
+    double soc;
+} small_case;
+
+/* The DDP day's objective can never beat the enumeration (its schedule is one of the
+ * enumerated ones) and must come within interpolation tolerance of it. */
+static void ddp_equals_brute_force_on_small_cases(void **state) {
+    (void)state;
+    const small_case cases[] = {
+        {"sedan-lfp", "udds", 801, 200, 4, 0.95},  {"sedan-lfp", "udds", 801, 200, 5, 0.40},
+        {"sedan-lfp", "us06", 601, 150, 4, 0.25},  {"sedan-lfp", "nycc", 599, 120, 3, 0.10},
+        {"lsv-leadacid", "udds-lsv", 1001, 250, 4, 0.95},
+        {"lsv-leadacid", "udds-lsv", 1969, 500, 4, 0.5}, /* a compressed stop inside stage 3 */
+        {"lsv-leadacid", "udds-lsv", 801, 200, 5, 0.15},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        const small_case *k = &cases[c];
+        fixture *f = fixture_new(k->vehicle, k->cycle, k->cut);
+        int n_int = (f->demand.n_steps + k->decision_s - 1) / k->decision_s;
+        assert_true(n_int >= 3 && n_int <= 5);
+        best_schedule bf = brute_force(f, n_int, k->n_u, k->decision_s, k->soc);
+        assert_true(isfinite(bf.objective));
+        phev_dp_params p = phev_dp_params_default();
+        p.decision_s = k->decision_s;
+        p.u_points = k->n_u;
+        p.soc_points = 1001;
+        phev_day_result d = ddp_day(f, p, k->soc);
+        double tol = 2e-4 * fabs(bf.objective) + 1e-9;
+        print_message("%s %s soc0 %.2f: brute force %.9f, ddp %.9f (gap %.2e)\n", k->vehicle,
+                      k->cycle, k->soc, bf.objective, d.objective, d.dp_gap);
+        assert_true(d.objective >= bf.objective - 1e-12 * fabs(bf.objective));
+        assert_true(d.objective <= bf.objective + tol);
+        assert_true(fabs(d.dp_gap) < 1e-2);
+        fixture_free(f);
+    }
+}
+
+/* When the whole optimum stays where the cost-to-go is exact (SOC never moves off the grid
+ * point), the DDP and the enumeration agree to round-off: here a day that is all regenerative
+ * braking is impossible, so use a zero-power cycle: standstill with only the auxiliary load
+ * removed, where every command but 0 only adds cost. */
+static void ddp_is_exact_when_interpolation_is(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 601);
+    for (int k = 0; k < f->demand.n_steps; k++) f->demand.bus_w[k] = f->demand.regen_w[k] = 0.0;
+    f->vehicle.battery.wear.float_life_years = 1e9 / (365.0 * 86400.0) * 1e6; /* no calendar */
+    fixture_refresh(f, 0.0);
+    best_schedule bf = brute_force(f, 3, 4, 200, f->vehicle.battery.soc_full);
+    phev_dp_params p = phev_dp_params_default();
+    p.u_points = 4;
+    p.soc_points = 21; /* soc_full = 0.95 is a grid point */
+    phev_day_result d = ddp_day(f, p, f->vehicle.battery.soc_full);
+    assert_true(fabs(d.objective - bf.objective) <= 1e-12);
+    assert_true(fabs(d.dp_gap) < 1e-9);
+    fixture_free(f);
+}
+
+static double full_objective(const phev_day_result *d) { return d->cost_total + d->penalty; }
+
+static void ddp_never_worse_than_nodeg_and_equal_without_wear_price(void **state) {
+    (void)state;
+    const char *presets[][2] = {{"sedan-lfp", "commute"}, {"lsv-leadacid", "udds-lsv"}};
+    for (int i = 0; i < 2; i++) {
+        fixture *f = fixture_new(presets[i][0], presets[i][1], 0);
+        phev_dp_params p = phev_dp_params_default();
+        p.soc_points = 201;
+        phev_day_result with = ddp_day(f, p, 0.95);
+        f->obj.battery_wear = 0;
+        phev_day_result without = ddp_day(f, p, 0.95);
+        print_message("%s: ddp %.6f, ddp_nodeg %.6f (full objective)\n", presets[i][0],
+                      full_objective(&with), full_objective(&without));
+        assert_true(full_objective(&with) <= full_objective(&without) * (1 + 1e-9));
+        /* battery wear priced at zero: the two objectives are the same problem */
+        f->prices.battery_per_kwh = 0.0;
+        fixture_refresh(f, 0.0);
+        f->obj.battery_wear = 1;
+        with = ddp_day(f, p, 0.95);
+        f->obj.battery_wear = 0;
+        without = ddp_day(f, p, 0.95);
+        assert_days_identical(with, without);
+        fixture_free(f);
+    }
+}
+
+static void results_identical_for_any_thread_count(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_dp_params p = phev_dp_params_default();
+    phev_day_result one, two, three;
+    p.threads = 1;
+    one = ddp_day(f, p, 0.95);
+    p.threads = 2;
+    two = ddp_day(f, p, 0.95);
+    p.threads = 3;
+    three = ddp_day(f, p, 0.95);
+    assert_days_identical(one, two);
+    assert_days_identical(one, three);
+    fixture_free(f);
+}
+
+static void quadratic_objective_is_minimised_too(void **state) {
+    (void)state;
+    fixture *f = fixture_new("lsv-leadacid", "udds-lsv", 801);
+    f->obj.kind = PHEV_OBJECTIVE_QUADRATIC;
+    best_schedule bf = brute_force(f, 4, 4, 200, 0.9);
+    phev_dp_params p = phev_dp_params_default();
+    p.u_points = 4;
+    p.soc_points = 1001;
+    phev_day_result d = ddp_day(f, p, 0.9);
+    assert_true(d.objective >= bf.objective * (1 - 1e-12));
+    assert_true(d.objective <= bf.objective * (1 + 2e-4) + 1e-12);
+    fixture_free(f);
+}
+
+static void grids_beyond_the_limits_are_refused(void **state) {
+    (void)state;
+    phev_error err;
+    phev_dp_params p = phev_dp_params_default();
+    assert_int_equal(phev_dp_check(&p, 5000, &err), 0);
+    p.soc_points = PHEV_DP_MAX_SOC_POINTS + 1;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/soc_points");
+    p = phev_dp_params_default();
+    p.u_points = 1;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/u_points");
+    p = phev_dp_params_default();
+    p.decision_s = 0;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/decision_s");
+    p = phev_dp_params_default();
+    p.decision_s = 1;
+    p.soc_points = 1001;
+    p.u_points = 11;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1); /* 55 M cells */
+    assert_string_equal(err.field, "/dp/decision_s");
+    p = phev_dp_params_default();
+    p.threads = 0;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/threads");
+    phev_dp *dp = NULL;
+    p = phev_dp_params_default();
+    p.soc_points = 2;
+    assert_int_equal(phev_dp_create(&p, 5000, &dp, &err), -1);
+    assert_null(dp);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(ddp_equals_brute_force_on_small_cases),
+        cmocka_unit_test(ddp_is_exact_when_interpolation_is),
+        cmocka_unit_test(ddp_never_worse_than_nodeg_and_equal_without_wear_price),
+        cmocka_unit_test(results_identical_for_any_thread_count),
+        cmocka_unit_test(quadratic_objective_is_minimised_too),
+        cmocka_unit_test(grids_beyond_the_limits_are_refused),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

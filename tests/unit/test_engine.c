@@ -1,0 +1,445 @@
+/* The physical engine: energy and mass balances, wear laws, charger, rule-based strategies,
+ * the lifetime loop, determinism and bad input (model.md sections 1-9 and 11). */
+#include "fixture.h"
+
+#include <math.h>
+
+#include "battery_wear.h"
+#include "charger.h"
+#include "fuelcell.h"
+
+static phev_day_result run_day(fixture *f, const phev_strategy *s, double soc,
+                               phev_profile *prof) {
+    phev_carry c = fresh_carry(f, soc);
+    phev_day_result d;
+    phev_day_run(&f->env, &f->pack, &c, s, &f->obj, &d, prof);
+    return d;
+}
+
+/* Bus, fuel cell and battery balance every second of a day that meets its trace. */
+static void energy_balance_closes_every_second(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SR);
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+    phev_day_result d = run_day(f, &s, 0.95, &prof);
+    assert_int_equal(d.infeasible_s, 0);
+    assert_int_equal(prof.n, f->demand.n_steps);
+    int charging_seconds = 0;
+    for (int k = 0; k < prof.n; k++) {
+        double bus = f->demand.bus_w[k];
+        double supplied = prof.p_batt_w[k] + prof.p_fc_w[k];
+        double dumped = supplied - bus; /* regen the friction brakes took over */
+        if (fabs(dumped) > 1e-9 * (fabs(bus) + 1.0)) {
+            assert_true(dumped > 0.0);
+            assert_true(dumped <= f->demand.regen_w[k] * (1 + 1e-12) + 1e-9);
+        }
+        charging_seconds += prof.p_fc_w[k] > bus;
+    }
+    assert_true(charging_seconds > 0); /* sr charged the pack on this day */
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+/* The pack step satisfies P = E I - R I^2 and moves SOC by the charge over the capacity. */
+static void battery_step_matches_circuit(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    const phev_battery *b = &f->vehicle.battery;
+    double cap_as = phev_battery_capacity_ah(b) * 3600.0;
+    const double powers[] = {-40e3, -5e3, -100.0, 0.0, 100.0, 20e3, 90e3};
+    for (size_t i = 0; i < sizeof powers / sizeof powers[0]; i++) {
+        double soc = 0.6, cyc = 0.0, cal = 0.0, cur;
+        double next = phev_pack_step(&f->pack, soc, powers[i], &cyc, &cal, &cur);
+        double em = b->n_series * phev_table_eval(&b->ocv_v, soc);
+        double r = b->n_series *
+                   phev_table_eval(powers[i] >= 0 ? &b->r_discharge_ohm : &b->r_charge_ohm, soc) /
+                   b->n_parallel;
+        assert_true(fabs(em * cur - r * cur * cur - powers[i]) < 1e-6 * (fabs(powers[i]) + 1.0));
+        double eps = powers[i] < 0 ? phev_table_eval(&b->charge_acceptance, soc) : 1.0;
+        assert_true(fabs((soc - next) - eps * cur / cap_as) < 1e-12);
+        assert_true(cal > 0.0);
+        assert_true(powers[i] > 0 ? cyc > 0.0 : cyc == 0.0);
+    }
+    fixture_free(f);
+}
+
+/* Hydrogen = P_fc / (eta_fc (1 - L_v)) / HHV, summed over the seconds the stack ran. */
+static void hydrogen_mass_is_energy_over_hhv_and_efficiency(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    const phev_fuelcell *fc = &f->vehicle.fuelcell;
+    double u = 0.3, delta_fc = 0.5;
+    double expect = u * fc->power_max_w /
+                    (phev_table_eval(&fc->efficiency, u) * (1.0 - 0.5 * fc->eol_voltage_loss)) /
+                    141.9e6;
+    assert_true(fabs(phev_fc_h2_kg_s(fc, u, delta_fc) - expect) < 1e-18);
+    assert_true(phev_fc_h2_kg_s(fc, 0.0, delta_fc) == 0.0);
+    int n_int = (f->demand.n_steps + 199) / 200;
+    double sched[64];
+    for (int i = 0; i < n_int; i++) sched[i] = u;
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SCHEDULE);
+    s.schedule = sched;
+    s.n_schedule = n_int;
+    phev_day_result d = run_day(f, &s, 0.6, NULL);
+    assert_int_equal(d.curtailed_s, 0);
+    double per_s = phev_fc_h2_kg_s(fc, u, 0.0);
+    assert_true(fabs(d.h2_kg - per_s * f->demand.n_steps) < 1e-12);
+    assert_true(fabs(d.cost_h2 - f->prices.h2_per_kg * d.h2_kg) < 1e-12);
+    fixture_free(f);
+}
+
+static void phi_dod_is_one_at_best_depth_and_grows_away(void **state) {
+    (void)state;
+    phev_vehicle v;
+    phev_error err;
+    const char *presets[] = {"sedan-lfp", "lsv-leadacid"};
+    for (int p = 0; p < 2; p++) {
+        assert_int_equal(phev_vehicle_preset(presets[p], &v, &err), 0);
+        const phev_wear_params *w = &v.battery.wear;
+        double c = phev_battery_capacity_ah(&v.battery), kmax = phev_wear_kmax_ah(w, c);
+        double best_dod = 0.0, best = 0.0;
+        for (int i = 1; i <= 10000; i++) {
+            double dod = i / 10000.0, k = dod * phev_table_eval(&w->cycle_life, dod);
+            if (k > best) best = k, best_dod = dod;
+        }
+        assert_true(fabs(phev_wear_phi_dod(w, c, kmax, 1.0 - best_dod) - 1.0) < 1e-9);
+        double prev = 1.0;
+        for (double dod = best_dod - 0.05; dod > 0.0; dod -= 0.05) { /* shallower: more stress */
+            double phi = phev_wear_phi_dod(w, c, kmax, 1.0 - dod);
+            assert_true(phi > 1.0 && phi >= prev);
+            prev = phi;
+        }
+        assert_true(phev_wear_phi_dod(w, c, kmax, 0.0) > 1.0 || best_dod == 1.0);
+        /* a worn pack is stressed more at the same depth */
+        assert_true(phev_wear_phi_dod(w, 0.9 * c, kmax, 0.5) > phev_wear_phi_dod(w, c, kmax, 0.5));
+        assert_true(phev_wear_phi_dod(w, c, kmax, 0.5) <= 2.0);
+    }
+}
+
+static void calendar_wear_reaches_one_after_float_life(void **state) {
+    (void)state;
+    phev_vehicle v;
+    phev_error err;
+    assert_int_equal(phev_vehicle_preset("lsv-leadacid", &v, &err), 0);
+    const phev_wear_params *w = &v.battery.wear;
+    double life_s = w->float_life_years * 365.0 * 86400.0;
+    assert_true(fabs(phev_wear_calendar_rate(w, 1.0, 0.5, w->temp_ref_c) * life_s - 1.0) < 1e-12);
+    /* Arrhenius: hotter ages faster, by exp(Ea/R (1/T_ref - 1/T)) */
+    double hot = phev_wear_calendar_rate(w, 1.0, 0.5, w->temp_ref_c + 10.0) * life_s;
+    double t = w->temp_ref_c + 273.15;
+    assert_true(fabs(hot - exp(w->activation_energy_j_mol / 8.314 * (1 / t - 1 / (t + 10)))) <
+                1e-9);
+    assert_true(fabs(phev_wear_calendar_rate(w, 1.5, 0.5, w->temp_ref_c) * life_s - 1.5) < 1e-12);
+}
+
+static void pei_terms_add_up(void **state) {
+    (void)state;
+    phev_vehicle v;
+    phev_error err;
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    const phev_fuelcell *fc = &v.fuelcell;
+    double k = fc->k_field;
+    assert_true(fabs(phev_fc_transition_uv(fc, 0.0, 0.5) - k * (13.79 + 0.5 * 0.4185)) < 1e-12);
+    assert_true(fabs(phev_fc_transition_uv(fc, 0.7, 0.2) - k * 0.5 * 0.4185) < 1e-12);
+    assert_true(phev_fc_transition_uv(fc, 0.4, 0.4) == 0.0);
+    assert_true(fabs(phev_fc_time_uv_per_s(fc, 0.05) * 3600 - k * 8.662) < 1e-12);
+    assert_true(fabs(phev_fc_time_uv_per_s(fc, 0.9) * 3600 - k * 10.0) < 1e-12);
+    assert_true(phev_fc_time_uv_per_s(fc, 0.5) == 0.0 && phev_fc_time_uv_per_s(fc, 0.0) == 0.0);
+    /* end of life at a 10 % loss of the 0.7 V nominal cell voltage */
+    assert_true(fabs(phev_fc_delta_of_uv(fc, 0.07e6) - 1.0) < 1e-12);
+    /* a day's delta_fc is the sum of its events */
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    double sched[7] = {0.3, 0.3, 0.0, 0.05, 0.85, 0.85, 0.0};
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SCHEDULE);
+    s.schedule = sched;
+    s.n_schedule = 7;
+    phev_day_result d = run_day(f, &s, 0.2, NULL);
+    double uv = phev_fc_transition_uv(fc, 0, 0.3) + 400 * phev_fc_time_uv_per_s(fc, 0.3) +
+                phev_fc_transition_uv(fc, 0.3, 0) + phev_fc_transition_uv(fc, 0, 0.05) +
+                200 * phev_fc_time_uv_per_s(fc, 0.05) + phev_fc_transition_uv(fc, 0.05, 0.85) +
+                400 * phev_fc_time_uv_per_s(fc, 0.85) + phev_fc_transition_uv(fc, 0.85, 0.0);
+    assert_int_equal(d.curtailed_s, 0);
+    assert_true(fabs(d.d_delta_fc - phev_fc_delta_of_uv(fc, uv)) < 1e-15);
+    assert_int_equal(d.fc_starts, 2);
+    assert_true(fabs(d.fc_hours - 1000.0 / 3600.0) < 1e-12);
+    fixture_free(f);
+}
+
+static void charger_reaches_full_and_wall_exceeds_stored(void **state) {
+    (void)state;
+    const char *presets[] = {"sedan-lfp", "lsv-leadacid"};
+    for (int p = 0; p < 2; p++) {
+        fixture *f = fixture_new(presets[p], "udds", 0);
+        const phev_battery *b = &f->vehicle.battery;
+        phev_charge_result ch;
+        phev_charge(&f->vehicle.charger, b, &f->pack, 0.2, 86400, &ch, NULL);
+        assert_true(ch.reached_full);
+        assert_true(ch.soc_end >= b->soc_full && ch.soc_end < b->soc_full + 0.002);
+        assert_true(ch.wall_j > ch.stored_j);
+        double stored_min = 0.75 * phev_battery_capacity_ah(b) * 3600.0 * b->n_series *
+                            phev_table_eval(&b->ocv_v, 0.2);
+        assert_true(ch.stored_j > stored_min);
+        assert_true(ch.time_s * f->vehicle.charger.power_max_w >= ch.wall_j * (1 - 1e-12));
+        /* too little time: it stops short and says so */
+        phev_charge(&f->vehicle.charger, b, &f->pack, 0.2, 600, &ch, NULL);
+        assert_false(ch.reached_full);
+        assert_true(ch.time_s <= 600);
+        fixture_free(f);
+    }
+}
+
+static void cdcs_holds_its_soc(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+    phev_day_result d = run_day(f, &s, 0.5, &prof);
+    int reached = -1;
+    for (int k = 0; k < prof.n; k++) {
+        if (reached < 0 && prof.soc[k] <= s.soc_cs) reached = k;
+        if (reached < 0) assert_true(prof.u[k] == 0.0);
+        else assert_true(fabs(prof.soc[k] - s.soc_cs) < 0.02);
+    }
+    assert_true(reached > 0);
+    assert_true(d.h2_kg > 0.0);
+    assert_true(fabs(d.soc_end_drive - s.soc_cs) < 0.02);
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+static void sr_switches_as_specified(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SR);
+    s.u_sr = 1.0;
+    s.soc_off = 0.6;
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+    run_day(f, &s, 0.4, &prof);
+    int on = 0, switched_on = 0, switched_off = 0;
+    double soc = 0.4;
+    for (int k = 0; k < prof.n; k++) {
+        if (!on && soc <= s.soc_on) on = 1, switched_on++;
+        else if (on && soc >= s.soc_off) on = 0, switched_off++;
+        assert_true(prof.u[k] == (on ? s.u_sr : 0.0));
+        soc = prof.soc[k];
+    }
+    assert_true(switched_on >= 1 && switched_off >= 1);
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+static void schedule_applies_what_it_is_given(void **state) {
+    (void)state;
+    fixture *f = fixture_new("lsv-leadacid", "udds", 0);
+    double sched[7] = {0.0, 0.25, 1.0, 0.5, 0.0, 0.75, 0.1};
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SCHEDULE);
+    s.schedule = sched;
+    s.n_schedule = 7;
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 200), 0);
+    phev_day_result d = run_day(f, &s, 0.8, &prof);
+    assert_int_equal(d.curtailed_s, 0);
+    assert_int_equal(prof.n, 7);
+    for (int i = 0; i < 7; i++) {
+        assert_true(fabs(prof.u[i] - sched[i]) < 1e-12);
+        assert_true(fabs(prof.t_s[i] - 200.0 * i) < 1e-12);
+    }
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+static phev_run_spec spec_for(fixture *f, phev_strategy_kind kind) {
+    phev_run_spec s;
+    memset(&s, 0, sizeof s);
+    s.vehicle = &f->vehicle;
+    s.prices = &f->prices;
+    s.cycle = &f->cycle;
+    s.strategy = phev_strategy_default(kind);
+    s.objective = phev_objective_default();
+    s.dp = phev_dp_params_default();
+    return s;
+}
+
+static void lifetime_stops_at_end_of_life(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    f->vehicle.battery.wear.float_life_years = 0.5; /* a short life keeps the test quick */
+    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_UNMANAGED);
+    phev_run *run;
+    phev_error err;
+    assert_int_equal(phev_run_create(&spec, &run, &err), 0);
+    phev_day_result d, prev;
+    memset(&prev, 0, sizeof prev);
+    int rc, days = 0;
+    while ((rc = phev_run_next(run, &d, NULL, &err)) == 0) {
+        days++;
+        assert_true(d.delta_b < 1.0 && d.delta_b > prev.delta_b);
+        assert_true(d.capacity_ah <= prev.capacity_ah || days == 1);
+        prev = d;
+    }
+    assert_int_equal(rc, 1);
+    assert_int_equal(d.day, days + 1);
+    assert_true(d.delta_b >= 1.0);
+    assert_string_equal(phev_run_end_reason(&spec, &d, d.day), "battery");
+    assert_int_equal(phev_run_next(run, &d, NULL, &err), 1); /* stays ended */
+    assert_int_equal(d.day, 0);
+    phev_run_destroy(run);
+    /* max_days caps it */
+    spec.max_days = 7;
+    assert_int_equal(phev_run_create(&spec, &run, &err), 0);
+    days = 0;
+    while ((rc = phev_run_next(run, &d, NULL, &err)) == 0) days++;
+    assert_int_equal(d.day, 7);
+    assert_string_equal(phev_run_end_reason(&spec, &d, d.day), "max_days");
+    phev_run_destroy(run);
+    fixture_free(f);
+}
+
+/* Runs `days` days, restarting from the carry after `split` of them when split > 0. */
+static void run_days(fixture *f, phev_run_spec *spec, int days, int split, phev_day_result *out) {
+    phev_run *run;
+    phev_error err;
+    assert_int_equal(phev_run_create(spec, &run, &err), 0);
+    for (int i = 0; i < days; i++) {
+        if (split > 0 && i == split) {
+            phev_run_carry c = phev_run_get_carry(run);
+            phev_run_destroy(run);
+            assert_int_equal(phev_run_create(spec, &run, &err), 0);
+            phev_run_restore(run, &c);
+        }
+        assert_true(phev_run_next(run, &out[i], NULL, &err) >= 0);
+    }
+    phev_run_destroy(run);
+    (void)f;
+}
+
+static void runs_are_bit_identical_and_resume_exactly(void **state) {
+    (void)state;
+    fixture *f = fixture_new("lsv-leadacid", "udds-lsv", 0);
+    phev_strategy_kind kinds[] = {PHEV_STRATEGY_SR, PHEV_STRATEGY_CDCS, PHEV_STRATEGY_DDP};
+    for (int k = 0; k < 3; k++) {
+        phev_run_spec spec = spec_for(f, kinds[k]);
+        spec.dp.soc_points = 41;
+        spec.dp.u_points = 5;
+        phev_day_result a[4], b[4], c[4];
+        run_days(f, &spec, 4, 0, a);
+        run_days(f, &spec, 4, 0, b);
+        run_days(f, &spec, 4, 2, c);
+        for (int i = 0; i < 4; i++) {
+            assert_days_identical(a[i], b[i]);
+            assert_days_identical(a[i], c[i]);
+        }
+    }
+    fixture_free(f);
+}
+
+static void replacement_resets_the_pack_and_charges_forfeited_life(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    f->vehicle.battery.wear.float_life_years = 0.2;
+    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_UNMANAGED);
+    spec.replace_at = 0.5;
+    spec.max_days = 60;
+    phev_run *run;
+    phev_error err;
+    assert_int_equal(phev_run_create(&spec, &run, &err), 0);
+    phev_day_result d;
+    int replaced = 0;
+    while (phev_run_next(run, &d, NULL, &err) == 0)
+        if (d.replacement_cost > 0) {
+            replaced++;
+            assert_true(d.delta_b >= 0.5);
+            fixture_refresh(f, 0.0);
+            assert_true(fabs(d.replacement_cost - f->env.battery_cost * (1 - d.delta_b)) < 1e-9);
+            assert_true(phev_run_get_carry(run).state.delta_b == 0.0);
+        }
+    assert_true(replaced >= 1);
+    phev_run_destroy(run);
+    fixture_free(f);
+}
+
+static void bad_cycle_input_is_rejected_with_its_field(void **state) {
+    (void)state;
+    phev_cycle c;
+    phev_error err;
+    assert_int_equal(phev_cycle_from_csv("time,speed\n0,0\n", "x", &c, &err), -1);
+    assert_string_equal(err.field, "/cycle");
+    assert_non_null(strstr(err.message, "header"));
+    assert_int_equal(phev_cycle_from_csv("time_s,speed_kmh\n0,0\n2,5\n", "x", &c, &err), -1);
+    assert_non_null(strstr(err.message, "line 3"));
+    assert_int_equal(phev_cycle_from_csv("time_s,speed_kmh\n0,0\n1,abc\n", "x", &c, &err), -1);
+    assert_int_equal(phev_cycle_from_csv("time_s,speed_kmh\n0,0\n1,-3\n", "x", &c, &err), -1);
+    assert_int_equal(phev_cycle_from_csv("time_s,speed_kmh\n0,0\n", "x", &c, &err), -1);
+    assert_int_equal(phev_cycle_from_csv("time_s,speed_kmh\n0,0\n1,12.5\n2,0\n", "x", &c, &err), 0);
+    assert_int_equal(c.n, 3);
+    assert_true(fabs(phev_cycle_distance_m(&c) - 12.5 / 3.6) < 1e-12);
+    phev_cycle_free(&c);
+    assert_int_equal(phev_cycle_builtin("nope", &c, &err), -1);
+}
+
+static void impossible_vehicles_are_rejected(void **state) {
+    (void)state;
+    phev_vehicle v;
+    phev_error err;
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    assert_int_equal(phev_vehicle_check(&v, &err), 0);
+    v.battery.n_series = 0;
+    assert_int_equal(phev_vehicle_check(&v, &err), -1);
+    assert_string_equal(err.field, "/battery/n_series");
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    v.battery.soc_min = 0.99;
+    assert_int_equal(phev_vehicle_check(&v, &err), -1);
+    assert_string_equal(err.field, "/battery/soc_min");
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    v.drivetrain.mass_kg = NAN;
+    assert_int_equal(phev_vehicle_check(&v, &err), -1);
+    assert_string_equal(err.field, "/drivetrain/mass_kg");
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    v.charger.v_cell_cv = 3.0; /* below the OCV at SOC_full: the charger could never fill it */
+    assert_int_equal(phev_vehicle_check(&v, &err), -1);
+    assert_string_equal(err.field, "/charger/v_cell_cv");
+}
+
+static void built_in_cycles_match_their_definitions(void **state) {
+    (void)state;
+    phev_cycle c;
+    phev_error err;
+    assert_int_equal(phev_cycle_builtin("udds", &c, &err), 0);
+    assert_true(fabs(phev_cycle_distance_m(&c) - 11990) < 5);
+    phev_cycle_free(&c);
+    assert_int_equal(phev_cycle_builtin("commute", &c, &err), 0);
+    assert_true(fabs(phev_cycle_distance_m(&c) - 2 * (12888 + 11990 + 1898)) < 20);
+    assert_int_equal(c.n_pauses, 1);
+    phev_cycle_free(&c);
+    assert_int_equal(phev_cycle_builtin("udds-lsv", &c, &err), 0);
+    assert_true(fabs(phev_cycle_distance_m(&c) - 97030) < 300);
+    assert_true(fabs(phev_cycle_max_speed_ms(&c) * 3.6 - 40.0) < 1e-9);
+    assert_true(fabs(phev_cycle_duration_s(&c) - 8 * 3600) < 1e-6);
+    phev_cycle_free(&c);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(energy_balance_closes_every_second),
+        cmocka_unit_test(battery_step_matches_circuit),
+        cmocka_unit_test(hydrogen_mass_is_energy_over_hhv_and_efficiency),
+        cmocka_unit_test(phi_dod_is_one_at_best_depth_and_grows_away),
+        cmocka_unit_test(calendar_wear_reaches_one_after_float_life),
+        cmocka_unit_test(pei_terms_add_up),
+        cmocka_unit_test(charger_reaches_full_and_wall_exceeds_stored),
+        cmocka_unit_test(cdcs_holds_its_soc),
+        cmocka_unit_test(sr_switches_as_specified),
+        cmocka_unit_test(schedule_applies_what_it_is_given),
+        cmocka_unit_test(lifetime_stops_at_end_of_life),
+        cmocka_unit_test(runs_are_bit_identical_and_resume_exactly),
+        cmocka_unit_test(replacement_resets_the_pack_and_charges_forfeited_life),
+        cmocka_unit_test(bad_cycle_input_is_rejected_with_its_field),
+        cmocka_unit_test(impossible_vehicles_are_rejected),
+        cmocka_unit_test(built_in_cycles_match_their_definitions),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
