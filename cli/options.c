@@ -66,7 +66,7 @@ static int load_cycle(const char *arg, phev_cycle *c, phev_error *err) {
 
 static int load_bank(const char *arg, phev_bank *b, phev_error *err) {
     if (!looks_like_path(arg, ".json")) return phev_bank_preset(arg, b, err);
-    return phev_bank_load_file(arg, b, err);
+    return phev_bank_load_json(arg, b, err);
 }
 
 /* Splits "k=v,k=v" and hands each pair to `set`. */
@@ -118,13 +118,15 @@ static int set_strategy_param(phev_cli_options *o, const char *k, const char *v,
     double dv;
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
     if (!strcmp(k, "soc_cs")) o->strategy.soc_cs = dv;
+    else if (!strcmp(k, "u_min_cs")) o->strategy.u_min_cs = dv;
     else if (!strcmp(k, "soc_on")) o->strategy.soc_on = dv;
     else if (!strcmp(k, "soc_off")) o->strategy.soc_off = dv;
     else if (!strcmp(k, "u_sr")) o->strategy.u_sr = dv;
     else if (!strcmp(k, "fallback_cs")) o->strategy.fallback_cs = dv != 0.0;
     else
         return phev_fail(err, field,
-                         "unknown strategy parameter (soc_cs, soc_on, soc_off, u_sr, fallback_cs)");
+                         "unknown strategy parameter (soc_cs, u_min_cs, soc_on, soc_off, u_sr, "
+                         "fallback_cs)");
     return 0;
 }
 
@@ -158,7 +160,8 @@ static int parse_strategy_list(const char *list, phev_cli_options *o, phev_error
         if (o->n_strategies == PHEV_CLI_MAX_STRATEGIES)
             return phev_fail(err, "/strategies", "at most %d strategies",
                              PHEV_CLI_MAX_STRATEGIES);
-        if (phev_strategy_parse(tok, &o->strategies[o->n_strategies++], err)) return -1;
+        if (phev_strategy_parse(tok, &o->strategies[o->n_strategies++], err))
+            return phev_fail(err, "/strategies", "unknown strategy '%s'", tok);
     }
     if (o->n_strategies == 0) return phev_fail(err, "/strategies", "no strategy given");
     return 0;

@@ -164,6 +164,15 @@ static void simulate_block(const day_job *job, int k0, int k1, double p_fc_bus, 
     }
 }
 
+void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
+                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
+                            const double *soc0, int n, double *soc_end, double *wear, double *pen) {
+    day_job job = {env, pack, obj};
+    for (int i = 0; i < n; i += BLOCK)
+        simulate_block(&job, k0, k1, p_fc_bus, soc0 + i, n - i < BLOCK ? n - i : BLOCK,
+                       soc_end + i, wear + i, pen + i);
+}
+
 static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
     *k0 = s * dp->p.decision_s;
     *k1 = *k0 + dp->p.decision_s;

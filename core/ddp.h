@@ -55,6 +55,12 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
 /* The commands of the last solved day, one per decision interval. */
 const double *phev_dp_schedule(const phev_dp *dp, int *n);
 
+/* The optimiser's hot loop, exposed for the benchmark: steps k0..k1-1 of the day at constant
+ * fuel-cell bus power from n start SOCs; infeasible points end at NAN. */
+void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
+                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
+                            const double *soc0, int n, double *soc_end, double *wear, double *pen);
+
 /* State-seconds simulated by the last solved day (for the benchmark's throughput figure). */
 double phev_dp_state_seconds(const phev_dp *dp);
 

@@ -33,6 +33,8 @@ const char *phev_strategy_name(phev_strategy_kind kind) { return names[kind]; }
 int phev_strategy_check(const phev_strategy *s, phev_error *err) {
     if (!(s->soc_cs >= 0.0 && s->soc_cs <= 1.0))
         return phev_fail(err, "/strategy_params/soc_cs", "must be in [0, 1]");
+    if (!(s->u_min_cs >= 0.0 && s->u_min_cs <= 1.0))
+        return phev_fail(err, "/strategy_params/u_min_cs", "must be in [0, 1]");
     if (!(s->soc_on >= 0.0 && s->soc_on <= 1.0))
         return phev_fail(err, "/strategy_params/soc_on", "must be in [0, 1]");
     if (!(s->soc_off > s->soc_on && s->soc_off <= 2.0))
@@ -56,7 +58,9 @@ double phev_rule_command(const phev_strategy *s, phev_rule_state *st, double soc
                          double soc_hard_min, const phev_fuelcell *fc) {
     switch (s->kind) {
     case PHEV_STRATEGY_CDCS:
-        return soc <= s->soc_cs ? phev_fc_command_for_bus_w(fc, bus_w) : 0.0;
+        if (soc > s->soc_cs) return 0.0;
+        double u = phev_fc_command_for_bus_w(fc, bus_w);
+        return u > s->u_min_cs ? u : s->u_min_cs;
     case PHEV_STRATEGY_SR:
         if (!st->sr_on && soc <= s->soc_on) st->sr_on = 1;
         else if (st->sr_on && soc >= s->soc_off) st->sr_on = 0;

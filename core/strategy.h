@@ -21,6 +21,7 @@ typedef enum {
 typedef struct {
     phev_strategy_kind kind;
     double soc_cs;   /* cdcs: SOC held once reached (0.25) */
+    double u_min_cs; /* cdcs: lowest command while holding (0: the stack stops on braking) */
     double soc_on;   /* sr: switch-on SOC (0.25) */
     double soc_off;  /* sr: switch-off SOC (0.75; >= 1 never stops) */
     double u_sr;     /* sr: constant command while on (0.30) */

@@ -1,0 +1,137 @@
+#!/bin/sh
+# Command-line tests: drive the real `phevlife` binary (built with ASan+UBSan) and check what it
+# prints, its numbers and its exit status. Usage: tests/cli/run.sh path/to/phevlife
+BIN=${1:-build/phevlife}
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+passed=0
+failed=0
+export ASAN_OPTIONS=detect_leaks=1
+export UBSAN_OPTIONS=halt_on_error=1
+
+ok() { passed=$((passed + 1)); echo "ok - $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL - $1"; [ -n "$2" ] && sed 's/^/    /' "$2" | head -20; }
+
+# expect_exit CODE NAME PATTERN -- ARGS: status CODE and stderr matching PATTERN
+expect_error() {
+    name=$1; pattern=$2; shift 2
+    "$BIN" "$@" >"$TMP/out" 2>"$TMP/err"
+    rc=$?
+    if [ $rc -eq 2 ] && [ "$(wc -l <"$TMP/err")" -eq 1 ] && grep -q -- "$pattern" "$TMP/err"; then
+        ok "$name"
+    else
+        echo "    exit $rc" >>"$TMP/err"
+        fail "$name" "$TMP/err"
+    fi
+}
+
+# json_check NAME FILE PYTHON-EXPRESSION-OVER-lines
+json_check() {
+    name=$1; file=$2; expr=$3
+    if python3 - "$file" "$expr" >"$TMP/py" 2>&1 <<'PY'
+import json, sys
+lines = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+ok = eval(sys.argv[2], {"lines": lines, "abs": abs, "all": all, "len": len, "sum": sum})
+sys.exit(0 if ok else 1)
+PY
+    then ok "$name"; else fail "$name" "$TMP/py"; fi
+}
+
+# --- run: the day contract
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy cdcs --days 3 >"$TMP/run.jsonl" 2>"$TMP/err" \
+    && ok "run exits 0" || fail "run exits 0" "$TMP/err"
+json_check "run prints one object per day then the summary" "$TMP/run.jsonl" \
+    'len(lines) == 4 and [l["day"] for l in lines[:3]] == [1, 2, 3] and "summary" in lines[3]'
+json_check "day objects carry every contract field" "$TMP/run.jsonl" \
+    'all(all(k in l for k in ["day","cycle","distance_km","h2_kg","grid_kwh","cost_h2","cost_battery","cost_grid","cost_fc","cost_total","delta_b","delta_fc","capacity_ah","soc_end_drive","soc_min","phi_dod_mean","fc_hours","fc_starts","infeasible_s","dp_gap","compute_ms"]) for l in lines[:3])'
+json_check "summary totals are the sums of the days" "$TMP/run.jsonl" \
+    'abs(lines[3]["summary"]["cost_total"] - sum(l["cost_total"] for l in lines[:3])) < 1e-9 and lines[3]["summary"]["days"] == 3 and lines[3]["summary"]["strategy"] == "cdcs"'
+json_check "costs add up and degradation grows" "$TMP/run.jsonl" \
+    'all(abs(l["cost_total"] - (l["cost_h2"]+l["cost_battery"]+l["cost_grid"]+l["cost_fc"]+l["cost_replacement"])) < 1e-9 for l in lines[:3]) and lines[0]["delta_b"] < lines[1]["delta_b"] < lines[2]["delta_b"]'
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy cdcs --days 3 >"$TMP/run2.jsonl" 2>/dev/null
+grep -v compute_ms "$TMP/run.jsonl" >/dev/null
+if python3 -c '
+import json,sys
+a=[json.loads(l) for l in open(sys.argv[1])]; b=[json.loads(l) for l in open(sys.argv[2])]
+for x in a+b:
+    (x.get("summary") or x).pop("compute_ms")
+sys.exit(0 if a==b else 1)' "$TMP/run.jsonl" "$TMP/run2.jsonl"; then ok "repeated runs print identical days"; else fail "repeated runs print identical days"; fi
+# numbers read back bit-exact: every real has 17 significant digits or is exact
+if python3 -c '
+import json,sys
+for l in open(sys.argv[1]):
+    for k,v in json.loads(l).items():
+        if isinstance(v,float) and json.loads(repr(v)) != v: sys.exit(1)
+' "$TMP/run.jsonl"; then ok "reals read back exactly"; else fail "reals read back exactly"; fi
+
+# --- profile, schedule, prices, custom files
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0,0.15,0.15,0,0,0,0.1 --days 1 --profile >"$TMP/p.jsonl" 2>"$TMP/err" || fail "schedule with profile" "$TMP/err"
+json_check "profile holds the schedule per interval" "$TMP/p.jsonl" \
+    'all(abs(a - b) < 1e-12 for a, b in zip(lines[0]["profile"]["u"], [0, 0.15, 0.15, 0, 0, 0, 0.1])) and lines[0]["curtailed_s"] == 0 and lines[0]["profile"]["t_s"][1] == 200'
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy unmanaged --days 1 --prices h2=3,battery=0,grid=0.2 >"$TMP/pr.jsonl" 2>"$TMP/err" || fail "price spec" "$TMP/err"
+json_check "price spec applies" "$TMP/pr.jsonl" \
+    'lines[0]["cost_battery"] == 0 and abs(lines[0]["cost_grid"] - 0.2 * lines[0]["grid_kwh"]) < 1e-12'
+python3 -c 'import math
+print("time_s,speed_kmh")
+for t in range(601): print("%d,%.3f" % (t, 50 * math.sin(math.pi * t / 600) ** 2))' >"$TMP/c.csv"
+"$BIN" run --vehicle sedan-lfp --cycle "$TMP/c.csv" --strategy cdcs --days 1 >"$TMP/c.jsonl" 2>"$TMP/err" \
+    && ok "CSV cycle file runs" || fail "CSV cycle file runs" "$TMP/err"
+"$BIN" presets --show sedan-lfp >"$TMP/v.json" 2>"$TMP/err" && ok "presets --show prints the vehicle" || fail "presets --show" "$TMP/err"
+"$BIN" run --vehicle "$TMP/v.json" --cycle udds --strategy sr --days 2 >"$TMP/v1.jsonl" 2>"$TMP/err" || fail "vehicle file" "$TMP/err"
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy sr --days 2 >"$TMP/v2.jsonl" 2>/dev/null
+if python3 -c '
+import json,sys
+a=[json.loads(l) for l in open(sys.argv[1])]; b=[json.loads(l) for l in open(sys.argv[2])]
+for x in a+b: (x.get("summary") or x).pop("compute_ms")
+sys.exit(0 if a==b else 1)' "$TMP/v1.jsonl" "$TMP/v2.jsonl"; then ok "a preset written out and read back gives the same days"; else fail "preset file round trip"; fi
+"$BIN" presets >"$TMP/list" 2>&1 && grep -q udds-lsv "$TMP/list" && grep -q lsv-leadacid "$TMP/list" && ok "presets lists vehicles and cycles" || fail "presets list" "$TMP/list"
+
+# --- ddp through the CLI, threads give identical days
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy ddp --days 2 --threads 1 >"$TMP/d1.jsonl" 2>"$TMP/err" || fail "ddp run" "$TMP/err"
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy ddp --days 2 --threads 2 >"$TMP/d2.jsonl" 2>"$TMP/err" || fail "ddp run 2 threads" "$TMP/err"
+if python3 -c '
+import json,sys
+a=[json.loads(l) for l in open(sys.argv[1])]; b=[json.loads(l) for l in open(sys.argv[2])]
+for x in a+b: (x.get("summary") or x).pop("compute_ms")
+sys.exit(0 if a==b and a[0]["dp_gap"] is not None else 1)' "$TMP/d1.jsonl" "$TMP/d2.jsonl"; then ok "ddp days identical with 1 and 2 threads"; else fail "ddp thread determinism"; fi
+
+# --- compare
+"$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 --json >"$TMP/cmp.json" 2>"$TMP/err" || fail "compare" "$TMP/err"
+json_check "compare reports each strategy and ratios to the first" "$TMP/cmp.json" \
+    'lines[0]["baseline"] == "sr" and [s["strategy"] for s in lines[0]["strategies"]] == ["sr","unmanaged"] and lines[0]["strategies"][0]["relative_total"]["total"] == 1 and lines[0]["strategies"][1]["days"] == 30'
+"$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 >"$TMP/cmp.txt" 2>"$TMP/err" \
+    && grep -q "table 6" "$TMP/cmp.txt" && grep -q "table 7" "$TMP/cmp.txt" && ok "compare prints both tables" || fail "compare table" "$TMP/cmp.txt"
+
+# --- bad input: exit 2, one line naming the field
+expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
+expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr
+expect_error "unknown cycle" "/cycle" run --vehicle sedan-lfp --cycle nope --strategy sr
+expect_error "unknown strategy" "/strategy" run --vehicle sedan-lfp --cycle udds --strategy magic
+expect_error "unknown option" "--frobnicate" run --vehicle sedan-lfp --cycle udds --strategy sr --frobnicate 1
+expect_error "bad days" "/max_days" run --vehicle sedan-lfp --cycle udds --strategy sr --days 0
+expect_error "bad price" "/h2_per_kg" run --vehicle sedan-lfp --cycle udds --strategy sr --prices h2=-1
+expect_error "unknown price key" "/gold" run --vehicle sedan-lfp --cycle udds --strategy sr --prices gold=1
+expect_error "grid too large" "/dp/soc_points" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp soc_points=5000
+expect_error "cells over the limit" "/dp/decision_s" run --vehicle sedan-lfp --cycle commute --strategy ddp --dp decision_s=1,soc_points=1001
+expect_error "unknown dp key" "/dp/bogus" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp bogus=1
+expect_error "schedule length" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0.5,0.5
+expect_error "schedule range" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0,0,0,0,0,0,2
+expect_error "strategy param" "/strategy_params/u_sr" run --vehicle sedan-lfp --cycle udds --strategy sr --strategy-params u_sr=0
+expect_error "replace-at range" "/replace_at" run --vehicle sedan-lfp --cycle udds --strategy sr --replace-at 1.5
+expect_error "profile needs one day" "--profile" run --vehicle sedan-lfp --cycle udds --strategy sr --profile
+printf 'time_s,speed\n0,0\n' >"$TMP/bad1.csv"
+expect_error "CSV header" "header" run --vehicle sedan-lfp --cycle "$TMP/bad1.csv" --strategy sr
+printf 'time_s,speed_kmh\n0,0\n1,20\n3,0\n' >"$TMP/bad2.csv"
+expect_error "CSV gap in time" "line 4" run --vehicle sedan-lfp --cycle "$TMP/bad2.csv" --strategy sr
+expect_error "missing CSV file" "cannot open" run --vehicle sedan-lfp --cycle "$TMP/none.csv" --strategy sr
+printf '{"base": "sedan-lfp", "battery": {"n_series": 0}}' >"$TMP/bad.json"
+expect_error "impossible vehicle" "/battery/n_series" run --vehicle "$TMP/bad.json" --cycle udds --strategy sr
+printf '{"base": "sedan-lfp", "battery": {"colour": 1}}' >"$TMP/bad2.json"
+expect_error "unknown vehicle field" "/battery/colour" run --vehicle "$TMP/bad2.json" --cycle udds --strategy sr
+printf '{"base": "sedan-lfp", ' >"$TMP/bad3.json"
+expect_error "malformed JSON" "/vehicle" run --vehicle "$TMP/bad3.json" --cycle udds --strategy sr
+expect_error "presets show unknown" "--show" presets --show nothing
+expect_error "compare bad list" "/strategies" compare --vehicle sedan-lfp --cycle udds --strategies sr,nope
+
+echo "cli: $passed passed, $failed failed"
+[ $failed -eq 0 ]
