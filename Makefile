@@ -27,11 +27,13 @@ all: build/phevlife
 
 build/rel/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_REL) -c $< -o $@
+	@echo "CC $<"
+	@$(CC) $(CFLAGS_REL) -c $< -o $@
 
 build/san/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_SAN) -c $< -o $@
+	@echo "CC (asan) $<"
+	@$(CC) $(CFLAGS_SAN) -c $< -o $@
 
 build/phevlife: $(REL_OBJ) build/rel/cli/main.o
 	$(CC) $(CFLAGS_REL) $^ -o $@ $(LIBS)
@@ -41,7 +43,8 @@ build/san/phevlife: $(SAN_OBJ) build/san/cli/main.o
 
 build/san/tests/%: tests/unit/%.c $(SAN_OBJ) $(HDRS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
 
 build/bench: tests/bench/bench.c $(REL_OBJ) $(HDRS)
 	@mkdir -p $(dir $@)

@@ -15,6 +15,7 @@ static void usage(FILE *f) {
           "  bank     --seed-cycle C --count N --target-km KM --seed S [--speed-bin-kmh B]\n"
           "           [--accel-bin A] --out BANK.json\n"
           "  bank     --show BANK.json|NAME [--index I --csv]\n"
+          "  range    --vehicle V [--cycle udds] [--soc-stop S]\n"
           "See README.md for every option.\n",
           f);
 }
@@ -29,6 +30,7 @@ int main(int argc, char **argv) {
     if (!strcmp(cmd, "compare")) return phev_cmd_compare(argc - 2, argv + 2);
     if (!strcmp(cmd, "presets")) return phev_cmd_presets(argc - 2, argv + 2);
     if (!strcmp(cmd, "bank")) return phev_cmd_bank(argc - 2, argv + 2);
+    if (!strcmp(cmd, "range")) return phev_cmd_range(argc - 2, argv + 2);
     fprintf(stderr, "phevlife: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

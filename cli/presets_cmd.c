@@ -6,6 +6,7 @@
 #include "bank.h"
 #include "commands.h"
 #include "cycle.h"
+#include "range.h"
 #include "vehicle.h"
 #include "vehicle_json.h"
 
@@ -68,4 +69,35 @@ int phev_cmd_presets(int argc, char **argv) {
     }
     if (argc == 2 && !strcmp(argv[0], "--show")) return show(argv[1]);
     return phev_cli_bad_input(argv[0], "usage: phevlife presets [--show NAME]");
+}
+
+/* `phevlife range --vehicle V [--cycle C] [--soc-stop S]`: all-electric range on the repeated
+ * cycle (default UDDS, stopping at the soft SOC floor). */
+int phev_cmd_range(int argc, char **argv) {
+    const char *vehicle = NULL, *cycle = "udds";
+    double soc_stop = -1.0;
+    for (int i = 0; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--vehicle")) vehicle = argv[i + 1];
+        else if (!strcmp(argv[i], "--cycle")) cycle = argv[i + 1];
+        else if (!strcmp(argv[i], "--soc-stop")) soc_stop = atof(argv[i + 1]);
+        else return phev_cli_bad_input(argv[i], "unknown option");
+    }
+    if (argc % 2) return phev_cli_bad_input(argv[argc - 1], "needs a value");
+    if (!vehicle) return phev_cli_bad_input("/vehicle", "--vehicle PRESET|FILE.json is required");
+    phev_vehicle v;
+    phev_cycle c;
+    phev_error err;
+    if (phev_vehicle_load(vehicle, &v, &err) || phev_cycle_builtin(cycle, &c, &err))
+        return phev_cli_bad_input(err.field, err.message);
+    if (soc_stop < 0.0) soc_stop = v.battery.soc_min;
+    phev_range_result r;
+    int rc = phev_electric_range(&v, &c, soc_stop, &r, &err);
+    phev_cycle_free(&c);
+    if (rc) return phev_cli_bad_input(err.field, err.message);
+    printf("{\"vehicle\": \"%s\", \"cycle\": \"%s\", \"soc_stop\": %.17g, \"range_km\": %.17g, "
+           "\"battery_kwh\": %.17g, \"soc_end\": %.17g, \"repetitions\": %d, \"stopped_by\": "
+           "\"%s\"}\n",
+           v.name, cycle, soc_stop, r.distance_km, r.battery_kwh, r.soc_end, r.repetitions,
+           r.stopped_by);
+    return 0;
 }

@@ -102,6 +102,31 @@ json_check "compare reports each strategy and ratios to the first" "$TMP/cmp.jso
 "$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 >"$TMP/cmp.txt" 2>"$TMP/err" \
     && grep -q "table 6" "$TMP/cmp.txt" && grep -q "table 7" "$TMP/cmp.txt" && ok "compare prints both tables" || fail "compare table" "$TMP/cmp.txt"
 
+# --- banks
+"$BIN" bank --seed-cycle udds --count 5 --target-km 25 --seed 7 --out "$TMP/b.json" >"$TMP/bank.txt" 2>"$TMP/err" \
+    && grep -q "bank mean" "$TMP/bank.txt" && ok "bank writes a bank file and its statistics" || fail "bank generate" "$TMP/err"
+"$BIN" bank --show "$TMP/b.json" --index 3 --csv >"$TMP/b3.csv" 2>"$TMP/err" || fail "bank --show --csv" "$TMP/err"
+"$BIN" bank --show "$TMP/b.json" --index 3 --csv >"$TMP/b3b.csv" 2>/dev/null
+if head -1 "$TMP/b3.csv" | grep -qx "time_s,speed_kmh" && cmp -s "$TMP/b3.csv" "$TMP/b3b.csv" && [ "$(tail -1 "$TMP/b3.csv" | cut -d, -f2)" = 0 ] \
+    && python3 -c '
+import sys
+rows=[l.strip().split(",") for l in open(sys.argv[1])][1:]
+d=sum((float(a[1])+float(b[1]))/2 for a,b in zip(rows,rows[1:]))/3600
+sys.exit(0 if abs(d-25)<0.5 else 1)' "$TMP/b3.csv"; then ok "a bank cycle prints as CSV, ends at rest, 25 km"; else fail "bank cycle CSV" "$TMP/b3.csv"; fi
+"$BIN" run --vehicle sedan-lfp --cycle "$TMP/b3.csv" --strategy cdcs --days 1 >/dev/null 2>"$TMP/err" && ok "a bank cycle CSV drives as a cycle" || fail "bank CSV as cycle" "$TMP/err"
+"$BIN" run --vehicle sedan-lfp --bank "$TMP/b.json" --strategy sr --days 4 >"$TMP/bk.jsonl" 2>"$TMP/err" || fail "run with a bank" "$TMP/err"
+json_check "a bank run drives bank cycles" "$TMP/bk.jsonl" 'all(l["cycle"].startswith("udds-25#") and abs(l["distance_km"] - 25) < 0.5 for l in lines[:4])'
+"$BIN" range --vehicle sedan-lfp >"$TMP/range.json" 2>"$TMP/err" || fail "range" "$TMP/err"
+json_check "electric range on repeated UDDS" "$TMP/range.json" 'lines[0]["stopped_by"] == "soc" and 40 < lines[0]["range_km"] < 90'
+expect_error "bank count 0" "/count" bank --seed-cycle udds --count 0 --target-km 25 --seed 1 --out "$TMP/x.json"
+expect_error "bank count huge" "/count" bank --seed-cycle udds --count 1000000 --target-km 25 --seed 1 --out "$TMP/x.json"
+expect_error "bank unreachable target" "/target_km" bank --seed-cycle nycc --count 2 --target-km 900 --seed 1 --out "$TMP/x.json"
+printf 'time_s,speed_kmh\n0,0\n1,5\n2,0\n' >"$TMP/short.csv"
+expect_error "bank seed too short" "/seed_cycle" bank --seed-cycle "$TMP/short.csv" --count 2 --target-km 5 --seed 1 --out "$TMP/x.json"
+expect_error "bank index out of range" "/index" bank --show "$TMP/b.json" --index 9 --csv
+printf '{"format": "phevlife-bank-1"}' >"$TMP/badbank.json"
+expect_error "bad bank file" "/" run --vehicle sedan-lfp --bank "$TMP/badbank.json" --strategy sr --days 1
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr

@@ -7,6 +7,7 @@
 #include "battery_wear.h"
 #include "charger.h"
 #include "fuelcell.h"
+#include "range.h"
 
 static phev_day_result run_day(fixture *f, const phev_strategy *s, double soc,
                                phev_profile *prof) {
@@ -422,6 +423,62 @@ static void built_in_cycles_match_their_definitions(void **state) {
     phev_cycle_free(&c);
 }
 
+/* Day d of a bank run drives the bank's cycle for (bank seed, d). */
+static void bank_runs_drive_the_cycle_of_each_day(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    phev_bank_params bp;
+    phev_bank_params_default(&bp);
+    bp.seed_cycle = f->cycle;
+    bp.count = 6;
+    bp.target_km = 30.0;
+    phev_bank bank;
+    phev_error err;
+    assert_int_equal(phev_bank_generate(&bp, &bank, &err), 0);
+    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_CDCS);
+    spec.cycle = NULL;
+    spec.bank = &bank;
+    spec.max_days = 5;
+    phev_run *run;
+    assert_int_equal(phev_run_create(&spec, &run, &err), 0);
+    phev_day_result d;
+    for (int day = 1; day <= 5; day++) {
+        assert_true(phev_run_next(run, &d, NULL, &err) >= 0);
+        phev_cycle c;
+        assert_int_equal(phev_bank_cycle(&bank, phev_bank_index_for_day(&bank, day), &c, &err), 0);
+        assert_string_equal(d.cycle, c.name);
+        assert_true(fabs(d.distance_km - phev_cycle_distance_m(&c) / 1000.0) < 1e-9);
+        assert_true(fabs(d.distance_km - 30.0) < 0.5);
+        phev_cycle_free(&c);
+    }
+    phev_run_destroy(run);
+    phev_bank_free(&bank);
+    fixture_free(f);
+}
+
+static void electric_range_stops_at_the_soc_floor(void **state) {
+    (void)state;
+    phev_vehicle v;
+    phev_cycle c;
+    phev_error err;
+    assert_int_equal(phev_vehicle_preset("sedan-lfp", &v, &err), 0);
+    assert_int_equal(phev_cycle_builtin("udds", &c, &err), 0);
+    phev_range_result r;
+    assert_int_equal(phev_electric_range(&v, &c, 0.05, &r, &err), 0);
+    assert_string_equal(r.stopped_by, "soc");
+    assert_true(r.soc_end <= 0.05 && r.soc_end > 0.049);
+    assert_true(r.distance_km > 40 && r.distance_km < 90);
+    assert_true(r.repetitions == (int)(r.distance_km / 11.99));
+    /* a smaller pack goes proportionally less far */
+    v.battery.n_parallel = 2;
+    phev_range_result half;
+    assert_int_equal(phev_electric_range(&v, &c, 0.05, &half, &err), 0);
+    assert_true(fabs(half.distance_km / r.distance_km - 2.0 / 3.0) < 0.03);
+    assert_int_equal(phev_electric_range(&v, &c, 0.99, &r, &err), -1);
+    assert_string_equal(err.field, "/soc_stop");
+    phev_cycle_free(&c);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(energy_balance_closes_every_second),
@@ -440,6 +497,8 @@ int main(void) {
         cmocka_unit_test(bad_cycle_input_is_rejected_with_its_field),
         cmocka_unit_test(impossible_vehicles_are_rejected),
         cmocka_unit_test(built_in_cycles_match_their_definitions),
+        cmocka_unit_test(bank_runs_drive_the_cycle_of_each_day),
+        cmocka_unit_test(electric_range_stops_at_the_soc_floor),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
