@@ -2,7 +2,9 @@
 
 #include <math.h>
 
-json_t *phev_json_number(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+json_t *phev_json_number(double v) {
+    return isfinite(v) ? json_real(v) : json_null();
+}
 
 static void set_num(json_t *o, const char *key, double v) {
     json_object_set_new(o, key, phev_json_number(v));

@@ -38,10 +38,14 @@ static int parse_args(int argc, char **argv, bank_args *a, phev_error *err) {
         if (i + 1 >= argc) return phev_fail(err, opt, "needs a value");
         const char *v = argv[++i];
         double x;
-        if (!strcmp(opt, "--seed-cycle")) a->seed_cycle = v;
-        else if (!strcmp(opt, "--out")) a->out = v;
-        else if (!strcmp(opt, "--show")) a->show = v;
-        else if (number(v, &x)) return phev_fail(err, opt, "'%s' is not a number", v);
+        if (!strcmp(opt, "--seed-cycle"))
+            a->seed_cycle = v;
+        else if (!strcmp(opt, "--out"))
+            a->out = v;
+        else if (!strcmp(opt, "--show"))
+            a->show = v;
+        else if (number(v, &x))
+            return phev_fail(err, opt, "'%s' is not a number", v);
         else if (!strcmp(opt, "--count")) {
             if (x != floor(x) || x < 1 || x > PHEV_BANK_MAX_COUNT)
                 return phev_fail(err, "/count", "must be a whole number 1 to %d",
@@ -56,14 +60,17 @@ static int parse_args(int argc, char **argv, bank_args *a, phev_error *err) {
                 return phev_fail(err, "/seed", "must be a whole number 0 to 2^53 - 1");
             a->seed = (unsigned long long)x;
             a->have_seed = 1;
-        } else if (!strcmp(opt, "--speed-bin-kmh")) a->speed_bin = x;
-        else if (!strcmp(opt, "--accel-bin")) a->accel_bin = x;
+        } else if (!strcmp(opt, "--speed-bin-kmh"))
+            a->speed_bin = x;
+        else if (!strcmp(opt, "--accel-bin"))
+            a->accel_bin = x;
         else if (!strcmp(opt, "--index")) {
             if (x != floor(x) || x < 0 || x > PHEV_BANK_MAX_COUNT)
                 return phev_fail(err, "/index", "must be a cycle index");
             a->index = (int)x;
             a->have_index = 1;
-        } else return phev_fail(err, opt, "unknown option");
+        } else
+            return phev_fail(err, opt, "unknown option");
     }
     return 0;
 }
@@ -80,8 +87,8 @@ static void print_bank(const phev_bank *b) {
            b->name, b->params.count, b->params.target_km, b->params.seed_cycle.name,
            (unsigned long long)b->params.seed, b->params.speed_bin_kmh, b->params.accel_bin_ms2,
            b->rejections);
-    printf("%-10s %9s %9s %9s %8s %9s %8s %9s %8s\n", "", "mean km/h", "max km/h", "rms a",
-           "idle", "PKE m/s2", "freq TV", "km", "s");
+    printf("%-10s %9s %9s %9s %8s %9s %8s %9s %8s\n", "", "mean km/h", "max km/h", "rms a", "idle",
+           "PKE m/s2", "freq TV", "km", "s");
     print_stats_row("seed", &b->seed_stats);
     print_stats_row("bank mean", &b->mean_stats);
 }
@@ -96,7 +103,8 @@ static int show(const bank_args *a, phev_error *err) {
     if (load_bank(a->show, &b, err)) return 2;
     int rc = 0;
     if (a->csv || a->have_index) {
-        if (!a->have_index) rc = phev_fail(err, "/index", "--csv needs --index I");
+        if (!a->have_index)
+            rc = phev_fail(err, "/index", "--csv needs --index I");
         else if (a->index >= b.params.count)
             rc = phev_fail(err, "/index", "the bank has cycles 0 to %d", b.params.count - 1);
         phev_cycle c;
@@ -112,7 +120,8 @@ static int show(const bank_args *a, phev_error *err) {
 }
 
 static int generate(const bank_args *a, phev_error *err) {
-    if (!a->seed_cycle) return phev_fail(err, "/seed_cycle", "--seed-cycle NAME|FILE.csv is required"), 2;
+    if (!a->seed_cycle)
+        return phev_fail(err, "/seed_cycle", "--seed-cycle NAME|FILE.csv is required"), 2;
     if (!a->out) return phev_fail(err, "--out", "--out BANK.json is required"), 2;
     phev_bank_params p;
     phev_bank_params_default(&p);

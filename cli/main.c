@@ -5,19 +5,20 @@
 #include "commands.h"
 
 static void usage(FILE *f) {
-    fputs("usage: phevlife COMMAND [options]\n"
-          "  run      --vehicle V --cycle C|--bank B --strategy S [--prices P] [--days N]\n"
-          "           [--dp decision_s=200,soc_points=N,u_points=N] [--threads N]\n"
-          "           [--objective linear|quadratic] [--schedule u1,u2,...]\n"
-          "           [--strategy-params k=v,...] [--replace-at DELTA] [--profile]\n"
-          "  compare  --vehicle V --cycle C|--bank B [--strategies ddp,sr,cdcs,unmanaged] [--json]\n"
-          "  presets  [--show NAME]\n"
-          "  bank     --seed-cycle C --count N --target-km KM --seed S [--speed-bin-kmh B]\n"
-          "           [--accel-bin A] --out BANK.json\n"
-          "  bank     --show BANK.json|NAME [--index I --csv]\n"
-          "  range    --vehicle V [--cycle udds] [--soc-stop S]\n"
-          "See README.md for every option.\n",
-          f);
+    fputs(
+        "usage: phevlife COMMAND [options]\n"
+        "  run      --vehicle V --cycle C|--bank B --strategy S [--prices P] [--days N]\n"
+        "           [--dp decision_s=200,soc_points=N,u_points=N] [--threads N]\n"
+        "           [--objective linear|quadratic] [--schedule u1,u2,...]\n"
+        "           [--strategy-params k=v,...] [--replace-at DELTA] [--profile]\n"
+        "  compare  --vehicle V --cycle C|--bank B [--strategies ddp,sr,cdcs,unmanaged] [--json]\n"
+        "  presets  [--show NAME]\n"
+        "  bank     --seed-cycle C --count N --target-km KM --seed S [--speed-bin-kmh B]\n"
+        "           [--accel-bin A] --out BANK.json\n"
+        "  bank     --show BANK.json|NAME [--index I --csv]\n"
+        "  range    --vehicle V [--cycle udds] [--soc-stop S]\n"
+        "See README.md for every option.\n",
+        f);
 }
 
 int main(int argc, char **argv) {

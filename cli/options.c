@@ -22,7 +22,8 @@ char *phev_read_file(const char *path, long max_bytes, const char *field, phev_e
     if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && n <= max_bytes &&
         fseek(f, 0, SEEK_SET) == 0) {
         buf = malloc((size_t)n + 1);
-        if (buf && fread(buf, 1, (size_t)n, f) == (size_t)n) buf[n] = '\0';
+        if (buf && fread(buf, 1, (size_t)n, f) == (size_t)n)
+            buf[n] = '\0';
         else {
             free(buf);
             buf = NULL;
@@ -94,16 +95,23 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     double dv;
     if (!strcmp(k, "decision_s") || !strcmp(k, "soc_points") || !strcmp(k, "u_points")) {
         if (parse_int(v, &iv)) return phev_fail(err, field, "'%s' is not an integer", v);
-        if (!strcmp(k, "decision_s")) o->strategy.decision_s = o->dp.decision_s = iv;
-        else if (!strcmp(k, "soc_points")) o->dp.soc_points = iv;
-        else o->dp.u_points = iv;
+        if (!strcmp(k, "decision_s"))
+            o->strategy.decision_s = o->dp.decision_s = iv;
+        else if (!strcmp(k, "soc_points"))
+            o->dp.soc_points = iv;
+        else
+            o->dp.u_points = iv;
         return 0;
     }
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
-    if (!strcmp(k, "soc_grid_min")) o->dp.soc_grid_min = dv;
-    else if (!strcmp(k, "soc_grid_max")) o->dp.soc_grid_max = dv;
-    else if (!strcmp(k, "soft_weight") && dv >= 0.0) o->objective.soft_weight = dv;
-    else if (!strcmp(k, "soft_width") && dv > 0.0) o->objective.soft_width = dv;
+    if (!strcmp(k, "soc_grid_min"))
+        o->dp.soc_grid_min = dv;
+    else if (!strcmp(k, "soc_grid_max"))
+        o->dp.soc_grid_max = dv;
+    else if (!strcmp(k, "soft_weight") && dv >= 0.0)
+        o->objective.soft_weight = dv;
+    else if (!strcmp(k, "soft_width") && dv > 0.0)
+        o->objective.soft_width = dv;
     else
         return phev_fail(err, field,
                          "unknown or out-of-range DP parameter (decision_s, soc_points, u_points, "
@@ -111,18 +119,23 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     return 0;
 }
 
-static int set_strategy_param(phev_cli_options *o, const char *k, const char *v,
-                              phev_error *err) {
+static int set_strategy_param(phev_cli_options *o, const char *k, const char *v, phev_error *err) {
     char field[96];
     snprintf(field, sizeof field, "/strategy_params/%s", k);
     double dv;
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
-    if (!strcmp(k, "soc_cs")) o->strategy.soc_cs = dv;
-    else if (!strcmp(k, "u_min_cs")) o->strategy.u_min_cs = dv;
-    else if (!strcmp(k, "soc_on")) o->strategy.soc_on = dv;
-    else if (!strcmp(k, "soc_off")) o->strategy.soc_off = dv;
-    else if (!strcmp(k, "u_sr")) o->strategy.u_sr = dv;
-    else if (!strcmp(k, "fallback_cs")) o->strategy.fallback_cs = dv != 0.0;
+    if (!strcmp(k, "soc_cs"))
+        o->strategy.soc_cs = dv;
+    else if (!strcmp(k, "u_min_cs"))
+        o->strategy.u_min_cs = dv;
+    else if (!strcmp(k, "soc_on"))
+        o->strategy.soc_on = dv;
+    else if (!strcmp(k, "soc_off"))
+        o->strategy.soc_off = dv;
+    else if (!strcmp(k, "u_sr"))
+        o->strategy.u_sr = dv;
+    else if (!strcmp(k, "fallback_cs"))
+        o->strategy.fallback_cs = dv != 0.0;
     else
         return phev_fail(err, field,
                          "unknown strategy parameter (soc_cs, u_min_cs, soc_on, soc_off, u_sr, "
@@ -158,8 +171,7 @@ static int parse_strategy_list(const char *list, phev_cli_options *o, phev_error
     for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
          tok = strtok_r(NULL, ",", &save)) {
         if (o->n_strategies == PHEV_CLI_MAX_STRATEGIES)
-            return phev_fail(err, "/strategies", "at most %d strategies",
-                             PHEV_CLI_MAX_STRATEGIES);
+            return phev_fail(err, "/strategies", "at most %d strategies", PHEV_CLI_MAX_STRATEGIES);
         if (phev_strategy_parse(tok, &o->strategies[o->n_strategies++], err))
             return phev_fail(err, "/strategies", "unknown strategy '%s'", tok);
     }
@@ -186,8 +198,10 @@ static int parse_option(phev_cli_options *o, const char *opt, const char *val, i
     if (!strcmp(opt, "--profile")) return o->profile = 1;
     if (!strcmp(opt, "--json")) return o->json = 1;
     if (!val) return phev_fail(err, opt, "needs a value");
-    if (!strcmp(opt, "--vehicle")) *vehicle = val;
-    else if (!strcmp(opt, "--prices")) *prices = val;
+    if (!strcmp(opt, "--vehicle"))
+        *vehicle = val;
+    else if (!strcmp(opt, "--prices"))
+        *prices = val;
     else if (!strcmp(opt, "--cycle")) {
         if (o->has_cycle) phev_cycle_free(&o->cycle);
         o->has_cycle = 0;
@@ -218,9 +232,12 @@ static int parse_option(phev_cli_options *o, const char *opt, const char *val, i
         if (parse_int(val, &o->dp.threads))
             return phev_fail(err, "/dp/threads", "'%s' is not an integer", val);
     } else if (!strcmp(opt, "--objective")) {
-        if (!strcmp(val, "linear")) o->objective.kind = PHEV_OBJECTIVE_LINEAR;
-        else if (!strcmp(val, "quadratic")) o->objective.kind = PHEV_OBJECTIVE_QUADRATIC;
-        else return phev_fail(err, "/objective", "must be linear or quadratic");
+        if (!strcmp(val, "linear"))
+            o->objective.kind = PHEV_OBJECTIVE_LINEAR;
+        else if (!strcmp(val, "quadratic"))
+            o->objective.kind = PHEV_OBJECTIVE_QUADRATIC;
+        else
+            return phev_fail(err, "/objective", "must be linear or quadratic");
     } else {
         return phev_fail(err, opt, "unknown option");
     }
@@ -239,14 +256,14 @@ int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev
     if (!vehicle) return phev_fail(err, "/vehicle", "--vehicle PRESET|FILE.json is required");
     if (phev_vehicle_load(vehicle, &o->vehicle, err)) return -1;
     if (!o->has_cycle && !o->has_bank)
-        return phev_fail(err, "/cycle", "--cycle NAME|FILE.csv or --bank NAME|FILE.json is required");
+        return phev_fail(err, "/cycle",
+                         "--cycle NAME|FILE.csv or --bank NAME|FILE.json is required");
     if (o->has_cycle && o->has_bank)
         return phev_fail(err, "/bank", "give either --cycle or --bank, not both");
     o->prices = phev_prices_default();
     const char *price_set = prices ? prices : phev_vehicle_preset_prices(vehicle);
     if (phev_prices_load(price_set, &o->prices, err)) return -1;
-    if (o->profile && o->days != 1)
-        return phev_fail(err, "--profile", "--profile needs --days 1");
+    if (o->profile && o->days != 1) return phev_fail(err, "--profile", "--profile needs --days 1");
     if (o->has_cycle) return phev_dp_check(&o->dp, o->cycle.n - 1, err);
     return phev_dp_check(&o->dp, 1, err);
 }

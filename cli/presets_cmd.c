@@ -17,7 +17,8 @@ static void list_all(void) {
     for (const char *const *n = phev_vehicle_preset_names(); *n; n++)
         printf("  %-14s %s\n", *n, phev_vehicle_preset_description(*n));
     printf("prices:\n");
-    printf("  %-14s H2 2.88 /kg, battery 500 /kWh, grid 0.11 /kWh, fuel cell 55 /kW (CAD, papers 2-3)\n",
+    printf("  %-14s H2 2.88 /kg, battery 500 /kWh, grid 0.11 /kWh, fuel cell 55 /kW (CAD, papers "
+           "2-3)\n",
            "default");
     printf("  %-14s the same with grid 0.10 /kWh (paper 1)\n", "paper1");
     printf("cycles:\n");
@@ -53,7 +54,8 @@ static int show(const char *name) {
         if (phev_prices_load(name, &p, &err)) return phev_cli_bad_input(err.field, err.message);
         j = phev_prices_to_json(&p);
     } else {
-        return phev_cli_bad_input("--show", "not a vehicle or price preset (see `phevlife presets`)");
+        return phev_cli_bad_input("--show",
+                                  "not a vehicle or price preset (see `phevlife presets`)");
     }
     char *s = json_dumps(j, JSON_REAL_PRECISION(17) | JSON_INDENT(2));
     puts(s);
@@ -77,10 +79,14 @@ int phev_cmd_range(int argc, char **argv) {
     const char *vehicle = NULL, *cycle = "udds";
     double soc_stop = -1.0;
     for (int i = 0; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--vehicle")) vehicle = argv[i + 1];
-        else if (!strcmp(argv[i], "--cycle")) cycle = argv[i + 1];
-        else if (!strcmp(argv[i], "--soc-stop")) soc_stop = atof(argv[i + 1]);
-        else return phev_cli_bad_input(argv[i], "unknown option");
+        if (!strcmp(argv[i], "--vehicle"))
+            vehicle = argv[i + 1];
+        else if (!strcmp(argv[i], "--cycle"))
+            cycle = argv[i + 1];
+        else if (!strcmp(argv[i], "--soc-stop"))
+            soc_stop = atof(argv[i + 1]);
+        else
+            return phev_cli_bad_input(argv[i], "unknown option");
     }
     if (argc % 2) return phev_cli_bad_input(argv[argc - 1], "needs a value");
     if (!vehicle) return phev_cli_bad_input("/vehicle", "--vehicle PRESET|FILE.json is required");

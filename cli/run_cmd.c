@@ -121,19 +121,23 @@ static json_t *ratios_json(const double *num, const double *den) {
 }
 
 static void fmt_ratio(char *buf, size_t n, double num, double den) {
-    if (den == 0.0) snprintf(buf, n, "%8s", "-");
-    else snprintf(buf, n, "%8.2f", num / den);
+    if (den == 0.0)
+        snprintf(buf, n, "%8s", "-");
+    else
+        snprintf(buf, n, "%8.2f", num / den);
 }
 
-static void print_table(const phev_cli_options *o, const phev_summary *sums, const cost_history *base) {
+static void print_table(const phev_cli_options *o, const phev_summary *sums,
+                        const cost_history *base) {
     const char *cyc = o->has_cycle ? o->cycle.name : "bank";
-    printf("%s on %s; prices %s: H2 %.2f/kg, battery %.0f/kWh, grid %.3f/kWh, fuel cell %.0f/kW\n\n",
-           o->vehicle.name, cyc, o->prices.currency, o->prices.h2_per_kg, o->prices.battery_per_kwh,
-           o->prices.grid_per_kwh, o->prices.fc_per_kw);
+    printf(
+        "%s on %s; prices %s: H2 %.2f/kg, battery %.0f/kWh, grid %.3f/kWh, fuel cell %.0f/kW\n\n",
+        o->vehicle.name, cyc, o->prices.currency, o->prices.h2_per_kg, o->prices.battery_per_kwh,
+        o->prices.grid_per_kwh, o->prices.fc_per_kw);
     const char *first = phev_strategy_name(o->strategies[0]);
     printf("Lifetime cost at each strategy's own end of life (thesis table 6)\n");
-    printf("%-10s %6s %-9s %9s %9s %9s %9s %10s %9s\n", "strategy", "days", "eol", "H2",
-           "battery", "grid", "fc", "total", "/first");
+    printf("%-10s %6s %-9s %9s %9s %9s %9s %10s %9s %10s\n", "strategy", "days", "eol", "H2",
+           "battery", "grid", "fc", "total", "/first", "infeas.d");
     double t0[5];
     totals_of(&sums[0], t0);
     for (int s = 0; s < o->n_strategies; s++) {
@@ -141,12 +145,15 @@ static void print_table(const phev_cli_options *o, const phev_summary *sums, con
         totals_of(&sums[s], t);
         char r[16];
         fmt_ratio(r, sizeof r, t[4], t0[4]);
-        printf("%-10s %6d %-9s %9.0f %9.0f %9.0f %9.0f %10.0f %s\n",
+        printf("%-10s %6d %-9s %9.0f %9.0f %9.0f %9.0f %10.0f %s %10d\n",
                phev_strategy_name(o->strategies[s]), sums[s].days,
-               sums[s].eol_reason ? sums[s].eol_reason : "-", t[0], t[1], t[2], t[3], t[4], r);
+               sums[s].eol_reason ? sums[s].eol_reason : "-", t[0], t[1], t[2], t[3], t[4], r,
+               sums[s].infeasible_days);
     }
-    printf("\nEach strategy at its end-of-life day relative to %s on that same day (thesis table 7)\n",
-           first);
+    printf("(infeas.d: days on which the trace could not be fully driven)\n");
+    printf(
+        "\nEach strategy at its end-of-life day relative to %s on that same day (thesis table 7)\n",
+        first);
     printf("%-10s %6s %8s %8s %8s %8s %8s\n", "strategy", "day", "H2", "battery", "grid", "fc",
            "total");
     for (int s = 1; s < o->n_strategies; s++) {
@@ -156,8 +163,10 @@ static void print_table(const phev_cli_options *o, const phev_summary *sums, con
         printf("%-10s %6d", phev_strategy_name(o->strategies[s]), d);
         for (int i = 0; i < 5; i++) {
             char r[16];
-            if (d < 1 || d > base->n) snprintf(r, sizeof r, "%8s", "n/a");
-            else fmt_ratio(r, sizeof r, t[i], base->cum[d - 1][i]);
+            if (d < 1 || d > base->n)
+                snprintf(r, sizeof r, "%8s", "n/a");
+            else
+                fmt_ratio(r, sizeof r, t[i], base->cum[d - 1][i]);
             printf(" %s", r);
         }
         printf("\n");
@@ -176,7 +185,8 @@ static void print_compare_json(const phev_cli_options *o, const phev_summary *su
         json_object_set_new(j, "relative_total", ratios_json(t, t0));
         int d = sums[s].days;
         json_object_set_new(j, "relative_same_day",
-                            d >= 1 && d <= base->n ? ratios_json(t, base->cum[d - 1]) : json_null());
+                            d >= 1 && d <= base->n ? ratios_json(t, base->cum[d - 1])
+                                                   : json_null());
         json_array_append_new(arr, j);
     }
     json_t *wrap = json_object();
@@ -205,8 +215,10 @@ int phev_cmd_compare(int argc, char **argv) {
         rc = run_lifetime(&spec, 0, s == 0 ? record_costs : NULL, &base, &sums[s], &err);
     }
     if (!rc) {
-        if (o.json) print_compare_json(&o, sums, &base);
-        else print_table(&o, sums, &base);
+        if (o.json)
+            print_compare_json(&o, sums, &base);
+        else
+            print_table(&o, sums, &base);
     }
     free(base.cum);
     phev_cli_options_free(&o);

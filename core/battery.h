@@ -41,8 +41,8 @@ double phev_battery_energy_kwh(const phev_battery *b);  /* nominal: C_nom * mean
 #define PHEV_RATE_LUT_N 256
 
 typedef struct {
-    double em;        /* pack OCV, V */
-    double r_dis;     /* pack resistance, ohm */
+    double em;    /* pack OCV, V */
+    double r_dis; /* pack resistance, ohm */
     double r_chg;
     double eps;       /* charge acceptance */
     double p_dis_max; /* largest deliverable power, W (voltage, current and E^2/4R limits) */
@@ -57,9 +57,9 @@ typedef struct {
     double inv_kmax_as;     /* 1 / (K_max in A s) */
     double capacity_ah;     /* C_deg */
     double soc_hard_min, soc_hard_max;
-    int has_rate;                              /* rate_capacity is not flat */
-    double rate_scale;                         /* LUT index per A of pack current */
-    double inv_rate[PHEV_RATE_LUT_N + 1];      /* 1 / f_C at pack current i / rate_scale */
+    int has_rate;                         /* rate_capacity is not flat */
+    double rate_scale;                    /* LUT index per A of pack current */
+    double inv_rate[PHEV_RATE_LUT_N + 1]; /* 1 / f_C at pack current i / rate_scale */
 } phev_pack_day;
 
 /* Tabulates the pack for a day with degradation delta_b (frozen within the day). */
@@ -85,13 +85,11 @@ static inline void phev_pack_limits(const phev_pack_day *p, double soc, double *
     *p_min = soc >= p->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
 }
 
-/* One second at battery power p_w (positive = discharge), which the caller keeps within
- * phev_pack_limits. Returns the SOC after the second; adds the second's cycling wear to
- * *wear_cyc and calendar wear to *wear_cal, and stores the current in *current_a. */
-static inline double phev_pack_step(const phev_pack_day *p, double soc, double p_w,
-                                    double *wear_cyc, double *wear_cal, double *current_a) {
-    double f;
-    const phev_lut_row *r = phev_pack_row(p, soc, &f);
+/* One second at battery power p_w (positive = discharge) on an already located table row: the
+ * optimiser checks its limits on the same row, so the table is read once a second. */
+static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_row *r, double f,
+                                       double soc, double p_w, double *wear_cyc,
+                                       double *wear_cal, double *current_a) {
     double em = PHEV_LERP(r, em, f);
     double dq;
     *wear_cal += PHEV_LERP(r, cal, f);
@@ -116,6 +114,16 @@ static inline double phev_pack_step(const phev_pack_day *p, double soc, double p
         *current_a = i;
     }
     return soc - dq * p->inv_capacity_as;
+}
+
+/* One second at battery power p_w, which the caller keeps within phev_pack_limits. Returns the
+ * SOC after the second; adds the second's cycling wear to *wear_cyc and calendar wear to
+ * *wear_cal, and stores the current in *current_a. */
+static inline double phev_pack_step(const phev_pack_day *p, double soc, double p_w,
+                                    double *wear_cyc, double *wear_cal, double *current_a) {
+    double f;
+    const phev_lut_row *r = phev_pack_row(p, soc, &f);
+    return phev_pack_step_at(p, r, f, soc, p_w, wear_cyc, wear_cal, current_a);
 }
 
 /* Terminal voltage at a SOC and current. */

@@ -17,8 +17,7 @@ int phev_wear_check(const phev_wear_params *w, phev_error *err) {
         return phev_fail(err, "/battery/temp_ref_c", "must be in [-40, 80]");
     if (!(w->float_life_years >= 0.1 && w->float_life_years <= 100.0))
         return phev_fail(err, "/battery/float_life_years", "must be in [0.1, 100]");
-    return phev_table_check(&w->storage_soc_stress, 0.0, 100.0, "/battery/storage_soc_stress",
-                            err);
+    return phev_table_check(&w->storage_soc_stress, 0.0, 100.0, "/battery/storage_soc_stress", err);
 }
 
 double phev_wear_kmax_ah(const phev_wear_params *w, double c_nom_ah) {

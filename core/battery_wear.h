@@ -10,12 +10,12 @@
 #define PHEV_R_GAS 8.314
 
 typedef struct {
-    phev_table cycle_life;     /* cycles to end of life vs DOD (fraction) */
-    double eol_capacity;       /* EoL_b: capacity fraction left at end of life (0.80) */
+    phev_table cycle_life;          /* cycles to end of life vs DOD (fraction) */
+    double eol_capacity;            /* EoL_b: capacity fraction left at end of life (0.80) */
     double activation_energy_j_mol; /* Ea */
-    double temp_ref_c;         /* theta_ref */
-    double float_life_years;   /* lambda_float */
-    phev_table storage_soc_stress; /* phi_soc vs SOC (1 everywhere by default) */
+    double temp_ref_c;              /* theta_ref */
+    double float_life_years;        /* lambda_float */
+    phev_table storage_soc_stress;  /* phi_soc vs SOC (1 everywhere by default) */
 } phev_wear_params;
 
 int phev_wear_check(const phev_wear_params *w, phev_error *err);

@@ -5,8 +5,7 @@
 
 int phev_charger_check(const phev_charger *c, const phev_battery *b, phev_error *err) {
     if (!(c->power_max_w >= 100.0 && c->power_max_w <= 1e6))
-        return phev_fail(err, "/charger/power_max_w", "%g is outside [100, 1e6]",
-                         c->power_max_w);
+        return phev_fail(err, "/charger/power_max_w", "%g is outside [100, 1e6]", c->power_max_w);
     if (!(c->cutoff_c_rate >= 0.0 && c->cutoff_c_rate <= 1.0))
         return phev_fail(err, "/charger/cutoff_c_rate", "must be in [0, 1]");
     if (!(c->v_cell_cv > 0.0 && c->v_cell_cv <= b->v_cell_max))
@@ -27,8 +26,8 @@ static double wall_for_dc(const phev_charger *c, double p_dc) {
 
 /* DC power into the pack this second: the CC power at the wall limit, lowered to hold the CV
  * voltage, the battery's own charge limit, and nothing above soc_hard_max. */
-static double charge_power_w(const phev_charger *c, const phev_battery *b,
-                             const phev_pack_day *p, double soc) {
+static double charge_power_w(const phev_charger *c, const phev_battery *b, const phev_pack_day *p,
+                             double soc) {
     double p_dc = c->power_max_w * phev_table_eval(&c->efficiency, 1.0);
     double p_max, p_min;
     phev_pack_limits(p, soc, &p_max, &p_min);

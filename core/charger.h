@@ -17,12 +17,12 @@ typedef struct {
 } phev_charger;
 
 typedef struct {
-    double wall_j;     /* energy drawn from the wall */
-    double stored_j;   /* energy into the battery terminals */
-    double time_s;     /* seconds spent charging */
-    double wear_cal;   /* calendar wear while charging */
+    double wall_j;   /* energy drawn from the wall */
+    double stored_j; /* energy into the battery terminals */
+    double time_s;   /* seconds spent charging */
+    double wear_cal; /* calendar wear while charging */
     double soc_end;
-    int reached_full;  /* 1 if SOC_full was reached */
+    int reached_full; /* 1 if SOC_full was reached */
 } phev_charge_result;
 
 /* Optional per-second record of a charge: soc[s] at the start of second s, and the cumulative

@@ -9,10 +9,12 @@
 
 #define KMH_TO_MS (1.0 / 3.6)
 
-static const char *const builtin_names[] = {"udds", "hwfet", "us06",    "nycc",
-                                            "la92", "ftp",   "commute", "udds-lsv", NULL};
+static const char *const builtin_names[] = {"udds", "hwfet",   "us06",     "nycc", "la92",
+                                            "ftp",  "commute", "udds-lsv", NULL};
 
-const char *const *phev_cycle_builtin_names(void) { return builtin_names; }
+const char *const *phev_cycle_builtin_names(void) {
+    return builtin_names;
+}
 
 const char *phev_cycle_builtin_description(const char *name) {
     if (!strcmp(name, "commute"))
@@ -35,8 +37,7 @@ static const phev_cycle_data *find_data(const char *name) {
     return NULL;
 }
 
-static int alloc_cycle(phev_cycle *c, int n, const char *name, const char *field,
-                       phev_error *err) {
+static int alloc_cycle(phev_cycle *c, int n, const char *name, const char *field, phev_error *err) {
     memset(c, 0, sizeof *c);
     if (n < 2 || n > PHEV_CYCLE_MAX_SAMPLES)
         return phev_fail(err, field, "a cycle needs 2 to %d samples at 1 Hz, got %d",
@@ -92,7 +93,8 @@ static void append(builder *b, const double *kmh, int n, double scale, double pa
         if (pause_s > 0.0 && c->n_pauses < PHEV_CYCLE_MAX_PAUSES)
             c->pauses[c->n_pauses++] = (phev_pause){c->n - 1, pause_s};
     }
-    for (int i = start; i < n && c->n < b->cap; i++) c->speed_ms[c->n++] = kmh[i] * scale * KMH_TO_MS;
+    for (int i = start; i < n && c->n < b->cap; i++)
+        c->speed_ms[c->n++] = kmh[i] * scale * KMH_TO_MS;
 }
 
 static int build_commute(phev_cycle *c, phev_error *err) {
@@ -199,8 +201,7 @@ int phev_cycle_from_csv(const char *text, const char *name, phev_cycle *out, phe
         }
         double t, v;
         if (parse_number(&p, &t) || *p++ != ',' || parse_number(&p, &v) || skip_eol(&p)) {
-            rc = phev_fail(err, "/cycle", "CSV line %d: expected 'time_s,speed_kmh' numbers",
-                           line);
+            rc = phev_fail(err, "/cycle", "CSV line %d: expected 'time_s,speed_kmh' numbers", line);
             break;
         }
         if (t != (double)n) {
@@ -246,4 +247,6 @@ double phev_cycle_max_speed_ms(const phev_cycle *c) {
     return m;
 }
 
-double phev_cycle_duration_s(const phev_cycle *c) { return (c->n - 1) + phev_cycle_pause_s(c); }
+double phev_cycle_duration_s(const phev_cycle *c) {
+    return (c->n - 1) + phev_cycle_pause_s(c);
+}

@@ -20,7 +20,7 @@ typedef struct {
 
 typedef struct {
     char name[PHEV_CYCLE_NAME_MAX];
-    int n;           /* samples */
+    int n;            /* samples */
     double *speed_ms; /* n samples, owned */
     int n_pauses;
     phev_pause pauses[PHEV_CYCLE_MAX_PAUSES];

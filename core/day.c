@@ -51,9 +51,8 @@ int phev_day_env_init(phev_day_env *env, const phev_vehicle *v, const phev_price
     env->pause_s = phev_cycle_pause_s(c);
     env->rest_s = PHEV_DAY_S - phev_cycle_duration_s(c);
     if (env->rest_s < 0.0)
-        return phev_fail(err, "/cycle",
-                         "driving (%d s) and pauses (%.0f s) exceed the 24 h day", c->n - 1,
-                         env->pause_s);
+        return phev_fail(err, "/cycle", "driving (%d s) and pauses (%.0f s) exceed the 24 h day",
+                         c->n - 1, env->pause_s);
     return 0;
 }
 
@@ -109,9 +108,8 @@ static void profile_add(phev_profile *p, int k, double u, double soc_after, doub
 /* Keeps the battery power of one second within the pack's limits: traction it cannot deliver is
  * counted as a shortfall; charge it cannot take goes first to the friction brakes, then the fuel
  * cell is held back (returns the command actually used). */
-static double enforce_limits(const phev_day_env *env, const phev_pack_day *pack, int k,
-                             double soc, double u, double *p_batt, double *p_fc_bus,
-                             phev_day_result *out) {
+static double enforce_limits(const phev_day_env *env, const phev_pack_day *pack, int k, double soc,
+                             double u, double *p_batt, double *p_fc_bus, phev_day_result *out) {
     const phev_fuelcell *fc = &env->vehicle->fuelcell;
     double p_max, p_min;
     phev_pack_limits(pack, soc, &p_max, &p_min);
@@ -176,8 +174,10 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         sum->iv.h2_kg += h2;
         sum->iv.fc_uv += uv;
         sum->iv.wear_b += (sum->wear_cyc - cyc0) + (sum->wear_cal - cal0);
-        if (p_batt > 0.0) out->battery_out_kwh += p_batt / J_PER_KWH;
-        else out->battery_in_kwh += -p_batt / J_PER_KWH;
+        if (p_batt > 0.0)
+            out->battery_out_kwh += p_batt / J_PER_KWH;
+        else
+            out->battery_in_kwh += -p_batt / J_PER_KWH;
         out->fc_bus_kwh += p_fc_bus / J_PER_KWH;
         soc = next;
         out->soc_min = fmin(out->soc_min, soc);

@@ -35,11 +35,11 @@ typedef struct {
     const phev_prices *prices;
     const phev_cycle *cycle;
     const phev_demand *demand;
-    double pack_kwh;       /* nominal pack energy, for the wear price */
-    double battery_cost;   /* a_b * E_pack: money per unit of delta_b */
-    double fc_cost;        /* a_fc * P_fc_max_kW: money per unit of delta_fc */
-    double pause_s;        /* compressed pauses */
-    double rest_s;         /* 24 h minus driving and pauses: charging + storage */
+    double pack_kwh;     /* nominal pack energy, for the wear price */
+    double battery_cost; /* a_b * E_pack: money per unit of delta_b */
+    double fc_cost;      /* a_fc * P_fc_max_kW: money per unit of delta_fc */
+    double pause_s;      /* compressed pauses */
+    double rest_s;       /* 24 h minus driving and pauses: charging + storage */
 } phev_day_env;
 
 /* The state one day hands to the next. */
@@ -61,10 +61,10 @@ typedef struct {
     double phi_dod_mean; /* over the driving seconds */
     double fc_hours;
     int fc_starts;
-    int infeasible_s;    /* seconds the trace could not be followed */
+    int infeasible_s;     /* seconds the trace could not be followed */
     double shortfall_kwh; /* traction energy not delivered */
-    int curtailed_s;     /* seconds the fuel cell was held back (charge limit, empty tank) */
-    int soc_floor_hit;   /* the pack reached soc_hard_min while driving */
+    int curtailed_s;      /* seconds the fuel cell was held back (charge limit, empty tank) */
+    int soc_floor_hit;    /* the pack reached soc_hard_min while driving */
     double wheel_kwh, battery_out_kwh, battery_in_kwh, fc_bus_kwh, stored_kwh;
     double charge_s;
     int charge_complete;

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #define J_PER_KWH 3.6e6
-#define BLOCK 8 /* grid points stepped together: independent chains hide the sqrt latency */
+#define BLOCK 8        /* grid points stepped together: independent chains hide the sqrt latency */
 #define GRID_SNAP 1e-9 /* a SOC this close (in grid cells) to a grid point is on it */
 
 /* One day's problem as the workers see it. */
@@ -22,13 +22,13 @@ struct phev_dp {
     /* per day */
     int n_stages, n_prev;
     double gmin, dx;
-    double *grid;                      /* soc_points */
-    double *fc_bus_w, *u;              /* u_points */
-    double *c_h2, *c_fc_fixed;         /* [stage][level], money */
-    double *soc_end, *wear, *pen;      /* [stage][level][point] */
-    double *cost_to_go;                /* [stage + 1][prev][point] */
-    double *schedule;                  /* max_stages */
-    int *i_lo, *i_hi;                  /* per stage: grid points reachable from today's start */
+    double *grid;                 /* soc_points */
+    double *fc_bus_w, *u;         /* u_points */
+    double *c_h2, *c_fc_fixed;    /* [stage][level], money */
+    double *soc_end, *wear, *pen; /* [stage][level][point] */
+    double *cost_to_go;           /* [stage + 1][prev][point] */
+    double *schedule;             /* max_stages */
+    int *i_lo, *i_hi;             /* per stage: grid points reachable from today's start */
     double *trace_soc, *trace_wall, *trace_cal; /* terminal-cost charge trace */
     double state_seconds;
     /* workers */
@@ -50,11 +50,11 @@ static int n_stages_for(int n_steps, int decision_s) {
 
 int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
     if (p->decision_s < 1 || p->decision_s > PHEV_DP_MAX_DECISION_S)
-        return phev_fail(err, "/dp/decision_s", "must be 1 to %d s, got %d",
-                         PHEV_DP_MAX_DECISION_S, p->decision_s);
+        return phev_fail(err, "/dp/decision_s", "must be 1 to %d s, got %d", PHEV_DP_MAX_DECISION_S,
+                         p->decision_s);
     if (p->soc_points < 3 || p->soc_points > PHEV_DP_MAX_SOC_POINTS)
-        return phev_fail(err, "/dp/soc_points", "must be 3 to %d, got %d",
-                         PHEV_DP_MAX_SOC_POINTS, p->soc_points);
+        return phev_fail(err, "/dp/soc_points", "must be 3 to %d, got %d", PHEV_DP_MAX_SOC_POINTS,
+                         p->soc_points);
     if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
         return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
                          p->u_points);
@@ -89,42 +89,20 @@ static size_t ctg(const phev_dp *dp, int s, int prev, int i) {
     return ((size_t)s * dp->n_prev + (size_t)prev) * dp->p.soc_points + (size_t)i;
 }
 
-/* One second of the pack from the optimiser's side: the limits check and the step share a
- * single table lookup. Returns the new SOC; sets *bad when a hard limit is broken. */
+/* One second of the pack from the optimiser's side: a broken hard limit sets *bad (and the
+ * second runs at zero power so the chain stays finite; the point is discarded). */
 static inline double dp_second(const phev_pack_day *pk, double soc, double p, double regen,
                                double *wear, int *bad) {
-    double t = soc * PHEV_LUT_N;
-    if (t <= 0.0) t = 0.0;
-    if (t >= PHEV_LUT_N) t = PHEV_LUT_N - 1e-9;
-    int i = (int)t;
-    double f = t - i;
-    const phev_lut_row *r = &pk->lut[i];
+    double f, cur;
+    const phev_lut_row *r = phev_pack_row(pk, soc, &f);
     double p_max = soc <= pk->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
     double p_min = soc >= pk->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
     if (p < p_min) p += regen < p_min - p ? regen : p_min - p;
     if (p > p_max || p < p_min) {
         *bad = 1;
-        p = 0.0; /* keep the chain finite; the point is discarded */
+        p = 0.0;
     }
-    double em = PHEV_LERP(r, em, f), dq;
-    *wear += PHEV_LERP(r, cal, f);
-    if (p >= 0.0) {
-        double res = PHEV_LERP(r, r_dis, f);
-        double disc = em * em - 4.0 * res * p;
-        double cur = 2.0 * p / (em + sqrt(disc > 0.0 ? disc : 0.0));
-        dq = cur;
-        if (pk->has_rate) {
-            double x = cur * pk->rate_scale;
-            if (x > PHEV_RATE_LUT_N - 1e-9) x = PHEV_RATE_LUT_N - 1e-9;
-            int k = (int)x;
-            dq = cur * (pk->inv_rate[k] + (x - k) * (pk->inv_rate[k + 1] - pk->inv_rate[k]));
-        }
-        *wear += cur * PHEV_LERP(r, phi, f) * pk->inv_kmax_as;
-    } else {
-        double res = PHEV_LERP(r, r_chg, f);
-        dq = PHEV_LERP(r, eps, f) * 2.0 * p / (em + sqrt(em * em - 4.0 * res * p));
-    }
-    return soc - dq * pk->inv_capacity_as;
+    return phev_pack_step_at(pk, r, f, soc, p, wear, wear, &cur);
 }
 
 /* Simulates one stage with constant fuel-cell bus power from `n` start SOCs (n <= BLOCK).
@@ -169,8 +147,8 @@ void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
                             const double *soc0, int n, double *soc_end, double *wear, double *pen) {
     day_job job = {env, pack, obj};
     for (int i = 0; i < n; i += BLOCK)
-        simulate_block(&job, k0, k1, p_fc_bus, soc0 + i, n - i < BLOCK ? n - i : BLOCK,
-                       soc_end + i, wear + i, pen + i);
+        simulate_block(&job, k0, k1, p_fc_bus, soc0 + i, n - i < BLOCK ? n - i : BLOCK, soc_end + i,
+                       wear + i, pen + i);
 }
 
 static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
@@ -233,8 +211,8 @@ static int alloc_all(phev_dp *dp) {
     dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
     dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
     return dp->grid && dp->fc_bus_w && dp->u && dp->c_h2 && dp->c_fc_fixed && dp->soc_end &&
-                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi && dp->trace_soc &&
-                   dp->trace_wall && dp->trace_cal
+                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
+                   dp->trace_soc && dp->trace_wall && dp->trace_cal
                ? 0
                : -1;
 }
@@ -382,8 +360,10 @@ static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_
             int lo = 0, hi = tr.n - 1; /* first trace second at or above x */
             while (lo < hi) {
                 int mid = (lo + hi) / 2;
-                if (tr.soc[mid] >= x) hi = mid;
-                else lo = mid + 1;
+                if (tr.soc[mid] >= x)
+                    hi = mid;
+                else
+                    lo = mid + 1;
             }
             double start = lo;
             if (lo > 0 && tr.soc[lo] > tr.soc[lo - 1])
@@ -415,8 +395,8 @@ static double choice_value(const phev_dp *dp, const phev_day_env *env, const phe
     const phev_fuelcell *fc = &env->vehicle->fuelcell;
     double c_fc = dp->c_fc_fixed[s * dp->p.u_points + j];
     if (dp->n_prev > 1)
-        c_fc += env->fc_cost * phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[prev],
-                                                                             dp->u[j]));
+        c_fc += env->fc_cost *
+                phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[prev], dp->u[j]));
     double c_b = obj->battery_wear ? env->battery_cost * wear : 0.0;
     double g = stage_objective(obj, dp->c_h2[s * dp->p.u_points + j], c_b, c_fc, pen);
     return g + interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, soc_end);
@@ -493,8 +473,8 @@ static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
         stage_bounds(dp, s, n_steps, &k0, &k1);
         double lo, hi, w, pn;
         simulate_block(&dp->job, k0, k1, dp->fc_bus_w[0], &dp->grid[a], 1, &lo, &w, &pn);
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[dp->p.u_points - 1], &dp->grid[b], 1, &hi,
-                       &w, &pn);
+        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[dp->p.u_points - 1], &dp->grid[b], 1, &hi, &w,
+                       &pn);
         a = isnan(lo) ? 0 : grid_index(dp, lo, 0);
         b = isnan(hi) ? last : grid_index(dp, hi, 1);
         if (a > b) a = b;
@@ -506,8 +486,8 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 phev_profile *profile, phev_error *err) {
     int n_steps = env->demand->n_steps;
     if (n_steps > dp->max_steps)
-        return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d",
-                         n_steps, dp->max_steps);
+        return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
+                         dp->max_steps);
     prepare_day(dp, env, carry);
     dp->job = (day_job){env, pack, obj};
     reachable_range(dp, env, carry->soc);
@@ -523,8 +503,8 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     terminal_cost(dp, env, pack, obj);
     backward(dp, env, obj);
     forward(dp, env, carry, obj);
-    phev_strategy s = phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP
-                                                              : PHEV_STRATEGY_DDP_NODEG);
+    phev_strategy s =
+        phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP : PHEV_STRATEGY_DDP_NODEG);
     s.decision_s = dp->p.decision_s;
     s.n_schedule = dp->n_stages;
     s.schedule = dp->schedule;
@@ -540,4 +520,6 @@ const double *phev_dp_schedule(const phev_dp *dp, int *n) {
     return dp->schedule;
 }
 
-double phev_dp_state_seconds(const phev_dp *dp) { return dp->state_seconds; }
+double phev_dp_state_seconds(const phev_dp *dp) {
+    return dp->state_seconds;
+}

@@ -61,8 +61,9 @@ static double motor_electrical_w(const phev_drivetrain *d, double shaft_w, doubl
     }
     if (shaft == 0.0) return 0.0;
     double torque = fabs(shaft) / omega;
-    double eta_m = phev_map_eval(&d->motor_efficiency, omega / (d->motor_speed_max_rpm * RPM_TO_RAD_S),
-                                 torque / d->motor_torque_max_nm);
+    double eta_m =
+        phev_map_eval(&d->motor_efficiency, omega / (d->motor_speed_max_rpm * RPM_TO_RAD_S),
+                      torque / d->motor_torque_max_nm);
     if (shaft > 0.0) {
         double p_e = shaft / eta_m;
         double eta_c = phev_table_eval(&d->controller_efficiency, p_e / d->motor_power_max_w);

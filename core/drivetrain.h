@@ -9,8 +9,8 @@
 #include "table.h"
 
 typedef struct {
-    double mass_kg;         /* curb mass including the battery */
-    double payload_kg;      /* added to the mass */
+    double mass_kg;    /* curb mass including the battery */
+    double payload_kg; /* added to the mass */
     double drag_coefficient;
     double frontal_area_m2;
     double air_density_kg_m3;
@@ -35,8 +35,8 @@ typedef struct {
  * forces evaluated at the step's mean speed). */
 typedef struct {
     int n_steps;
-    double *bus_w;   /* electrical power the bus must deliver: motor + aux (negative: regen) */
-    double *regen_w; /* >= 0: regenerated power that friction brakes may take over instead */
+    double *bus_w;    /* electrical power the bus must deliver: motor + aux (negative: regen) */
+    double *regen_w;  /* >= 0: regenerated power that friction brakes may take over instead */
     double *speed_ms; /* mean speed of the step, for profiles */
     double wheel_pos_j, wheel_neg_j; /* traction and braking energy at the wheels */
     double motor_shortfall_j;        /* traction the motor could not deliver (clamped) */

@@ -1,5 +1,6 @@
 /* Error reporting for the engine: a failing call fills a phev_error naming the offending field
- * (a JSON-pointer-like path such as "/battery/n_series") and returns -1. The library never exits. */
+ * (a JSON-pointer-like path such as "/battery/n_series") and returns -1. The library never exits.
+ */
 #ifndef PHEV_ERROR_H
 #define PHEV_ERROR_H
 

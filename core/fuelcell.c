@@ -34,7 +34,9 @@ double phev_fc_voltage_loss(const phev_fuelcell *fc, double delta_fc) {
     return fmin(fmax(delta_fc, 0.0), 1.0) * fc->eol_voltage_loss;
 }
 
-double phev_fc_output_w(const phev_fuelcell *fc, double u) { return u * fc->power_max_w; }
+double phev_fc_output_w(const phev_fuelcell *fc, double u) {
+    return u * fc->power_max_w;
+}
 
 double phev_fc_bus_w(const phev_fuelcell *fc, double u) {
     return u * fc->power_max_w * phev_table_eval(&fc->converter_efficiency, u);
@@ -52,8 +54,10 @@ double phev_fc_command_for_bus_w(const phev_fuelcell *fc, double p_bus_w) {
     double lo = 0.0, hi = 1.0; /* bus power rises with u; bisection copes with any eta_conv curve */
     for (int i = 0; i < 50; i++) {
         double mid = 0.5 * (lo + hi);
-        if (phev_fc_bus_w(fc, mid) < p_bus_w) lo = mid;
-        else hi = mid;
+        if (phev_fc_bus_w(fc, mid) < p_bus_w)
+            lo = mid;
+        else
+            hi = mid;
     }
     return 0.5 * (lo + hi);
 }

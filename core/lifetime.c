@@ -1,5 +1,6 @@
 #include "lifetime.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -43,8 +44,8 @@ static int check_spec(const phev_run_spec *s, phev_error *err) {
         int need = (steps + d - 1) / d;
         if (s->strategy.n_schedule != need)
             return phev_fail(err, "/schedule",
-                             "the drive has %d decision intervals of %d s; %d commands given",
-                             need, d, s->strategy.n_schedule);
+                             "the drive has %d decision intervals of %d s; %d commands given", need,
+                             d, s->strategy.n_schedule);
     }
     return 0;
 }
@@ -95,9 +96,13 @@ void phev_run_restore(phev_run *r, const phev_run_carry *c) {
     r->ended = 0;
 }
 
-phev_run_carry phev_run_get_carry(const phev_run *r) { return r->carry; }
+phev_run_carry phev_run_get_carry(const phev_run *r) {
+    return r->carry;
+}
 
-int phev_run_max_steps(const phev_run *r) { return r->max_steps; }
+int phev_run_max_steps(const phev_run *r) {
+    return r->max_steps;
+}
 
 /* The cycle and bus demand of day `day`. */
 static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error *err) {
@@ -140,17 +145,16 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
     const phev_cycle *cycle;
     if (day_cycle(r, day, &cycle, err)) return -1;
     phev_day_env env;
-    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, &r->demand, err))
-        return -1;
+    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, &r->demand, err)) return -1;
     double t0 = now_ms();
     phev_pack_day_build(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
     phev_objective obj = r->spec.objective;
     if (is_dp(r->spec.strategy.kind)) {
         obj.battery_wear = r->spec.strategy.kind == PHEV_STRATEGY_DDP;
-        if (phev_dp_day(r->dp, &env, r->pack, &r->carry.state, &obj, out, profile, err))
-            return -1;
+        if (phev_dp_day(r->dp, &env, r->pack, &r->carry.state, &obj, out, profile, err)) return -1;
     } else {
         phev_day_run(&env, r->pack, &r->carry.state, &r->spec.strategy, &obj, out, profile);
+        out->dp_gap = NAN; /* no grid estimate to compare with */
     }
     out->compute_ms = now_ms() - t0;
     out->day = day;

@@ -68,7 +68,6 @@ int phev_run_max_steps(const phev_run *r);
 
 void phev_summary_add(phev_summary *s, const phev_day_result *d);
 /* The end-of-life reason after a day, or NULL if the run goes on. */
-const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d,
-                                int day_count);
+const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d, int day_count);
 
 #endif

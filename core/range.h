@@ -10,9 +10,9 @@
 
 typedef struct {
     double distance_km;
-    double battery_kwh;  /* energy out of the terminals */
+    double battery_kwh; /* energy out of the terminals */
     double soc_end;
-    int repetitions;     /* whole cycles completed */
+    int repetitions;        /* whole cycles completed */
     const char *stopped_by; /* "soc" or "shortfall" */
 } phev_range_result;
 

@@ -24,11 +24,12 @@ int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *e
             return 0;
         }
     return phev_fail(err, "/strategy",
-                     "unknown strategy '%s' (unmanaged, cdcs, sr, schedule, ddp, ddp_nodeg)",
-                     name);
+                     "unknown strategy '%s' (unmanaged, cdcs, sr, schedule, ddp, ddp_nodeg)", name);
 }
 
-const char *phev_strategy_name(phev_strategy_kind kind) { return names[kind]; }
+const char *phev_strategy_name(phev_strategy_kind kind) {
+    return names[kind];
+}
 
 int phev_strategy_check(const phev_strategy *s, phev_error *err) {
     if (!(s->soc_cs >= 0.0 && s->soc_cs <= 1.0))
@@ -62,8 +63,10 @@ double phev_rule_command(const phev_strategy *s, phev_rule_state *st, double soc
         double u = phev_fc_command_for_bus_w(fc, bus_w);
         return u > s->u_min_cs ? u : s->u_min_cs;
     case PHEV_STRATEGY_SR:
-        if (!st->sr_on && soc <= s->soc_on) st->sr_on = 1;
-        else if (st->sr_on && soc >= s->soc_off) st->sr_on = 0;
+        if (!st->sr_on && soc <= s->soc_on)
+            st->sr_on = 1;
+        else if (st->sr_on && soc >= s->soc_off)
+            st->sr_on = 0;
         return st->sr_on ? s->u_sr : 0.0;
     case PHEV_STRATEGY_UNMANAGED:
         /* a small margin above the floor, so the fuel cell takes over before the pack fails */

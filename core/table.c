@@ -16,8 +16,10 @@ static int locate(const double *x, int n, double v, double *frac) {
     int lo = 0, hi = n - 1;
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
-        if (x[mid] <= v) lo = mid;
-        else hi = mid;
+        if (x[mid] <= v)
+            lo = mid;
+        else
+            hi = mid;
     }
     *frac = (v - x[lo]) / (x[lo + 1] - x[lo]);
     return lo;
@@ -57,8 +59,7 @@ int phev_table_check(const phev_table *t, double ymin, double ymax, const char *
     if (check_axis(t->x, t->n, PHEV_TABLE_MAX, field, "x", err)) return -1;
     for (int i = 0; i < t->n; i++)
         if (!isfinite(t->y[i]) || t->y[i] < ymin || t->y[i] > ymax)
-            return phev_fail(err, field, "y[%d] = %g is outside [%g, %g]", i, t->y[i], ymin,
-                             ymax);
+            return phev_fail(err, field, "y[%d] = %g is outside [%g, %g]", i, t->y[i], ymin, ymax);
     return 0;
 }
 
@@ -69,8 +70,8 @@ int phev_map_check(const phev_map *m, double zmin, double zmax, const char *fiel
     for (int i = 0; i < m->nx; i++)
         for (int j = 0; j < m->ny; j++)
             if (!isfinite(m->z[i][j]) || m->z[i][j] < zmin || m->z[i][j] > zmax)
-                return phev_fail(err, field, "z[%d][%d] = %g is outside [%g, %g]", i, j,
-                                 m->z[i][j], zmin, zmax);
+                return phev_fail(err, field, "z[%d][%d] = %g is outside [%g, %g]", i, j, m->z[i][j],
+                                 zmin, zmax);
     return 0;
 }
 

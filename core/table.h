@@ -29,8 +29,7 @@ double phev_map_eval(const phev_map *m, double x, double y);
 /* Checks shape (1..max points, strictly ascending x) and that every y lies in [ymin, ymax]. */
 int phev_table_check(const phev_table *t, double ymin, double ymax, const char *field,
                      phev_error *err);
-int phev_map_check(const phev_map *m, double zmin, double zmax, const char *field,
-                   phev_error *err);
+int phev_map_check(const phev_map *m, double zmin, double zmax, const char *field, phev_error *err);
 
 /* A table built from a literal list: PHEV_TABLE({x...}, {y...}). */
 phev_table phev_table_make(int n, const double *x, const double *y);

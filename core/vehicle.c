@@ -9,7 +9,9 @@
 
 static const char *const preset_names[] = {"sedan-lfp", "lsv-leadacid", NULL};
 
-const char *const *phev_vehicle_preset_names(void) { return preset_names; }
+const char *const *phev_vehicle_preset_names(void) {
+    return preset_names;
+}
 
 const char *phev_vehicle_preset_description(const char *name) {
     if (!strcmp(name, "sedan-lfp"))
@@ -95,18 +97,18 @@ static void pei_terms(phev_fuelcell *fc) {
 
 static void sedan_lfp(phev_vehicle *v) {
     phev_drivetrain *d = &v->drivetrain;
-    d->mass_kg = 1721;           /* thesis paper 2 */
+    d->mass_kg = 1721; /* thesis paper 2 */
     d->payload_kg = 0;
     d->drag_coefficient = 0.287; /* thesis paper 2 */
     d->frontal_area_m2 = 2.2;    /* ~ model.md 13 */
     d->air_density_kg_m3 = 1.2;
     d->rolling_resistance = 0.009; /* assumed: low-rolling-resistance passenger tyres */
     d->grade_percent = 0;
-    d->wheel_radius_m = 0.32; /* R17, model.md 13 */
-    d->gear_ratio = 7.05;     /* assumed: 9500 rpm at ~160 km/h */
-    d->eta_transmission = 0.97; /* assumed: single-reduction gear */
-    d->regen_fraction = 0.9;    /* assumed */
-    d->aux_power_w = 700;       /* FASTSim default auxiliary load, 0.7 kW */
+    d->wheel_radius_m = 0.32;     /* R17, model.md 13 */
+    d->gear_ratio = 7.05;         /* assumed: 9500 rpm at ~160 km/h */
+    d->eta_transmission = 0.97;   /* assumed: single-reduction gear */
+    d->regen_fraction = 0.9;      /* assumed */
+    d->aux_power_w = 700;         /* FASTSim default auxiliary load, 0.7 kW */
     d->motor_power_max_w = 111e3; /* thesis paper 2: 111 kW peak */
     d->motor_torque_max_nm = 370; /* assumed: Volt-class traction motor */
     d->motor_speed_max_rpm = 9500;
@@ -118,7 +120,7 @@ static void sedan_lfp(phev_vehicle *v) {
     b->n_parallel = 3;
     b->cell_capacity_ah = 15;
     { /* A123 ANR26650 OCV, average of C/20 charge and discharge (reference-data.md 2a, A) */
-        static const double soc[] = {0,   0.05, 0.1, 0.2, 0.3, 0.4, 0.5,
+        static const double soc[] = {0,   0.05, 0.1, 0.2, 0.3,  0.4, 0.5,
                                      0.6, 0.7,  0.8, 0.9, 0.95, 1.0};
         static const double ocv[] = {2.224, 3.054, 3.197, 3.252, 3.286, 3.304, 3.311,
                                      3.323, 3.339, 3.348, 3.355, 3.370, 3.578};
@@ -182,14 +184,14 @@ static void lsv_leadacid(phev_vehicle *v) {
     d->air_density_kg_m3 = 1.2;
     d->rolling_resistance = 0.012; /* assumed: light-truck tyres 175/70R13 */
     d->grade_percent = 0;
-    d->wheel_radius_m = 0.29; /* 175/70R13 */
-    d->gear_ratio = 12.44;    /* thesis paper 1 */
-    d->eta_transmission = 0.96; /* model.md 2: two-stage gearbox */
-    d->regen_fraction = 0.9;    /* assumed */
-    d->aux_power_w = 200;       /* assumed: lights, controller, pumps of a small truck */
-    d->motor_power_max_w = 10e3; /* assumed peak of the 4.8-5 kW rated AC motor (x2) */
-    d->motor_torque_max_nm = 45; /* assumed: 0-40 km/h in 6.5 s (paper 1) needs ~40 N m */
-    d->motor_speed_max_rpm = 5000; /* 40 km/h top speed = 4550 rpm at 12.44:1 */
+    d->wheel_radius_m = 0.29;         /* 175/70R13 */
+    d->gear_ratio = 12.44;            /* thesis paper 1 */
+    d->eta_transmission = 0.96;       /* model.md 2: two-stage gearbox */
+    d->regen_fraction = 0.9;          /* assumed */
+    d->aux_power_w = 200;             /* assumed: lights, controller, pumps of a small truck */
+    d->motor_power_max_w = 10e3;      /* assumed peak of the 4.8-5 kW rated AC motor (x2) */
+    d->motor_torque_max_nm = 45;      /* assumed: 0-40 km/h in 6.5 s (paper 1) needs ~40 N m */
+    d->motor_speed_max_rpm = 5000;    /* 40 km/h top speed = 4550 rpm at 12.44:1 */
     d->motor_efficiency = pm32_map(); /* no public AC-motor map: PM32 shape, scaled */
     d->controller_efficiency = flat(1.0);
 
@@ -250,35 +252,37 @@ static void lsv_leadacid(phev_vehicle *v) {
     fc->h2_tank_kg = 2.0; /* assumed */
 
     phev_charger *c = &v->charger;
-    c->power_max_w = 2500; /* thesis paper 1 */
+    c->power_max_w = 2500;                     /* thesis paper 1 */
     c->efficiency = leaf_charger_efficiency(); /* no golf-cart charger data found (3b) */
-    c->v_cell_cv = 2.45; /* flooded absorption set point */
+    c->v_cell_cv = 2.45;                       /* flooded absorption set point */
     c->cutoff_c_rate = 0.02;
 }
 
 int phev_vehicle_preset(const char *name, phev_vehicle *out, phev_error *err) {
     memset(out, 0, sizeof *out);
-    if (!strcmp(name, "sedan-lfp")) sedan_lfp(out);
-    else if (!strcmp(name, "lsv-leadacid")) lsv_leadacid(out);
-    else return phev_fail(err, "/vehicle", "unknown vehicle preset '%s'", name);
+    if (!strcmp(name, "sedan-lfp"))
+        sedan_lfp(out);
+    else if (!strcmp(name, "lsv-leadacid"))
+        lsv_leadacid(out);
+    else
+        return phev_fail(err, "/vehicle", "unknown vehicle preset '%s'", name);
     snprintf(out->name, sizeof out->name, "%s", name);
     return 0;
 }
 
 int phev_vehicle_check(const phev_vehicle *v, phev_error *err) {
     if (phev_drivetrain_check(&v->drivetrain, err) || phev_battery_check(&v->battery, err) ||
-        phev_fuelcell_check(&v->fuelcell, err) ||
-        phev_charger_check(&v->charger, &v->battery, err))
+        phev_fuelcell_check(&v->fuelcell, err) || phev_charger_check(&v->charger, &v->battery, err))
         return -1;
     return 0;
 }
 
-#define P(grp, member, field, kind, unit, doc)                                                   \
-    {#grp, #field, kind, offsetof(phev_vehicle, member.field), unit, doc}
+#define P(grp, member, field, kind, unit, doc)                                                     \
+    { #grp, #field, kind, offsetof(phev_vehicle, member.field), unit, doc }
 #define PN(grp, field, unit, doc) P(grp, grp, field, PHEV_PARAM_NUMBER, unit, doc)
 #define PT(grp, field, unit, doc) P(grp, grp, field, PHEV_PARAM_TABLE, unit, doc)
-#define PW(field, kind, unit, doc)                                                               \
-    {"battery", #field, kind, offsetof(phev_vehicle, battery.wear.field), unit, doc}
+#define PW(field, kind, unit, doc)                                                                 \
+    { "battery", #field, kind, offsetof(phev_vehicle, battery.wear.field), unit, doc }
 
 static const phev_param params[] = {
     PN(drivetrain, mass_kg, "kg", "curb mass including the battery"),
@@ -344,4 +348,6 @@ static const phev_param params[] = {
     {NULL, NULL, PHEV_PARAM_NUMBER, 0, NULL, NULL},
 };
 
-const phev_param *phev_vehicle_params(void) { return params; }
+const phev_param *phev_vehicle_params(void) {
+    return params;
+}

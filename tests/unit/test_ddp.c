@@ -29,7 +29,8 @@ static best_schedule brute_force(fixture *f, int n_int, int n_u, int decision_s,
     for (int i = 0; i < n_int; i++) total *= n_u;
     for (int code = 0; code < total; code++) {
         double sched[8];
-        for (int i = 0, c = code; i < n_int; i++, c /= n_u) sched[i] = (double)(c % n_u) / (n_u - 1);
+        for (int i = 0, c = code; i < n_int; i++, c /= n_u)
+            sched[i] = (double)(c % n_u) / (n_u - 1);
         phev_day_result d = schedule_day(f, sched, n_int, decision_s, soc);
         if (d.infeasible_s || d.curtailed_s) continue;
         if (d.objective < best.objective) {
@@ -62,8 +63,10 @@ typedef struct {
 static void ddp_equals_brute_force_on_small_cases(void **state) {
     (void)state;
     const small_case cases[] = {
-        {"sedan-lfp", "udds", 801, 200, 4, 0.95},  {"sedan-lfp", "udds", 801, 200, 5, 0.40},
-        {"sedan-lfp", "us06", 601, 150, 4, 0.25},  {"sedan-lfp", "nycc", 599, 120, 3, 0.10},
+        {"sedan-lfp", "udds", 801, 200, 4, 0.95},
+        {"sedan-lfp", "udds", 801, 200, 5, 0.40},
+        {"sedan-lfp", "us06", 601, 150, 4, 0.25},
+        {"sedan-lfp", "nycc", 599, 120, 3, 0.10},
         {"lsv-leadacid", "udds-lsv", 1001, 250, 4, 0.95},
         {"lsv-leadacid", "udds-lsv", 1969, 500, 4, 0.5}, /* a compressed stop inside stage 3 */
         {"lsv-leadacid", "udds-lsv", 801, 200, 5, 0.15},
@@ -110,7 +113,9 @@ static void ddp_is_exact_when_interpolation_is(void **state) {
     fixture_free(f);
 }
 
-static double full_objective(const phev_day_result *d) { return d->cost_total + d->penalty; }
+static double full_objective(const phev_day_result *d) {
+    return d->cost_total + d->penalty;
+}
 
 static void ddp_never_worse_than_nodeg_and_equal_without_wear_price(void **state) {
     (void)state;

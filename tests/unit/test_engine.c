@@ -9,8 +9,7 @@
 #include "fuelcell.h"
 #include "range.h"
 
-static phev_day_result run_day(fixture *f, const phev_strategy *s, double soc,
-                               phev_profile *prof) {
+static phev_day_result run_day(fixture *f, const phev_strategy *s, double soc, phev_profile *prof) {
     phev_carry c = fresh_carry(f, soc);
     phev_day_result d;
     phev_day_run(&f->env, &f->pack, &c, s, &f->obj, &d, prof);
@@ -201,8 +200,10 @@ static void cdcs_holds_its_soc(void **state) {
     int reached = -1;
     for (int k = 0; k < prof.n; k++) {
         if (reached < 0 && prof.soc[k] <= s.soc_cs) reached = k;
-        if (reached < 0) assert_true(prof.u[k] == 0.0);
-        else assert_true(fabs(prof.soc[k] - s.soc_cs) < 0.02);
+        if (reached < 0)
+            assert_true(prof.u[k] == 0.0);
+        else
+            assert_true(fabs(prof.soc[k] - s.soc_cs) < 0.02);
     }
     assert_true(reached > 0);
     assert_true(d.h2_kg > 0.0);
@@ -223,8 +224,10 @@ static void sr_switches_as_specified(void **state) {
     int on = 0, switched_on = 0, switched_off = 0;
     double soc = 0.4;
     for (int k = 0; k < prof.n; k++) {
-        if (!on && soc <= s.soc_on) on = 1, switched_on++;
-        else if (on && soc >= s.soc_off) on = 0, switched_off++;
+        if (!on && soc <= s.soc_on)
+            on = 1, switched_on++;
+        else if (on && soc >= s.soc_off)
+            on = 0, switched_off++;
         assert_true(prof.u[k] == (on ? s.u_sr : 0.0));
         soc = prof.soc[k];
     }
