@@ -59,7 +59,8 @@ double phev_rule_command(const phev_strategy *s, phev_rule_state *st, double soc
                          double soc_hard_min, const phev_fuelcell *fc) {
     switch (s->kind) {
     case PHEV_STRATEGY_CDCS:
-        if (soc > s->soc_cs) return 0.0;
+        if (soc <= s->soc_cs) st->cs_mode = 1;
+        if (!st->cs_mode) return 0.0;
         double u = phev_fc_command_for_bus_w(fc, bus_w);
         return u > s->u_min_cs ? u : s->u_min_cs;
     case PHEV_STRATEGY_SR:

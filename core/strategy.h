@@ -38,9 +38,12 @@ int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *e
 const char *phev_strategy_name(phev_strategy_kind kind);
 int phev_strategy_check(const phev_strategy *s, phev_error *err);
 
-/* Per-second memory of a rule-based strategy (sr's hysteresis latch). */
+/* Per-second memory of a rule-based strategy: sr's hysteresis latch, and cdcs's switch from
+ * charge depleting to charge sustaining, which holds for the rest of the day once SOC_cs is
+ * reached ("u = 0 until SOC <= SOC_cs, then..."). */
 typedef struct {
     int sr_on;
+    int cs_mode;
 } phev_rule_state;
 
 /* The command of a rule-based strategy this second, given the bus demand `bus_w`. */

@@ -1,0 +1,180 @@
+/* The service's persistent store: SQLite in WAL mode, one connection per thread, every statement
+ * prepared once per connection with bound parameters (no SQL is ever built from input). All SQL
+ * of the service lives in store.c and migrations/.
+ *
+ * Rows come back through callbacks that receive a view (`const char *` into SQLite's buffers,
+ * valid only during the call), so that a handler turns them into JSON without copies. Functions
+ * return STORE_OK, or one of the outcomes below; STORE_ERROR is logged on stderr. */
+#ifndef PHEV_STORE_H
+#define PHEV_STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define STORE_OK 0
+#define STORE_NOT_FOUND 1 /* no such row, or not visible to the team */
+#define STORE_CONFLICT 2  /* a unique name taken, or a resource used by an active run */
+#define STORE_LIMIT 3     /* the team has too many queued runs */
+#define STORE_ERROR (-1)
+
+typedef struct phev_store phev_store;
+
+/* Opens the database (creating it), sets WAL mode and applies every migrations/NNN_name.sql
+ * newer than PRAGMA user_version in order, each in its own transaction. *created tells a new
+ * database (user_version was 0). Must run before any other call. */
+int phev_store_init(const char *db_path, const char *migrations_dir, int *created, char *errbuf,
+                    size_t errlen);
+/* This thread's connection, opened on first use and closed when the thread exits. */
+phev_store *phev_store_thread(void);
+/* Closes this thread's connection now (the main thread at shutdown). */
+void phev_store_close_thread(void);
+
+/* ---- teams ---- */
+typedef struct {
+    int64_t id;
+    const char *name, *token_prefix, *created_at;
+    const void *token_hash; /* 32 bytes */
+} store_team_row;
+typedef void (*store_team_cb)(void *ctx, const store_team_row *row);
+
+int store_team_create(phev_store *s, const char *name, const char *token_prefix,
+                      const unsigned char hash[32], int64_t *id);
+int store_team_by_prefix(phev_store *s, const char *prefix, store_team_cb cb, void *ctx);
+int store_team_get(phev_store *s, int64_t id, store_team_cb cb, void *ctx);
+int store_team_list(phev_store *s, int64_t before_id, int limit, store_team_cb cb, void *ctx);
+
+/* ---- vehicles, price sets, uploaded cycles: same shape ---- */
+typedef enum { STORE_VEHICLES, STORE_PRICES, STORE_CYCLES, STORE_N_KINDS } store_kind;
+typedef struct {
+    int64_t id, team_id;
+    const char *name, *body, *info, *created_at; /* body NULL unless asked for */
+} store_object_row;
+typedef void (*store_object_cb)(void *ctx, const store_object_row *row);
+
+int store_object_create(phev_store *s, store_kind kind, int64_t team, const char *name,
+                        const char *body, const char *info, int64_t *id);
+int store_object_get(phev_store *s, store_kind kind, int64_t team, int64_t id, int with_body,
+                     store_object_cb cb, void *ctx);
+int store_object_list(phev_store *s, store_kind kind, int64_t team, int64_t before_id, int limit,
+                      store_object_cb cb, void *ctx);
+/* STORE_CONFLICT while a queued or running run was made from it. */
+int store_object_delete(phev_store *s, store_kind kind, int64_t team, int64_t id);
+
+/* ---- banks ---- */
+typedef struct {
+    int64_t id, team_id;
+    const char *name, *status, *params, *body, *error, *created_at, *finished_at;
+} store_bank_row;
+typedef void (*store_bank_cb)(void *ctx, const store_bank_row *row);
+
+int store_bank_create(phev_store *s, int64_t team, const char *name, const char *params,
+                      int64_t *id);
+int store_bank_get(phev_store *s, int64_t team, int64_t id, int with_body, store_bank_cb cb,
+                   void *ctx);
+int store_bank_list(phev_store *s, int64_t team, int64_t before_id, int limit, store_bank_cb cb,
+                    void *ctx);
+int store_bank_delete(phev_store *s, int64_t team, int64_t id);
+/* The oldest queued bank, now `running`: its id and params (malloc'd). STORE_NOT_FOUND if none. */
+int store_bank_claim(phev_store *s, int64_t *id, char **params);
+/* done with body, or failed with error (exactly one non-NULL); back to queued when both NULL. */
+int store_bank_finish(phev_store *s, int64_t id, const char *body, const char *error);
+
+/* ---- runs ---- */
+typedef struct {
+    int64_t team_id;
+    const char *name, *strategy, *tags_json, *inputs, *snapshot;
+    const char *const *tags;
+    int n_tags;
+    int shared, max_days;
+    int64_t vehicle_id, prices_id, cycle_id, bank_id; /* 0: none */
+    int max_queued; /* per team; STORE_LIMIT beyond */
+} store_run_new;
+
+typedef struct {
+    int64_t id, team_id;
+    const char *team_name, *name, *status, *strategy, *tags, *inputs, *snapshot, *summary,
+        *eol_reason, *error, *created_at, *started_at, *finished_at;
+    int shared, max_days, days_done, cancel_requested;
+    double compute_s;
+    const double *carry; /* soc, delta_b, delta_fc (for the progress estimate); NULL before day 1 */
+} store_run_row;
+typedef void (*store_run_cb)(void *ctx, const store_run_row *row);
+
+typedef struct {
+    const char *status, *strategy, *tag; /* NULL: any */
+    int shared;                          /* -1 any, 0, 1 */
+    int mine;                            /* -1 any, 1 the caller's only, 0 other teams' only */
+} store_run_filter;
+
+int store_run_create(phev_store *s, const store_run_new *r, int64_t *id);
+/* A run the team owns, or any team's shared run. */
+int store_run_get(phev_store *s, int64_t viewer_team, int64_t id, int with_snapshot,
+                  store_run_cb cb, void *ctx);
+int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f,
+                   int64_t before_id, int limit, store_run_cb cb, void *ctx);
+/* The owner's edit of name (NULL: keep), shared (-1: keep) and tags (NULL: keep). */
+int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, int shared,
+                     const char *tags_json, const char *const *tags, int n_tags);
+/* A queued run becomes cancelled at once; a running one gets cancel_requested (the worker stops
+ * it). *status receives the status found ("queued", "running", ... static strings). */
+int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **status);
+int store_run_delete(phev_store *s, int64_t team, int64_t id);
+/* The owner of a run visible to viewer_team (for "only the owner may change it"). */
+int store_run_owner(phev_store *s, int64_t viewer_team, int64_t id, int64_t *owner);
+
+/* Days of a run in [from, to], in order; `profile` NULL unless kept and asked for. */
+typedef void (*store_day_cb)(void *ctx, int day, const char *body, size_t len,
+                             const char *profile);
+int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile,
+               store_day_cb cb, void *ctx);
+
+/* ---- the worker's side ---- */
+typedef struct {
+    int64_t id;
+    char *snapshot; /* malloc'd */
+    int days_done, replacements, cancel_requested;
+    int has_carry;
+    double carry[3];          /* soc, delta_b, delta_fc after day days_done */
+    void *summary_state;      /* malloc'd, or NULL before day 1 */
+    size_t summary_state_len;
+} store_claim;
+void store_claim_free(store_claim *c);
+/* Takes the next queued run, fairly across teams (the team with the fewest running runs first,
+ * then the oldest run), and marks it running. STORE_NOT_FOUND when the queue is empty. */
+int store_run_claim(phev_store *s, store_claim *out);
+
+/* One batch of computed days and the run's state after the last of them, committed in one
+ * transaction (so a crash loses at most the batch, never leaves a gap or a torn day). */
+typedef struct {
+    int64_t run_id;
+    int n;
+    const int *day;
+    const char *const *body;
+    const char *const *profile; /* entries may be NULL */
+    int days_done, replacements;
+    double carry[3];
+    const void *summary_state;
+    size_t summary_state_len;
+    const char *summary_json;
+    double compute_s; /* added to the run's total */
+    const char *status; /* NULL: stays running; else "done", "failed", "cancelled", "queued" */
+    const char *eol_reason, *error;
+} store_batch;
+/* STORE_NOT_FOUND when the run is gone or no longer running (deleted meanwhile): nothing is
+ * written then. */
+int store_commit_batch(phev_store *s, const store_batch *b);
+
+/* At start-up: runs and banks left `running` by a crash go back to `queued` (their committed
+ * days stay; the run resumes after them); runs with a cancel request become cancelled. */
+int store_recover(phev_store *s, int *requeued);
+
+/* ---- metrics ---- */
+typedef struct {
+    long runs[5]; /* queued, running, done, failed, cancelled */
+    long banks_queued, banks_running;
+    long days;
+    long teams;
+} store_counts;
+int store_counts_get(phev_store *s, store_counts *c);
+
+#endif
