@@ -2,6 +2,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -119,28 +120,33 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     return 0;
 }
 
+/* The rule-based strategies' numeric parameters, by the name the CLI and API use. */
+static const struct {
+    const char *name;
+    size_t offset;
+} strategy_params[] = {
+    {"soc_cs", offsetof(phev_strategy, soc_cs)},   {"u_min_cs", offsetof(phev_strategy, u_min_cs)},
+    {"cs_band", offsetof(phev_strategy, cs_band)}, {"soc_on", offsetof(phev_strategy, soc_on)},
+    {"soc_off", offsetof(phev_strategy, soc_off)}, {"u_sr", offsetof(phev_strategy, u_sr)},
+};
+
 static int set_strategy_param(phev_cli_options *o, const char *k, const char *v, phev_error *err) {
     char field[96];
     snprintf(field, sizeof field, "/strategy_params/%s", k);
     double dv;
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
-    if (!strcmp(k, "soc_cs"))
-        o->strategy.soc_cs = dv;
-    else if (!strcmp(k, "u_min_cs"))
-        o->strategy.u_min_cs = dv;
-    else if (!strcmp(k, "soc_on"))
-        o->strategy.soc_on = dv;
-    else if (!strcmp(k, "soc_off"))
-        o->strategy.soc_off = dv;
-    else if (!strcmp(k, "u_sr"))
-        o->strategy.u_sr = dv;
-    else if (!strcmp(k, "fallback_cs"))
+    if (!strcmp(k, "fallback_cs")) {
         o->strategy.fallback_cs = dv != 0.0;
-    else
-        return phev_fail(err, field,
-                         "unknown strategy parameter (soc_cs, u_min_cs, soc_on, soc_off, u_sr, "
-                         "fallback_cs)");
-    return 0;
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof strategy_params / sizeof strategy_params[0]; i++)
+        if (!strcmp(k, strategy_params[i].name)) {
+            *(double *)((char *)&o->strategy + strategy_params[i].offset) = dv;
+            return 0;
+        }
+    return phev_fail(err, field,
+                     "unknown strategy parameter (soc_cs, u_min_cs, cs_band, soc_on, soc_off, "
+                     "u_sr, fallback_cs)");
 }
 
 static int parse_schedule(const char *list, phev_cli_options *o, phev_error *err) {

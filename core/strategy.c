@@ -36,6 +36,8 @@ int phev_strategy_check(const phev_strategy *s, phev_error *err) {
         return phev_fail(err, "/strategy_params/soc_cs", "must be in [0, 1]");
     if (!(s->u_min_cs >= 0.0 && s->u_min_cs <= 1.0))
         return phev_fail(err, "/strategy_params/u_min_cs", "must be in [0, 1]");
+    if (!(s->cs_band >= 0.0 && s->cs_band <= 1.0))
+        return phev_fail(err, "/strategy_params/cs_band", "must be in [0, 1]");
     if (!(s->soc_on >= 0.0 && s->soc_on <= 1.0))
         return phev_fail(err, "/strategy_params/soc_on", "must be in [0, 1]");
     if (!(s->soc_off > s->soc_on && s->soc_off <= 2.0))
@@ -59,7 +61,10 @@ double phev_rule_command(const phev_strategy *s, phev_rule_state *st, double soc
                          double soc_hard_min, const phev_fuelcell *fc) {
     switch (s->kind) {
     case PHEV_STRATEGY_CDCS:
-        if (soc <= s->soc_cs) st->cs_mode = 1;
+        if (soc <= s->soc_cs)
+            st->cs_mode = 1;
+        else if (soc > s->soc_cs + s->cs_band)
+            st->cs_mode = 0;
         if (!st->cs_mode) return 0.0;
         double u = phev_fc_command_for_bus_w(fc, bus_w);
         return u > s->u_min_cs ? u : s->u_min_cs;

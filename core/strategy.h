@@ -22,6 +22,7 @@ typedef struct {
     phev_strategy_kind kind;
     double soc_cs;   /* cdcs: SOC held once reached (0.25) */
     double u_min_cs; /* cdcs: lowest command while holding (0: the stack stops on braking) */
+    double cs_band;  /* cdcs: SOC above soc_cs that ends the sustaining mode (0) */
     double soc_on;   /* sr: switch-on SOC (0.25) */
     double soc_off;  /* sr: switch-off SOC (0.75; >= 1 never stops) */
     double u_sr;     /* sr: constant command while on (0.30) */
@@ -38,9 +39,9 @@ int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *e
 const char *phev_strategy_name(phev_strategy_kind kind);
 int phev_strategy_check(const phev_strategy *s, phev_error *err);
 
-/* Per-second memory of a rule-based strategy: sr's hysteresis latch, and cdcs's switch from
- * charge depleting to charge sustaining, which holds for the rest of the day once SOC_cs is
- * reached ("u = 0 until SOC <= SOC_cs, then..."). */
+/* Per-second memory of a rule-based strategy: sr's hysteresis latch, and cdcs's sustaining
+ * mode, entered at SOC <= soc_cs and left above soc_cs + cs_band (band 0: the stateless rule of
+ * model.md). */
 typedef struct {
     int sr_on;
     int cs_mode;

@@ -165,7 +165,8 @@ static const char *const sql_text[Q_N] = {
     [Q_DAY_INSERT] = "INSERT INTO days (run_id, day, body, profile) VALUES (?1, ?2, ?3, ?4)",
     [Q_RUN_CHECKPOINT] =
         "UPDATE runs SET days_done = ?2, carry_replacements = ?3, carry_soc = ?4, "
-        "carry_delta_b = ?5, carry_delta_fc = ?6, summary_state = ?7, summary = ?8, "
+        "carry_delta_b = ?5, carry_delta_fc = ?6, summary_state = COALESCE(?7, summary_state), "
+        "summary = COALESCE(?8, summary), "
         "compute_s = compute_s + ?9, status = COALESCE(?10, status), eol_reason = ?11, "
         "error = ?12, finished_at = CASE WHEN ?10 IN ('done', 'failed', 'cancelled') THEN " NOW
         " ELSE finished_at END WHERE id = ?1 AND status = 'running'",

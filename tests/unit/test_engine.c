@@ -212,6 +212,32 @@ static void cdcs_holds_its_soc(void **state) {
     fixture_free(f);
 }
 
+/* With an idle floor and a band the stack stays on while sustaining instead of stopping at
+ * every brake: far fewer starts, SOC still held within the band. */
+static void cdcs_idle_floor_and_band_avoid_restarts(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    phev_day_result plain = run_day(f, &s, 0.5, NULL);
+    s.u_min_cs = 0.1;
+    s.cs_band = 0.05;
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+    phev_day_result held = run_day(f, &s, 0.5, &prof);
+    assert_true(plain.fc_starts > 10);
+    assert_true(held.fc_starts <= 2);
+    int in_cs = 0;
+    for (int k = 0; k < prof.n; k++) {
+        if (prof.soc[k] <= s.soc_cs) in_cs = 1;
+        if (in_cs) {
+            assert_true(prof.u[k] >= 0.1 || prof.soc[k] > s.soc_cs + s.cs_band - 1e-3);
+            assert_true(prof.soc[k] < s.soc_cs + s.cs_band + 0.01 && prof.soc[k] > s.soc_cs - 0.02);
+        }
+    }
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
 static void sr_switches_as_specified(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "commute", 0);
@@ -492,6 +518,7 @@ int main(void) {
         cmocka_unit_test(pei_terms_add_up),
         cmocka_unit_test(charger_reaches_full_and_wall_exceeds_stored),
         cmocka_unit_test(cdcs_holds_its_soc),
+        cmocka_unit_test(cdcs_idle_floor_and_band_avoid_restarts),
         cmocka_unit_test(sr_switches_as_specified),
         cmocka_unit_test(schedule_applies_what_it_is_given),
         cmocka_unit_test(lifetime_stops_at_end_of_life),

@@ -1,0 +1,155 @@
+#include "metrics.h"
+
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_SERIES 512
+
+static const double buckets[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
+                                 0.05,   0.1,   0.25,   0.5,   1.0,  2.5, 5.0};
+#define N_BUCKETS (sizeof buckets / sizeof buckets[0])
+
+typedef struct {
+    const char *route, *method; /* static strings (route patterns, method names) */
+    int status;
+    long count;
+} series;
+
+static pthread_mutex_t g_mu = PTHREAD_MUTEX_INITIALIZER;
+static series g_series[MAX_SERIES];
+static int g_n_series;
+static long g_bucket[N_BUCKETS + 1];
+static double g_latency_sum;
+static long g_latency_count;
+static long g_days;
+static long g_finished[3]; /* done, failed, cancelled since start */
+
+static const char *method_name(const char *m) {
+    static const char *const known[] = {"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"};
+    for (size_t i = 0; i < sizeof known / sizeof known[0]; i++)
+        if (!strcmp(m, known[i])) return known[i];
+    return "other";
+}
+
+void phev_metrics_request(const char *route, const char *method, int status, double seconds) {
+    const char *m = method_name(method);
+    pthread_mutex_lock(&g_mu);
+    int i = 0;
+    while (i < g_n_series && !(g_series[i].route == route && g_series[i].method == m &&
+                               g_series[i].status == status))
+        i++;
+    if (i == g_n_series && g_n_series < MAX_SERIES)
+        g_series[g_n_series++] = (series){route, m, status, 0};
+    if (i < g_n_series) g_series[i].count++;
+    size_t b = 0;
+    while (b < N_BUCKETS && seconds > buckets[b]) b++;
+    g_bucket[b]++;
+    g_latency_sum += seconds;
+    g_latency_count++;
+    pthread_mutex_unlock(&g_mu);
+}
+
+void phev_metrics_days(long n) {
+    pthread_mutex_lock(&g_mu);
+    g_days += n;
+    pthread_mutex_unlock(&g_mu);
+}
+
+void phev_metrics_runs_finished(const char *status) {
+    int i = !strcmp(status, "done") ? 0 : !strcmp(status, "failed") ? 1 : 2;
+    pthread_mutex_lock(&g_mu);
+    g_finished[i]++;
+    pthread_mutex_unlock(&g_mu);
+}
+
+typedef struct {
+    char *buf;
+    size_t len, cap;
+} text;
+
+static void add(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void add(text *t, const char *fmt, ...) {
+    for (;;) {
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(t->buf ? t->buf + t->len : NULL, t->buf ? t->cap - t->len : 0, fmt, ap);
+        va_end(ap);
+        if (n < 0) return;
+        if (t->buf && t->len + (size_t)n < t->cap) {
+            t->len += (size_t)n;
+            return;
+        }
+        size_t cap = t->cap ? t->cap * 2 : 8192;
+        while (cap < t->len + (size_t)n + 1) cap *= 2;
+        char *grown = realloc(t->buf, cap);
+        if (!grown) return;
+        t->buf = grown;
+        t->cap = cap;
+    }
+}
+
+static void render_store(text *t, phev_store *s) {
+    store_counts c;
+    if (!s || store_counts_get(s, &c) != STORE_OK) return;
+    static const char *const st[] = {"queued", "running", "done", "failed", "cancelled"};
+    add(t, "# HELP phevlife_runs Runs in the store by status.\n# TYPE phevlife_runs gauge\n");
+    for (int i = 0; i < 5; i++) add(t, "phevlife_runs{status=\"%s\"} %ld\n", st[i], c.runs[i]);
+    add(t, "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
+           "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
+        c.runs[0] + c.banks_queued);
+    add(t, "# HELP phevlife_banks_generating Banks being generated.\n"
+           "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
+        c.banks_running);
+    add(t, "# HELP phevlife_stored_days Days stored over all runs.\n"
+           "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
+        c.days);
+    add(t, "# HELP phevlife_teams Teams.\n# TYPE phevlife_teams gauge\nphevlife_teams %ld\n",
+        c.teams);
+}
+
+static void render_requests(text *t) {
+    add(t, "# HELP phevlife_http_requests_total HTTP requests by route, method and status.\n"
+           "# TYPE phevlife_http_requests_total counter\n");
+    for (int i = 0; i < g_n_series; i++)
+        add(t, "phevlife_http_requests_total{route=\"%s\",method=\"%s\",code=\"%d\"} %ld\n",
+            g_series[i].route, g_series[i].method, g_series[i].status, g_series[i].count);
+    add(t, "# HELP phevlife_http_request_duration_seconds Time from request to response.\n"
+           "# TYPE phevlife_http_request_duration_seconds histogram\n");
+    long cum = 0;
+    for (size_t b = 0; b < N_BUCKETS; b++) {
+        cum += g_bucket[b];
+        add(t, "phevlife_http_request_duration_seconds_bucket{le=\"%g\"} %ld\n", buckets[b], cum);
+    }
+    cum += g_bucket[N_BUCKETS];
+    add(t, "phevlife_http_request_duration_seconds_bucket{le=\"+Inf\"} %ld\n", cum);
+    add(t, "phevlife_http_request_duration_seconds_sum %.6f\n", g_latency_sum);
+    add(t, "phevlife_http_request_duration_seconds_count %ld\n", g_latency_count);
+}
+
+char *phev_metrics_render(phev_store *s, int workers, int busy, size_t *len) {
+    text t = {NULL, 0, 0};
+    render_store(&t, s);
+    add(&t, "# HELP phevlife_workers Worker threads.\n# TYPE phevlife_workers gauge\n"
+            "phevlife_workers %d\n",
+        workers);
+    add(&t, "# HELP phevlife_workers_busy Workers computing a run or a bank.\n"
+            "# TYPE phevlife_workers_busy gauge\nphevlife_workers_busy %d\n",
+        busy);
+    pthread_mutex_lock(&g_mu);
+    add(&t, "# HELP phevlife_days_computed_total Days computed by the workers since start.\n"
+            "# TYPE phevlife_days_computed_total counter\nphevlife_days_computed_total %ld\n",
+        g_days);
+    add(&t, "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
+            "# TYPE phevlife_runs_finished_total counter\n"
+            "phevlife_runs_finished_total{status=\"done\"} %ld\n"
+            "phevlife_runs_finished_total{status=\"failed\"} %ld\n"
+            "phevlife_runs_finished_total{status=\"cancelled\"} %ld\n",
+        g_finished[0], g_finished[1], g_finished[2]);
+    render_requests(&t);
+    pthread_mutex_unlock(&g_mu);
+    *len = t.len;
+    return t.buf;
+}
