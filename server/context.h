@@ -1,0 +1,37 @@
+/* The running service as the handlers see it: its configuration (serve.c fills it from the
+ * command line) and its shared parts. One instance per process, read-only after start-up except
+ * for the queue, which is thread-safe. */
+#ifndef PHEV_CONTEXT_H
+#define PHEV_CONTEXT_H
+
+#include <stddef.h>
+
+#include "queue.h"
+
+#define PHEV_PATH_MAX 4096
+
+typedef struct {
+    int port;             /* 0: any free port (printed) */
+    char bind[64];        /* IPv4 address to listen on */
+    char db[PHEV_PATH_MAX];
+    char root[PHEV_PATH_MAX]; /* holds migrations/, static/, server/openapi.json */
+    char admin_token_file[PHEV_PATH_MAX];
+    int workers;
+    int http_threads;
+    int dp_threads_max; /* a run may ask its optimiser for at most this many threads */
+    size_t max_body;
+    int max_queued; /* per team */
+    int quiet;
+} phev_config;
+
+typedef struct {
+    phev_config cfg;
+    phev_queue *queue;
+    unsigned char admin_hash[32];
+    char *openapi; /* the OpenAPI document, validated at start-up */
+    size_t openapi_len;
+    char static_dir[PHEV_PATH_MAX];
+    int port; /* the port actually bound */
+} phev_server;
+
+#endif

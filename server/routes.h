@@ -1,0 +1,32 @@
+/* The service's routes: method, path pattern ("{name}" matches one segment), who may call it,
+ * what body it takes, and its handler. Paths outside /api/v1 that match no route are static
+ * files (handlers_system.h). The table is the one place that lists every endpoint; the OpenAPI
+ * document (server/openapi.json) describes the same set, which the API tests check. */
+#ifndef PHEV_ROUTES_H
+#define PHEV_ROUTES_H
+
+#include <stddef.h>
+
+#include "http.h"
+
+typedef void (*phev_handler)(phev_request *rq, phev_response *rs);
+
+typedef enum { PHEV_AUTH_NONE, PHEV_AUTH_TEAM, PHEV_AUTH_ADMIN } phev_auth_kind;
+typedef enum { PHEV_BODY_NONE, PHEV_BODY_JSON, PHEV_BODY_JSON_OR_CSV } phev_body_kind;
+
+typedef struct {
+    const char *method;
+    const char *pattern;
+    phev_auth_kind auth;
+    phev_body_kind body;
+    phev_handler fn;
+} phev_route;
+
+/* The route of method and path, its parameters pointing into `scratch` (a copy of the path cut
+ * into segments). NULL when none: then `allowed` holds the methods the path has ("GET, DELETE",
+ * for a 405) or "" (404). HEAD matches GET routes. */
+const phev_route *phev_route_match(const char *method, const char *path, const char **params,
+                                   int *n_params, char *scratch, size_t scratch_len,
+                                   char *allowed, size_t allowed_len);
+
+#endif
