@@ -16,6 +16,8 @@ CLI_SRC := $(sort $(wildcard cli/*.c))
 LIB_SRC := $(CORE_SRC) $(API_SRC) $(filter-out cli/main.c,$(CLI_SRC))
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
 HDRS := $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h)
+FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
+	tests/bench/bench.c
 
 REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
@@ -54,7 +56,7 @@ deps:
 	@sh tools/install-deps.sh
 
 test: deps
-	@$(MAKE) --no-print-directory unit cli-test
+	@$(MAKE) --no-print-directory check-format unit cli-test
 
 unit: $(UNIT_BIN) build/san/phevlife
 	@sh tests/run-unit.sh $(UNIT_BIN)
@@ -69,10 +71,10 @@ run: deps build/phevlife
 	build/phevlife compare --vehicle sedan-lfp --cycle commute
 
 format:
-	clang-format -i $(CORE_SRC) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h tests/bench/*.c)
+	clang-format -i $(FORMATTED)
 
 check-format:
-	@clang-format --dry-run --Werror $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC)
+	@clang-format --dry-run --Werror $(FORMATTED) && echo "format: clean"
 
 clean:
 	rm -rf build

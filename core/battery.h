@@ -88,8 +88,8 @@ static inline void phev_pack_limits(const phev_pack_day *p, double soc, double *
 /* One second at battery power p_w (positive = discharge) on an already located table row: the
  * optimiser checks its limits on the same row, so the table is read once a second. */
 static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_row *r, double f,
-                                       double soc, double p_w, double *wear_cyc,
-                                       double *wear_cal, double *current_a) {
+                                       double soc, double p_w, double *wear_cyc, double *wear_cal,
+                                       double *current_a) {
     double em = PHEV_LERP(r, em, f);
     double dq;
     *wear_cal += PHEV_LERP(r, cal, f);

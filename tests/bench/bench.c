@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bank.h"
 #include "ddp.h"
 #include "lifetime.h"
 
@@ -149,6 +150,25 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
     setup_free(s);
 }
 
+static void bench_bank(void) {
+    double t[5];
+    phev_bank b;
+    phev_error err;
+    for (int r = 0; r < 5; r++) {
+        double t0 = now_s();
+        if (phev_bank_preset("hwfet-161", &b, &err)) {
+            fprintf(stderr, "bench: %s\n", err.message);
+            exit(1);
+        }
+        t[r] = now_s() - t0;
+        if (r < 4) phev_bank_free(&b);
+    }
+    printf("bank hwfet-161 (1000 cycles of 161 km from HWFET), generated and validated: median "
+           "%.3f s, %ld rejected attempts\n",
+           median(t, 5), b.rejections);
+    phev_bank_free(&b);
+}
+
 int main(int argc, char **argv) {
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
     setup *s = setup_new("sedan-lfp", "commute");
@@ -157,6 +177,7 @@ int main(int argc, char **argv) {
     bench_ddp_day(s, 1);
     bench_ddp_day(s, 2);
     setup_free(s);
+    bench_bank();
     bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_CDCS, 1);
     if (!quick) {
         bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1);
