@@ -39,6 +39,7 @@ json_t *phev_day_to_json(const phev_day_result *d, const phev_profile *profile) 
     set_num(o, "cost_grid", d->cost_grid);
     set_num(o, "cost_fc", d->cost_fc);
     set_num(o, "cost_replacement", d->replacement_cost);
+    json_object_set_new(o, "replaced", json_boolean(d->replaced));
     set_num(o, "cost_total", d->cost_total);
     set_num(o, "delta_b", d->delta_b);
     set_num(o, "delta_fc", d->delta_fc);

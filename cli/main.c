@@ -17,6 +17,11 @@ static void usage(FILE *f) {
         "           [--accel-bin A] --out BANK.json\n"
         "  bank     --show BANK.json|NAME [--index I --csv]\n"
         "  range    --vehicle V [--cycle udds] [--soc-stop S]\n"
+        "  sweep    --vehicle V --cycle C|--bank B [--strategies ddp,cdcs] [--h2 1:10:0.5]\n"
+        "           [--battery 500:3000:100] [--grid 0.10,0.12] [--fc L] [--cells-parallel L]\n"
+        "           [--fc-power-kw L] [--horizon day|lifetime] [--bounds LO:HI] [--out F] [--csv]\n"
+        "  replace-study --vehicle V --cycle C|--bank B --strategy S\n"
+        "           [--thresholds 0.5:0.95:0.05] [--horizon-days N]\n"
         "See README.md for every option.\n",
         f);
 }
@@ -32,6 +37,8 @@ int main(int argc, char **argv) {
     if (!strcmp(cmd, "presets")) return phev_cmd_presets(argc - 2, argv + 2);
     if (!strcmp(cmd, "bank")) return phev_cmd_bank(argc - 2, argv + 2);
     if (!strcmp(cmd, "range")) return phev_cmd_range(argc - 2, argv + 2);
+    if (!strcmp(cmd, "sweep")) return phev_cmd_sweep(argc - 2, argv + 2);
+    if (!strcmp(cmd, "replace-study")) return phev_cmd_replace_study(argc - 2, argv + 2);
     fprintf(stderr, "phevlife: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

@@ -73,6 +73,7 @@ typedef struct {
     double dp_gap;    /* (grid estimate - objective) / objective, ddp only */
     double compute_ms;
     double replacement_cost; /* preemptive replacement: forfeited pack life charged today */
+    int replaced;            /* the pack was replaced at the end of this day */
 } phev_day_result;
 
 /* Per-interval profile of the drive: means over each `step_s` seconds, SOC at the interval end. */

@@ -134,6 +134,7 @@ static void maybe_replace(phev_run *r, const phev_day_env *env, phev_day_result 
     if (r->spec.replace_at == 0.0 || out->delta_b < r->spec.replace_at) return;
     out->replacement_cost = env->battery_cost * (1.0 - (out->delta_b < 1.0 ? out->delta_b : 1.0));
     out->cost_total += out->replacement_cost;
+    out->replaced = 1;
     r->carry.state.delta_b = 0.0;
     r->carry.replacements++;
 }
@@ -183,7 +184,7 @@ void phev_summary_add(phev_summary *s, const phev_day_result *d) {
     s->fc_starts += d->fc_starts;
     s->infeasible_s += d->infeasible_s;
     s->infeasible_days += d->infeasible_s > 0;
-    s->replacements += d->replacement_cost > 0.0;
+    s->replacements += d->replaced;
     s->delta_b = d->delta_b;
     s->delta_fc = d->delta_fc;
     s->compute_ms += d->compute_ms;

@@ -127,6 +127,25 @@ expect_error "bank index out of range" "/index" bank --show "$TMP/b.json" --inde
 printf '{"format": "phevlife-bank-1"}' >"$TMP/badbank.json"
 expect_error "bad bank file" "/" run --vehicle sedan-lfp --bank "$TMP/badbank.json" --strategy sr --days 1
 
+# --- sweeps and the replacement study
+"$BIN" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp,cdcs --h2 2:10:8 --battery 200,800 \
+    --dp soc_points=41,u_points=6 --out "$TMP/sw.json" --csv >"$TMP/sw.csv" 2>"$TMP/err" || fail "sweep" "$TMP/err"
+if [ "$(wc -l <"$TMP/sw.csv")" -eq 9 ] && python3 -c '
+import json,sys,csv
+doc=json.load(open(sys.argv[1])); rows=list(csv.DictReader(open(sys.argv[2])))
+cells=doc["cells"]; ddp=[c for c in cells if c["strategy"]=="ddp"]
+assert len(cells)==8 and [a["name"] for a in doc["axes"]]==["h2","battery"]
+by=lambda h,b:[c for c in ddp if c["h2"]==h and c["battery"]==b][0]
+assert by(10,200)["h2_kg"] <= by(2,200)["h2_kg"] and by(2,800)["h2_kg"] >= by(2,200)["h2_kg"]
+assert all(abs(float(r["cost_total"])-c["cost_total"])==0 for r,c in zip(rows,cells))
+' "$TMP/sw.json" "$TMP/sw.csv"; then ok "sweep writes every cell, CSV and JSON agree, H2 use monotone"; else fail "sweep output" "$TMP/sw.csv"; fi
+"$BIN" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.8,1 --horizon-days 40 >"$TMP/rs.txt" 2>"$TMP/err" \
+    && [ "$(wc -l <"$TMP/rs.txt")" -eq 3 ] && ok "replace-study prints a row per threshold" || fail "replace-study" "$TMP/rs.txt"
+expect_error "sweep bad range" "/axes/h2" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 5:1:1
+expect_error "sweep too many cells" "/axes" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1:1000:1 --battery 1:1000:1
+expect_error "sweep bad horizon" "/horizon" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1 --horizon week
+expect_error "replace-study bad threshold" "/thresholds" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.5,2 --horizon-days 5
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr

@@ -1,0 +1,18 @@
+/* Markov drive-cycle banks (model.md section 12). POST /banks takes the parameters of
+ * `phevlife bank` ({name, seed_cycle, count, target_km, seed, speed_bin_kmh, accel_bin_ms2,
+ * max_attempts, tolerances}), checks them at once (422 before any work) and queues the
+ * generation on a worker (202; status queued, running, done or failed like a run). Listing and
+ * reading show the built-in presets too; a done bank shows its statistics against the seed, and
+ * any of its cycles can be fetched as JSON or CSV. */
+#ifndef PHEV_HANDLERS_BANKS_H
+#define PHEV_HANDLERS_BANKS_H
+
+#include "http.h"
+
+void phev_h_bank_create(phev_request *rq, phev_response *rs);
+void phev_h_bank_list(phev_request *rq, phev_response *rs);
+void phev_h_bank_get(phev_request *rq, phev_response *rs);
+void phev_h_bank_delete(phev_request *rq, phev_response *rs);
+void phev_h_bank_cycle(phev_request *rq, phev_response *rs);
+
+#endif

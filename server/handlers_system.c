@@ -1,0 +1,213 @@
+#include "handlers_system.h"
+
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "bank_cache.h"
+#include "bank_json.h"
+#include "cycle_json.h"
+#include "metrics.h"
+#include "store.h"
+#include "strategy.h"
+#include "vehicle_json.h"
+
+#define STATIC_PATH_MAX 512
+
+void phev_h_healthz(phev_request *rq, phev_response *rs) {
+    json_t *o = json_object();
+    int db = phev_store_thread() != NULL;
+    json_object_set_new(o, "status", json_string(db ? "ok" : "degraded"));
+    json_object_set_new(o, "database", json_boolean(db));
+    json_object_set_new(o, "workers", json_integer(phev_queue_workers(rq->srv->queue)));
+    phev_reply_json(rs, db ? 200 : 503, o);
+}
+
+void phev_h_metrics(phev_request *rq, phev_response *rs) {
+    size_t len;
+    phev_queue *q = rq->srv->queue;
+    char *text = phev_metrics_render(phev_store_thread(), phev_queue_workers(q),
+                                     phev_queue_busy(q), &len);
+    if (!text) return phev_reply_store_error(rs);
+    phev_reply_raw(rs, 200, "text/plain; version=0.0.4; charset=utf-8", text, len);
+}
+
+void phev_h_openapi(phev_request *rq, phev_response *rs) {
+    char *copy = malloc(rq->srv->openapi_len);
+    if (!copy) return phev_reply_problem(rs, 500, NULL, "out of memory");
+    memcpy(copy, rq->srv->openapi, rq->srv->openapi_len);
+    phev_reply_raw(rs, 200, "application/json", copy, rq->srv->openapi_len);
+    phev_add_header(rs, "Cache-Control", "no-cache");
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Presets                                                                                    */
+
+static json_t *vehicle_presets(void) {
+    json_t *a = json_array();
+    for (const char *const *n = phev_vehicle_preset_names(); *n; n++) {
+        phev_vehicle v;
+        phev_error err;
+        if (phev_vehicle_preset(*n, &v, &err)) continue;
+        json_t *o = json_object();
+        json_object_set_new(o, "name", json_string(*n));
+        json_object_set_new(o, "description", json_string(phev_vehicle_preset_description(*n)));
+        json_object_set_new(o, "prices", json_string(phev_vehicle_preset_prices(*n)));
+        json_object_set_new(o, "vehicle", phev_vehicle_to_json(&v));
+        json_array_append_new(a, o);
+    }
+    return a;
+}
+
+static json_t *price_presets(void) {
+    static const char *const names[] = {"default", "paper1"};
+    static const char *const docs[] = {"thesis papers 2-3 (CAD)", "paper 1: grid at 0.10 /kWh"};
+    json_t *a = json_array();
+    for (int i = 0; i < 2; i++) {
+        phev_prices p = phev_prices_default();
+        phev_error err;
+        if (phev_prices_load(names[i], &p, &err)) continue;
+        json_t *o = json_object();
+        json_object_set_new(o, "name", json_string(names[i]));
+        json_object_set_new(o, "description", json_string(docs[i]));
+        json_object_set_new(o, "prices", phev_prices_to_json(&p));
+        json_array_append_new(a, o);
+    }
+    return a;
+}
+
+static json_t *cycle_presets(void) {
+    json_t *a = json_array();
+    for (const char *const *n = phev_cycle_builtin_names(); *n; n++) {
+        phev_cycle c;
+        phev_error err;
+        if (phev_cycle_builtin(*n, &c, &err)) continue;
+        json_t *o = phev_cycle_info_json(&c);
+        json_object_set_new(o, "description", json_string(phev_cycle_builtin_description(*n)));
+        json_array_append_new(a, o);
+        phev_cycle_free(&c);
+    }
+    return a;
+}
+
+static json_t *bank_presets(void) {
+    json_t *a = json_array();
+    for (const char *const *n = phev_bank_preset_names(); *n; n++) {
+        phev_error err;
+        const phev_bank *b = phev_bank_cache_preset(*n, &err);
+        if (!b) continue;
+        json_t *o = json_object();
+        json_object_set_new(o, "name", json_string(*n));
+        json_object_set_new(o, "seed_cycle", json_string(b->params.seed_cycle.name));
+        json_object_set_new(o, "count", json_integer(b->params.count));
+        json_object_set_new(o, "target_km", json_real(b->params.target_km));
+        json_object_set_new(o, "seed", json_integer((json_int_t)b->params.seed));
+        json_array_append_new(a, o);
+        phev_bank_cache_release(b);
+    }
+    return a;
+}
+
+static json_t *strategy_names(void) {
+    json_t *a = json_array();
+    for (int k = PHEV_STRATEGY_UNMANAGED; k <= PHEV_STRATEGY_DDP_NODEG; k++)
+        json_array_append_new(a, json_string(phev_strategy_name((phev_strategy_kind)k)));
+    return a;
+}
+
+void phev_h_presets(phev_request *rq, phev_response *rs) {
+    (void)rq;
+    json_t *o = json_object();
+    json_object_set_new(o, "vehicles", vehicle_presets());
+    json_object_set_new(o, "prices", price_presets());
+    json_object_set_new(o, "cycles", cycle_presets());
+    json_object_set_new(o, "banks", bank_presets());
+    json_object_set_new(o, "strategies", strategy_names());
+    json_object_set_new(o, "vehicle_schema", phev_vehicle_schema_json());
+    phev_reply_json(rs, 200, o);
+    phev_add_header(rs, "Cache-Control", "public, max-age=300");
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Static files                                                                               */
+
+static const char *content_type_of(const char *path) {
+    static const char *const types[][2] = {
+        {".html", "text/html; charset=utf-8"},
+        {".js", "text/javascript; charset=utf-8"},
+        {".mjs", "text/javascript; charset=utf-8"},
+        {".css", "text/css; charset=utf-8"},
+        {".json", "application/json"},
+        {".svg", "image/svg+xml"},
+        {".png", "image/png"},
+        {".ico", "image/x-icon"},
+        {".txt", "text/plain; charset=utf-8"},
+        {".map", "application/json"},
+        {".woff2", "font/woff2"},
+    };
+    const char *dot = strrchr(path, '.');
+    for (size_t i = 0; dot && i < sizeof types / sizeof types[0]; i++)
+        if (!strcmp(dot, types[i][0])) return types[i][1];
+    return "application/octet-stream";
+}
+
+/* Only plain relative names below the static directory: no "..", no hidden files, no
+ * backslashes or control bytes. */
+static int safe_path(const char *p) {
+    if (strlen(p) >= STATIC_PATH_MAX) return 0;
+    for (const char *c = p; *c; c++)
+        if ((unsigned char)*c < 0x20 || *c == '\\') return 0;
+    for (const char *seg = p; seg;) {
+        if (seg[0] == '.') return 0;
+        seg = strchr(seg, '/');
+        if (seg) seg++;
+    }
+    return 1;
+}
+
+static void not_found(phev_response *rs, const char *path) {
+    phev_reply_problem(rs, 404, NULL, "no such file: %s", path);
+}
+
+void phev_h_static(phev_request *rq, phev_response *rs) {
+    if (strcmp(rq->method, "GET") && strcmp(rq->method, "HEAD")) {
+        phev_reply_problem(rs, 405, NULL, "static files are read with GET or HEAD");
+        phev_add_header(rs, "Allow", "GET, HEAD");
+        return;
+    }
+    const char *rel = rq->path[0] == '/' ? rq->path + 1 : rq->path;
+    if (!*rel) rel = "index.html";
+    if (!safe_path(rel)) return not_found(rs, rq->path);
+    char full[PHEV_PATH_MAX + STATIC_PATH_MAX + 2];
+    snprintf(full, sizeof full, "%s/%s", rq->srv->static_dir, rel);
+    int fd = open(full, O_RDONLY | O_CLOEXEC);
+    struct stat st;
+    if (fd < 0 || fstat(fd, &st) || !S_ISREG(st.st_mode)) {
+        if (fd >= 0) close(fd);
+        return not_found(rs, rq->path);
+    }
+    char etag[64], modified[64];
+    snprintf(etag, sizeof etag, "\"%llx-%llx\"", (unsigned long long)st.st_size,
+             (unsigned long long)st.st_mtim.tv_sec * 1000000000ull + st.st_mtim.tv_nsec);
+    struct tm tm;
+    gmtime_r(&st.st_mtim.tv_sec, &tm);
+    strftime(modified, sizeof modified, "%a, %d %b %Y %H:%M:%S GMT", &tm);
+    const char *inm = phev_header(rq, "If-None-Match");
+    int html = strstr(content_type_of(rel), "text/html") != NULL;
+    if (inm && !strcmp(inm, etag)) {
+        close(fd);
+        phev_reply_empty(rs, 304);
+    } else {
+        rs->status = 200;
+        rs->content_type = content_type_of(rel);
+        rs->fd = fd;
+        rs->fd_len = (size_t)st.st_size;
+    }
+    phev_add_header(rs, "ETag", etag);
+    phev_add_header(rs, "Last-Modified", modified);
+    phev_add_header(rs, "Cache-Control", html ? "no-cache" : "public, max-age=3600");
+}

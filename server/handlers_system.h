@@ -1,0 +1,17 @@
+/* Endpoints about the service itself: health, metrics, the OpenAPI document, the built-in
+ * presets, and the static files of the dashboard (static/ served at /). */
+#ifndef PHEV_HANDLERS_SYSTEM_H
+#define PHEV_HANDLERS_SYSTEM_H
+
+#include "http.h"
+
+void phev_h_healthz(phev_request *rq, phev_response *rs);
+void phev_h_metrics(phev_request *rq, phev_response *rs);
+void phev_h_openapi(phev_request *rq, phev_response *rs);
+void phev_h_presets(phev_request *rq, phev_response *rs);
+/* GET/HEAD of a file under the static directory; "/" is index.html. Content type by extension,
+ * ETag and Last-Modified, 304 on If-None-Match; index.html revalidates every time (no-cache),
+ * other files are cached for an hour. */
+void phev_h_static(phev_request *rq, phev_response *rs);
+
+#endif

@@ -1,0 +1,191 @@
+#include "resolve.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "bank_cache.h"
+#include "bank_json.h"
+#include "cycle_json.h"
+#include "ids.h"
+#include "vehicle_json.h"
+
+void phev_resolved_free(phev_resolved *r) {
+    json_decref(r->json);
+    memset(r, 0, sizeof *r);
+}
+
+static int fail(int *status, int code, phev_error *err, const char *ptr, const char *fmt,
+                const char *arg) {
+    *status = code;
+    return phev_fail(err, ptr, fmt, arg);
+}
+
+/* Errors inside an inline object are named below the reference: "/vehicle" + "/battery/...". */
+static void prefix_pointer(phev_error *err, const char *ptr) {
+    char buf[sizeof err->field];
+    snprintf(buf, sizeof buf, "%s%s", ptr, err->field[0] == '/' ? err->field : "");
+    memcpy(err->field, buf, sizeof buf);
+}
+
+typedef struct {
+    json_t *body;
+    char name[80];
+} body_ctx;
+
+static void on_object(void *ctx, const store_object_row *r) {
+    body_ctx *b = ctx;
+    b->body = r->body ? json_loads(r->body, 0, NULL) : NULL;
+    snprintf(b->name, sizeof b->name, "%s", r->name);
+}
+
+/* A stored vehicle, price set or cycle of the team by id text. */
+static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk, const char *text,
+                  const char *ptr, const char *noun, phev_resolved *out, int *status,
+                  phev_error *err) {
+    int64_t id;
+    if (phev_id_parse(text, idk, &id)) return fail(status, 422, err, ptr, "no %s", text);
+    body_ctx b = {NULL, ""};
+    int rc = store_object_get(s, kind, team, id, 1, on_object, &b);
+    if (rc == STORE_NOT_FOUND) {
+        *status = 422;
+        return phev_fail(err, ptr, "your team has no %s '%s'", noun, text);
+    }
+    if (rc != STORE_OK || !b.body) {
+        json_decref(b.body);
+        *status = 503;
+        return phev_fail(err, ptr, "the store failed");
+    }
+    out->json = b.body;
+    out->id = id;
+    snprintf(out->label, sizeof out->label, "%s", text);
+    return 0;
+}
+
+static const char *text_of(const json_t *ref) { return json_string_value(ref); }
+
+int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                         phev_resolved *out, const char **price_set, int *status,
+                         phev_error *err) {
+    memset(out, 0, sizeof *out);
+    *price_set = "default";
+    phev_vehicle v;
+    if (!ref) return fail(status, 422, err, ptr, "missing field '%s'", ptr + 1);
+    if (json_is_string(ref) && phev_id_looks_like(text_of(ref), PHEV_ID_VEHICLE))
+        return stored(s, team, STORE_VEHICLES, PHEV_ID_VEHICLE, text_of(ref), ptr, "vehicle", out,
+                      status, err);
+    *status = 422;
+    if (json_is_string(ref)) {
+        if (phev_vehicle_preset(text_of(ref), &v, err)) {
+            snprintf(err->field, sizeof err->field, "%s", ptr);
+            return -1;
+        }
+        *price_set = phev_vehicle_preset_prices(text_of(ref));
+        snprintf(out->label, sizeof out->label, "%s", text_of(ref));
+    } else if (json_is_object(ref)) {
+        if (phev_vehicle_from_json(ref, &v, err)) return prefix_pointer(err, ptr), -1;
+        snprintf(out->label, sizeof out->label, "inline");
+    } else {
+        return fail(status, 422, err, ptr, "must be a preset name, a vehicle id or a vehicle object%s", "");
+    }
+    out->json = phev_vehicle_to_json(&v);
+    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the vehicle%s", "");
+}
+
+int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                        const char *default_set, phev_resolved *out, int *status,
+                        phev_error *err) {
+    memset(out, 0, sizeof *out);
+    if (ref && json_is_string(ref) && phev_id_looks_like(text_of(ref), PHEV_ID_PRICES))
+        return stored(s, team, STORE_PRICES, PHEV_ID_PRICES, text_of(ref), ptr, "price set", out,
+                      status, err);
+    *status = 422;
+    phev_prices p = phev_prices_default();
+    const char *name = ref ? text_of(ref) : default_set;
+    if (name) {
+        /* only the two preset names here: phev_prices_load would also read files and specs */
+        if (strcmp(name, "default") && strcmp(name, "paper1"))
+            return fail(status, 422, err, ptr, "unknown price set '%s' (default, paper1, or prc_N)",
+                        name);
+        if (phev_prices_load(name, &p, err)) return prefix_pointer(err, ptr), -1;
+        snprintf(out->label, sizeof out->label, "%s", name);
+    } else if (json_is_object(ref)) {
+        if (phev_prices_from_json(ref, &p, err)) return prefix_pointer(err, ptr), -1;
+        snprintf(out->label, sizeof out->label, "inline");
+    } else {
+        return fail(status, 422, err, ptr, "must be a preset name, a price-set id or an object%s",
+                    "");
+    }
+    out->json = phev_prices_to_json(&p);
+    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the prices%s", "");
+}
+
+int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                       phev_resolved *out, int *status, phev_error *err) {
+    memset(out, 0, sizeof *out);
+    if (json_is_string(ref) && phev_id_looks_like(text_of(ref), PHEV_ID_CYCLE))
+        return stored(s, team, STORE_CYCLES, PHEV_ID_CYCLE, text_of(ref), ptr, "cycle", out,
+                      status, err);
+    *status = 422;
+    phev_cycle c;
+    if (json_is_string(ref)) {
+        if (phev_cycle_builtin(text_of(ref), &c, err)) {
+            snprintf(err->field, sizeof err->field, "%s", ptr);
+            return -1;
+        }
+        phev_cycle_free(&c);
+        out->json = json_pack("{ss}", "builtin", text_of(ref));
+        snprintf(out->label, sizeof out->label, "%s", text_of(ref));
+        return 0;
+    }
+    if (!json_is_object(ref) || json_object_get(ref, "builtin") || json_object_get(ref, "csv"))
+        return fail(status, 422, err, ptr,
+                    "must be a built-in name, an uploaded cycle id or {name, speed_kmh}%s", "");
+    if (phev_cycle_from_json(ref, ptr, &c, err)) return -1;
+    phev_cycle_free(&c);
+    out->json = json_deep_copy(ref);
+    snprintf(out->label, sizeof out->label, "inline");
+    return 0;
+}
+
+typedef struct {
+    json_t *body;
+    char status[16];
+} bank_ctx;
+
+static void on_bank(void *ctx, const store_bank_row *r) {
+    bank_ctx *b = ctx;
+    b->body = r->body ? json_loads(r->body, 0, NULL) : NULL;
+    snprintf(b->status, sizeof b->status, "%s", r->status);
+}
+
+int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                      phev_resolved *out, int *status, phev_error *err) {
+    memset(out, 0, sizeof *out);
+    *status = 422;
+    if (!json_is_string(ref))
+        return fail(status, 422, err, ptr, "must be a preset name or a bank id%s", "");
+    const char *text = text_of(ref);
+    snprintf(out->label, sizeof out->label, "%s", text);
+    if (!phev_id_looks_like(text, PHEV_ID_BANK)) {
+        const phev_bank *b = phev_bank_cache_preset(text, err);
+        if (!b) return snprintf(err->field, sizeof err->field, "%s", ptr), -1;
+        out->json = phev_bank_to_json(b);
+        phev_bank_cache_release(b);
+    } else {
+        int64_t id;
+        bank_ctx b = {NULL, ""};
+        int rc = phev_id_parse(text, PHEV_ID_BANK, &id) ? STORE_NOT_FOUND
+                                                         : store_bank_get(s, team, id, 1, on_bank, &b);
+        if (rc == STORE_NOT_FOUND) return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
+        if (rc != STORE_OK) return fail(status, 503, err, ptr, "the store failed%s", "");
+        if (!b.body) {
+            *status = 409;
+            return phev_fail(err, ptr, "bank '%s' is %s, not done", text, b.status);
+        }
+        out->json = b.body;
+        out->id = id;
+    }
+    if (!out->json) return fail(status, 500, err, ptr, "cannot encode the bank%s", "");
+    json_object_del(out->json, "stats"); /* regenerated from the definition when used */
+    return 0;
+}

@@ -1,0 +1,42 @@
+/* The references a request body may make to inputs, resolved to the objects they denote:
+ *   vehicle   a preset name ("sedan-lfp"), a stored vehicle ("veh_3") or an inline vehicle
+ *   prices    a preset name ("default", "paper1"), a stored set ("prc_2") or an inline object
+ *   cycle     a built-in name ("udds"), an uploaded cycle ("cyc_4") or an inline
+ *             {name, speed_kmh}
+ *   bank      a preset name ("hwfet-161") or a generated bank ("bank_1", which must be done)
+ * Each gives the resolved JSON (complete, in the form a run snapshot freezes), the stored id it
+ * came from (0 for presets and inline objects) and a label for display. Failures fill err with
+ * the pointer of the reference and set *status: 422 (bad or unknown reference), 409 (a bank not
+ * generated yet) or 503 (the store failed). */
+#ifndef PHEV_RESOLVE_H
+#define PHEV_RESOLVE_H
+
+#include <jansson.h>
+#include <stdint.h>
+
+#include "error.h"
+#include "store.h"
+
+typedef struct {
+    json_t *json; /* owned */
+    int64_t id;
+    char label[80];
+} phev_resolved;
+
+void phev_resolved_free(phev_resolved *r);
+
+/* *price_set receives the preset's price set when the vehicle is a preset, else "default". */
+int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                         phev_resolved *out, const char **price_set, int *status,
+                         phev_error *err);
+/* ref NULL: the named default set. */
+int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                        const char *default_set, phev_resolved *out, int *status,
+                        phev_error *err);
+int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                       phev_resolved *out, int *status, phev_error *err);
+/* The bank's definition without its statistics. */
+int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
+                      phev_resolved *out, int *status, phev_error *err);
+
+#endif

@@ -1,0 +1,171 @@
+/* Sweeps, ratio bounds and the replacement study: monotone where physics demands it,
+ * reproducible cell by cell, bounds that agree with a dense grid, limits enforced. */
+#include "fixture.h"
+
+#include <math.h>
+
+#include "sweep.h"
+
+typedef struct {
+    fixture *f;
+    phev_sweep_spec s;
+    double h2[5], battery[5];
+} sweep_fixture;
+
+static sweep_fixture *sweep_new(void) {
+    sweep_fixture *w = calloc(1, sizeof *w);
+    w->f = fixture_new("lsv-leadacid", "udds-lsv", 2801);
+    phev_run_spec *b = &w->s.base;
+    b->vehicle = &w->f->vehicle;
+    b->prices = &w->f->prices;
+    b->cycle = &w->f->cycle;
+    b->strategy = phev_strategy_default(PHEV_STRATEGY_DDP);
+    b->objective = phev_objective_default();
+    b->dp = phev_dp_params_default();
+    b->dp.soc_points = 41;
+    b->dp.u_points = 6;
+    const double h2[5] = {1, 3, 5, 8, 12}, battery[5] = {100, 300, 600, 1000, 2000};
+    memcpy(w->h2, h2, sizeof h2);
+    memcpy(w->battery, battery, sizeof battery);
+    w->s.n_axes = 2;
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_H2, 5, w->h2};
+    w->s.axes[1] = (phev_axis){PHEV_AXIS_BATTERY, 5, w->battery};
+    w->s.n_strategies = 1;
+    w->s.strategies[0] = PHEV_STRATEGY_DDP;
+    w->s.horizon = PHEV_HORIZON_DAY;
+    return w;
+}
+
+static void sweep_free(sweep_fixture *w) {
+    fixture_free(w->f);
+    free(w);
+}
+
+static void day_sweep_is_monotone_where_physics_demands(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    phev_error err;
+    assert_int_equal(phev_sweep_check(&w->s, &err), 0);
+    assert_int_equal(phev_sweep_count(&w->s), 25);
+    phev_sweep_cell c[25];
+    for (long i = 0; i < 25; i++) assert_int_equal(phev_sweep_run_cell(&w->s, i, &c[i], &err), 0);
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            const phev_sweep_cell *x = &c[i * 5 + j];
+            assert_true(x->value[0] == w->h2[i] && x->value[1] == w->battery[j]);
+            if (i > 0) assert_true(x->h2_kg <= c[(i - 1) * 5 + j].h2_kg + 1e-12); /* dearer H2 */
+            if (j > 0) assert_true(x->h2_kg >= c[i * 5 + j - 1].h2_kg - 1e-12);   /* dearer pack */
+            assert_true(fabs(x->life_days * x->delta_b - 1.0) < 1e-12);
+        }
+    /* a cell recomputed alone is the same cell: sweeps resume and split by index */
+    phev_sweep_cell again;
+    assert_int_equal(phev_sweep_run_cell(&w->s, 17, &again, &err), 0);
+    assert_memory_equal(&again, &c[17], sizeof again);
+    sweep_free(w);
+}
+
+static void ratio_bounds_agree_with_a_dense_grid(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    phev_error err;
+    phev_ratio_bounds b;
+    assert_int_equal(phev_ratio_bounds_find(&w->s.base, 0.10, 20, 3000, 8, 1e-3, &b, &err), 0);
+    assert_true(isfinite(b.ratio_first_fc) && isfinite(b.ratio_no_discharge));
+    assert_true(b.ratio_first_fc < b.ratio_no_discharge);
+    /* a dense grid changes its verdict exactly across each bound */
+    for (int k = -1; k <= 1; k += 2) {
+        int uses, none;
+        assert_int_equal(
+            phev_ratio_day(&w->s.base, 0.10, b.ratio_first_fc * (1 + k * 0.01), &uses, &none, &err),
+            0);
+        assert_int_equal(uses, k > 0);
+        assert_int_equal(phev_ratio_day(&w->s.base, 0.10, b.ratio_no_discharge * (1 + k * 0.01),
+                                        &uses, &none, &err),
+                         0);
+        assert_int_equal(none, k > 0);
+    }
+    double r[24];
+    int first = -1;
+    for (int i = 0; i < 24; i++) {
+        r[i] = 20 * pow(3000 / 20.0, i / 23.0);
+        int uses, none;
+        assert_int_equal(phev_ratio_day(&w->s.base, 0.10, r[i], &uses, &none, &err), 0);
+        if (uses && first < 0) first = i;
+    }
+    assert_true(first > 0 && r[first - 1] < b.ratio_first_fc &&
+                b.ratio_first_fc <= r[first] * 1.001);
+    sweep_free(w);
+}
+
+static void sweep_limits_are_enforced(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    phev_error err;
+    static double many[PHEV_SWEEP_MAX_POINTS];
+    for (int i = 0; i < PHEV_SWEEP_MAX_POINTS; i++) many[i] = 1 + i;
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_H2, PHEV_SWEEP_MAX_POINTS, many};
+    w->s.axes[1] = (phev_axis){PHEV_AXIS_BATTERY, PHEV_SWEEP_MAX_POINTS, many};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1);
+    assert_string_equal(err.field, "/axes");
+    w->s.axes[1] = (phev_axis){PHEV_AXIS_H2, 3, many};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1); /* the same axis twice */
+    double bad[2] = {2, -1};
+    w->s.axes[1] = (phev_axis){PHEV_AXIS_GRID, 2, bad};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1);
+    assert_string_equal(err.field, "/axes/grid");
+    double half[1] = {2.5};
+    w->s.n_axes = 1;
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_CELLS_PARALLEL, 1, half};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1);
+    assert_string_equal(err.field, "/axes/cells_parallel");
+    w->s.n_strategies = 0;
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_H2, 3, many};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1);
+    assert_string_equal(err.field, "/strategies");
+    sweep_free(w);
+}
+
+/* Replacing early never lowers the cost once the forfeited life is charged, and a threshold of
+ * 1 forfeits nothing. */
+static void replacement_study_charges_forfeited_life(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    f->vehicle.battery.wear.float_life_years = 0.3; /* short lives keep the test quick */
+    phev_run_spec base;
+    memset(&base, 0, sizeof base);
+    base.vehicle = &f->vehicle;
+    base.prices = &f->prices;
+    base.cycle = &f->cycle;
+    base.strategy = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    base.strategy.u_min_cs = 0.1;
+    base.strategy.cs_band = 0.05;
+    base.objective = phev_objective_default();
+    base.dp = phev_dp_params_default();
+    const double thr[3] = {0.5, 0.8, 1.0};
+    phev_replace_row rows[3];
+    phev_error err;
+    assert_int_equal(phev_replace_study(&base, thr, 3, 0, rows, &err), 0);
+    for (int i = 0; i < 3; i++) {
+        assert_int_equal(rows[i].days, rows[0].days);
+        assert_true(rows[i].replacements >= 1);
+        assert_true(fabs(rows[i].total_with_forfeit - rows[i].total_without_forfeit -
+                         rows[i].cost_forfeit) < 1e-9);
+    }
+    assert_true(rows[2].cost_forfeit == 0.0);
+    assert_true(rows[0].cost_forfeit > rows[1].cost_forfeit);
+    assert_true(rows[0].total_with_forfeit > rows[2].total_with_forfeit);
+    double bad = 1.5;
+    assert_int_equal(phev_replace_study(&base, &bad, 1, 10, rows, &err), -1);
+    assert_string_equal(err.field, "/thresholds");
+    fixture_free(f);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(day_sweep_is_monotone_where_physics_demands),
+        cmocka_unit_test(ratio_bounds_agree_with_a_dense_grid),
+        cmocka_unit_test(sweep_limits_are_enforced),
+        cmocka_unit_test(replacement_study_charges_forfeited_life),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
