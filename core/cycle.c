@@ -1,7 +1,6 @@
 #include "cycle.h"
 #include "cycle_data.h"
 
-#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>

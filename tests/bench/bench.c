@@ -178,7 +178,7 @@ int main(int argc, char **argv) {
     bench_ddp_day(s, 2);
     setup_free(s);
     bench_bank();
-    bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_CDCS, 1);
+    bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_SR, 1);
     if (!quick) {
         bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1);
         bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 2);
