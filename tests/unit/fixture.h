@@ -61,6 +61,19 @@ static inline phev_carry fresh_carry(const fixture *f, double soc) {
     return c;
 }
 
+/* A run of the fixture's vehicle on its cycle with one strategy and every default. */
+static inline phev_run_spec fixture_spec(fixture *f, phev_strategy_kind kind) {
+    phev_run_spec s;
+    memset(&s, 0, sizeof s);
+    s.vehicle = &f->vehicle;
+    s.prices = &f->prices;
+    s.cycle = &f->cycle;
+    s.strategy = phev_strategy_default(kind);
+    s.objective = phev_objective_default();
+    s.dp = phev_dp_params_default();
+    return s;
+}
+
 /* Every result field but the wall-clock compute time. */
 static inline void assert_days_identical(phev_day_result a, phev_day_result b) {
     a.compute_ms = b.compute_ms = 0.0;

@@ -280,23 +280,11 @@ static void schedule_applies_what_it_is_given(void **state) {
     fixture_free(f);
 }
 
-static phev_run_spec spec_for(fixture *f, phev_strategy_kind kind) {
-    phev_run_spec s;
-    memset(&s, 0, sizeof s);
-    s.vehicle = &f->vehicle;
-    s.prices = &f->prices;
-    s.cycle = &f->cycle;
-    s.strategy = phev_strategy_default(kind);
-    s.objective = phev_objective_default();
-    s.dp = phev_dp_params_default();
-    return s;
-}
-
 static void lifetime_stops_at_end_of_life(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "udds", 0);
     f->vehicle.battery.wear.float_life_years = 0.5; /* a short life keeps the test quick */
-    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_UNMANAGED);
+    phev_run_spec spec = fixture_spec(f, PHEV_STRATEGY_UNMANAGED);
     phev_run *run;
     phev_error err;
     assert_int_equal(phev_run_create(&spec, &run, &err), 0);
@@ -350,7 +338,7 @@ static void runs_are_bit_identical_and_resume_exactly(void **state) {
     fixture *f = fixture_new("lsv-leadacid", "udds-lsv", 0);
     phev_strategy_kind kinds[] = {PHEV_STRATEGY_SR, PHEV_STRATEGY_CDCS, PHEV_STRATEGY_DDP};
     for (int k = 0; k < 3; k++) {
-        phev_run_spec spec = spec_for(f, kinds[k]);
+        phev_run_spec spec = fixture_spec(f, kinds[k]);
         spec.dp.soc_points = 41;
         spec.dp.u_points = 5;
         phev_day_result a[4], b[4], c[4];
@@ -369,7 +357,7 @@ static void replacement_resets_the_pack_and_charges_forfeited_life(void **state)
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "udds", 0);
     f->vehicle.battery.wear.float_life_years = 0.2;
-    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_UNMANAGED);
+    phev_run_spec spec = fixture_spec(f, PHEV_STRATEGY_UNMANAGED);
     spec.replace_at = 0.5;
     spec.max_days = 60;
     phev_run *run;
@@ -462,7 +450,7 @@ static void bank_runs_drive_the_cycle_of_each_day(void **state) {
     phev_bank bank;
     phev_error err;
     assert_int_equal(phev_bank_generate(&bp, &bank, &err), 0);
-    phev_run_spec spec = spec_for(f, PHEV_STRATEGY_CDCS);
+    phev_run_spec spec = fixture_spec(f, PHEV_STRATEGY_CDCS);
     spec.cycle = NULL;
     spec.bank = &bank;
     spec.max_days = 5;

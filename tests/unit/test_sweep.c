@@ -15,15 +15,9 @@ typedef struct {
 static sweep_fixture *sweep_new(void) {
     sweep_fixture *w = calloc(1, sizeof *w);
     w->f = fixture_new("lsv-leadacid", "udds-lsv", 2801);
-    phev_run_spec *b = &w->s.base;
-    b->vehicle = &w->f->vehicle;
-    b->prices = &w->f->prices;
-    b->cycle = &w->f->cycle;
-    b->strategy = phev_strategy_default(PHEV_STRATEGY_DDP);
-    b->objective = phev_objective_default();
-    b->dp = phev_dp_params_default();
-    b->dp.soc_points = 41;
-    b->dp.u_points = 6;
+    w->s.base = fixture_spec(w->f, PHEV_STRATEGY_DDP);
+    w->s.base.dp.soc_points = 41;
+    w->s.base.dp.u_points = 6;
     const double h2[5] = {1, 3, 5, 8, 12}, battery[5] = {100, 300, 600, 1000, 2000};
     memcpy(w->h2, h2, sizeof h2);
     memcpy(w->battery, battery, sizeof battery);
@@ -131,16 +125,9 @@ static void replacement_study_charges_forfeited_life(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "udds", 0);
     f->vehicle.battery.wear.float_life_years = 0.3; /* short lives keep the test quick */
-    phev_run_spec base;
-    memset(&base, 0, sizeof base);
-    base.vehicle = &f->vehicle;
-    base.prices = &f->prices;
-    base.cycle = &f->cycle;
-    base.strategy = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    phev_run_spec base = fixture_spec(f, PHEV_STRATEGY_CDCS);
     base.strategy.u_min_cs = 0.1;
     base.strategy.cs_band = 0.05;
-    base.objective = phev_objective_default();
-    base.dp = phev_dp_params_default();
     const double thr[3] = {0.5, 0.8, 1.0};
     phev_replace_row rows[3];
     phev_error err;
