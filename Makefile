@@ -16,14 +16,15 @@ CLI_SRC := $(sort $(wildcard cli/*.c))
 LIB_SRC := $(CORE_SRC) $(API_SRC) $(filter-out cli/main.c,$(CLI_SRC))
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
 HDRS := $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h)
+include server/server.mk
 FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
-	tests/bench/bench.c
+	$(SERVER_SRC) tests/bench/bench.c
 
 REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
 UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
 
-.PHONY: all test unit cli-test bench run format deps clean check-format
+.PHONY: all test unit cli-test browser-test bench run format deps clean check-format
 
 all: build/phevlife
 
@@ -56,7 +57,7 @@ deps:
 	@sh tools/install-deps.sh
 
 test: deps
-	@$(MAKE) --no-print-directory check-format unit cli-test
+	@$(MAKE) --no-print-directory check-format unit cli-test api-test browser-test
 
 unit: $(UNIT_BIN) build/san/phevlife
 	@sh tests/run-unit.sh $(UNIT_BIN)
@@ -66,9 +67,19 @@ cli-test: build/san/phevlife
 
 bench: deps build/bench build/phevlife
 	@build/bench
+	@$(MAKE) --no-print-directory api-bench
 
 run: deps build/phevlife
-	build/phevlife compare --vehicle sedan-lfp --cycle commute
+	build/phevlife serve
+
+# Node packages (uPlot, playwright-core) exactly as package-lock.json pins them.
+NPM_STAMP := node_modules/.package-lock.json
+$(NPM_STAMP): package.json package-lock.json
+	npm ci --no-audit --no-fund
+	@touch $@
+
+browser-test: build/phevlife $(NPM_STAMP)
+	@PHEVLIFE_BIN=build/phevlife node --test tests/browser/
 
 format:
 	clang-format -i $(FORMATTED)

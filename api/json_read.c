@@ -67,7 +67,7 @@ int phev_jread_known_keys(const json_t *obj, const char *base, const char *const
 
 int phev_jread_object(const json_t *j, const char *ptr, phev_error *err) {
     if (json_is_object(j)) return 0;
-    return phev_fail(err, *ptr ? ptr : "/", "must be an object, got %s", phev_json_type_name(j));
+    return phev_fail(err, ptr, "must be an object, got %s", phev_json_type_name(j));
 }
 
 int phev_jread_number(const json_t *j, const char *ptr, double min, double max, double *out,

@@ -3,10 +3,13 @@
 #include <string.h>
 
 #include "commands.h"
+#include "serve.h"
 
 static void usage(FILE *f) {
     fputs(
         "usage: phevlife COMMAND [options]\n"
+        "  serve    [--port 8080] [--db var/phevlife.db] [--workers N] [--admin-token-file F]\n"
+        "           [--max-body BYTES] (see server/README.md)\n"
         "  run      --vehicle V --cycle C|--bank B --strategy S [--prices P] [--days N]\n"
         "           [--dp decision_s=200,soc_points=N,u_points=N] [--threads N]\n"
         "           [--objective linear|quadratic] [--schedule u1,u2,...]\n"
@@ -32,6 +35,7 @@ int main(int argc, char **argv) {
         return argc < 2 ? 2 : 0;
     }
     const char *cmd = argv[1];
+    if (!strcmp(cmd, "serve")) return phev_cmd_serve(argc - 2, argv + 2);
     if (!strcmp(cmd, "run")) return phev_cmd_run(argc - 2, argv + 2);
     if (!strcmp(cmd, "compare")) return phev_cmd_compare(argc - 2, argv + 2);
     if (!strcmp(cmd, "presets")) return phev_cmd_presets(argc - 2, argv + 2);

@@ -120,16 +120,6 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     return 0;
 }
 
-/* The rule-based strategies' numeric parameters, by the name the CLI and API use. */
-static const struct {
-    const char *name;
-    size_t offset;
-} strategy_params[] = {
-    {"soc_cs", offsetof(phev_strategy, soc_cs)},   {"u_min_cs", offsetof(phev_strategy, u_min_cs)},
-    {"cs_band", offsetof(phev_strategy, cs_band)}, {"soc_on", offsetof(phev_strategy, soc_on)},
-    {"soc_off", offsetof(phev_strategy, soc_off)}, {"u_sr", offsetof(phev_strategy, u_sr)},
-};
-
 static int set_strategy_param(phev_cli_options *o, const char *k, const char *v, phev_error *err) {
     char field[96];
     snprintf(field, sizeof field, "/strategy_params/%s", k);
@@ -139,9 +129,9 @@ static int set_strategy_param(phev_cli_options *o, const char *k, const char *v,
         o->strategy.fallback_cs = dv != 0.0;
         return 0;
     }
-    for (size_t i = 0; i < sizeof strategy_params / sizeof strategy_params[0]; i++)
-        if (!strcmp(k, strategy_params[i].name)) {
-            *(double *)((char *)&o->strategy + strategy_params[i].offset) = dv;
+    for (const phev_strategy_param *p = phev_strategy_params(); p->name; p++)
+        if (!strcmp(k, p->name)) {
+            *(double *)((char *)&o->strategy + p->offset) = dv;
             return 0;
         }
     return phev_fail(err, field,

@@ -5,6 +5,20 @@
 
 static const char *const names[] = {"unmanaged", "cdcs", "sr", "schedule", "ddp", "ddp_nodeg"};
 
+static const phev_strategy_param reals[] = {
+    {"soc_cs", offsetof(phev_strategy, soc_cs)},
+    {"u_min_cs", offsetof(phev_strategy, u_min_cs)},
+    {"cs_band", offsetof(phev_strategy, cs_band)},
+    {"soc_on", offsetof(phev_strategy, soc_on)},
+    {"soc_off", offsetof(phev_strategy, soc_off)},
+    {"u_sr", offsetof(phev_strategy, u_sr)},
+    {NULL, 0},
+};
+
+const phev_strategy_param *phev_strategy_params(void) {
+    return reals;
+}
+
 phev_strategy phev_strategy_default(phev_strategy_kind kind) {
     phev_strategy s;
     memset(&s, 0, sizeof s);

@@ -4,6 +4,8 @@
 #ifndef PHEV_STRATEGY_H
 #define PHEV_STRATEGY_H
 
+#include <stddef.h>
+
 #include "error.h"
 #include "fuelcell.h"
 
@@ -38,6 +40,14 @@ phev_strategy phev_strategy_default(phev_strategy_kind kind);
 int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *err);
 const char *phev_strategy_name(phev_strategy_kind kind);
 int phev_strategy_check(const phev_strategy *s, phev_error *err);
+
+/* The rule-based strategies' real parameters by the name the CLI and the API use (fallback_cs,
+ * the one flag, is separate). Terminated by an entry whose name is NULL. */
+typedef struct {
+    const char *name;
+    size_t offset; /* of the double in phev_strategy */
+} phev_strategy_param;
+const phev_strategy_param *phev_strategy_params(void);
 
 /* Per-second memory of a rule-based strategy: sr's hysteresis latch, and cdcs's sustaining
  * mode, entered at SOC <= soc_cs and left above soc_cs + cs_band (band 0: the stateless rule of

@@ -11,8 +11,8 @@
 #define PHEV_PATH_MAX 4096
 
 typedef struct {
-    int port;             /* 0: any free port (printed) */
-    char bind[64];        /* IPv4 address to listen on */
+    int port;      /* 0: any free port (printed) */
+    char bind[64]; /* IPv4 address to listen on */
     char db[PHEV_PATH_MAX];
     char root[PHEV_PATH_MAX]; /* holds migrations/, static/, server/openapi.json */
     char admin_token_file[PHEV_PATH_MAX];
@@ -30,7 +30,7 @@ typedef struct {
     unsigned char admin_hash[32];
     char *openapi; /* the OpenAPI document, validated at start-up */
     size_t openapi_len;
-    char static_dir[PHEV_PATH_MAX];
+    char static_dir[PHEV_PATH_MAX + 16];
     int port; /* the port actually bound */
 } phev_server;
 

@@ -66,8 +66,10 @@ static int bank_name(const json_t *body, const char *seed_label, const json_t *p
                      char name[PHEV_BANK_NAME_MAX], phev_error *err) {
     const json_t *n = json_object_get(body, "name");
     if (n) return phev_jread_string(n, "/name", 1, PHEV_BANK_NAME_MAX - 1, name, err);
-    snprintf(name, PHEV_BANK_NAME_MAX, "%s-%g", seed_label,
+    char full[160]; /* "<seed>-<km>", cut to the name's size */
+    snprintf(full, sizeof full, "%.80s-%g", seed_label,
              json_number_value(json_object_get(params, "target_km")));
+    snprintf(name, PHEV_BANK_NAME_MAX, "%.*s", PHEV_BANK_NAME_MAX - 1, full);
     return 0;
 }
 
@@ -135,7 +137,8 @@ static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles) 
     json_object_set_new(o, "params", p);
     json_object_set_new(o, "error", r->error ? json_string(r->error) : json_null());
     json_object_set_new(o, "created_at", json_string(r->created_at));
-    json_object_set_new(o, "finished_at", r->finished_at ? json_string(r->finished_at) : json_null());
+    json_object_set_new(o, "finished_at",
+                        r->finished_at ? json_string(r->finished_at) : json_null());
     if (with_stats && r->body) {
         json_t *b = json_loads(r->body, 0, NULL);
         json_object_set_new(o, "stats", stats_of(b, cycles));
@@ -266,8 +269,8 @@ static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
     body_ctx bc = {NULL, ""};
     phev_store *s = phev_store_thread();
     int rc = phev_id_parse(id, PHEV_ID_BANK, &n) ? STORE_NOT_FOUND
-             : s                                 ? store_bank_get(s, rq->team_id, n, 1, on_body, &bc)
-                                                 : STORE_ERROR;
+             : s ? store_bank_get(s, rq->team_id, n, 1, on_body, &bc)
+                 : STORE_ERROR;
     if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id), NULL;
     if (rc != STORE_OK) return phev_reply_store_error(rs), NULL;
     if (!bc.body)
@@ -321,7 +324,8 @@ void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
     if (!b) return;
     if (index >= b->params.count) {
         phev_bank_cache_release(b);
-        return phev_reply_problem(rs, 404, NULL, "the bank has cycles 0 to %d", b->params.count - 1);
+        return phev_reply_problem(rs, 404, NULL, "the bank has cycles 0 to %d",
+                                  b->params.count - 1);
     }
     phev_cycle c;
     phev_error err;
@@ -329,7 +333,8 @@ void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
         phev_bank_cache_release(b);
         return phev_reply_problem(rs, 500, NULL, "%s", err.message);
     }
-    if (wants_csv(rq)) reply_csv(rs, &c);
+    if (wants_csv(rq))
+        reply_csv(rs, &c);
     else {
         json_t *o = json_object();
         json_object_set_new(o, "bank", json_string(rq->params[0]));

@@ -77,20 +77,23 @@ static void on_get(void *ctx, const store_object_row *r) {
     get_ctx *g = ctx;
     g->out = item_json(g->k, r);
     if (!r->body) return;
-    if (g->k->kind == STORE_CYCLES) add_cycle_body(g->out, r->body, g->samples);
-    else json_object_set_new(g->out, g->k->member, json_loads(r->body, 0, NULL));
+    if (g->k->kind == STORE_CYCLES)
+        add_cycle_body(g->out, r->body, g->samples);
+    else
+        json_object_set_new(g->out, g->k->member, json_loads(r->body, 0, NULL));
 }
 
 /* Replies with item `id_text` of the team (status 200, or 201 right after creating it). */
-static void reply_item(phev_request *rq, phev_response *rs, const kind_info *k,
-                       const char *id_text, int samples, int status) {
+static void reply_item(phev_request *rq, phev_response *rs, const kind_info *k, const char *id_text,
+                       int samples, int status) {
     int64_t id;
     if (phev_id_parse(id_text, k->id_kind, &id))
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     phev_store *s = phev_store_thread();
     get_ctx g = {k, samples, NULL};
     int rc = s ? store_object_get(s, k->kind, rq->team_id, id, 1, on_get, &g) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     if (rc != STORE_OK || !g.out) return phev_reply_store_error(rs);
     phev_reply_json(rs, status, g.out);
     if (status == 201) {
@@ -150,7 +153,8 @@ static void delete_item(phev_request *rq, phev_response *rs, const kind_info *k)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     phev_store *s = phev_store_thread();
     int rc = s ? store_object_delete(s, k->kind, rq->team_id, id) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     if (rc == STORE_CONFLICT)
         return phev_reply_problem(rs, 409, NULL,
                                   "%s '%s' is used by a queued or running run; cancel or wait "
@@ -188,11 +192,15 @@ void phev_h_vehicle_create(phev_request *rq, phev_response *rs) {
     create(rq, rs, &VEHICLES, v.name[0] ? v.name : "vehicle", full, vehicle_info(full));
 }
 
-void phev_h_vehicle_list(phev_request *rq, phev_response *rs) { list(rq, rs, &VEHICLES, NULL); }
+void phev_h_vehicle_list(phev_request *rq, phev_response *rs) {
+    list(rq, rs, &VEHICLES, NULL);
+}
 void phev_h_vehicle_get(phev_request *rq, phev_response *rs) {
     reply_item(rq, rs, &VEHICLES, rq->params[0], 0, 200);
 }
-void phev_h_vehicle_delete(phev_request *rq, phev_response *rs) { delete_item(rq, rs, &VEHICLES); }
+void phev_h_vehicle_delete(phev_request *rq, phev_response *rs) {
+    delete_item(rq, rs, &VEHICLES);
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Prices                                                                                     */
@@ -224,11 +232,15 @@ void phev_h_prices_create(phev_request *rq, phev_response *rs) {
     create(rq, rs, &PRICES, name, full, json_deep_copy(full));
 }
 
-void phev_h_prices_list(phev_request *rq, phev_response *rs) { list(rq, rs, &PRICES, NULL); }
+void phev_h_prices_list(phev_request *rq, phev_response *rs) {
+    list(rq, rs, &PRICES, NULL);
+}
 void phev_h_prices_get(phev_request *rq, phev_response *rs) {
     reply_item(rq, rs, &PRICES, rq->params[0], 0, 200);
 }
-void phev_h_prices_delete(phev_request *rq, phev_response *rs) { delete_item(rq, rs, &PRICES); }
+void phev_h_prices_delete(phev_request *rq, phev_response *rs) {
+    delete_item(rq, rs, &PRICES);
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Cycles                                                                                     */

@@ -30,8 +30,8 @@ void phev_h_healthz(phev_request *rq, phev_response *rs) {
 void phev_h_metrics(phev_request *rq, phev_response *rs) {
     size_t len;
     phev_queue *q = rq->srv->queue;
-    char *text = phev_metrics_render(phev_store_thread(), phev_queue_workers(q),
-                                     phev_queue_busy(q), &len);
+    char *text =
+        phev_metrics_render(phev_store_thread(), phev_queue_workers(q), phev_queue_busy(q), &len);
     if (!text) return phev_reply_store_error(rs);
     phev_reply_raw(rs, 200, "text/plain; version=0.0.4; charset=utf-8", text, len);
 }

@@ -34,8 +34,7 @@ void phev_h_team_create(phev_request *rq, phev_response *rs) {
     phev_error err = {{0}, {0}};
     char name[PHEV_TEAM_NAME_MAX + 1];
     const json_t *n = json_object_get(body, "name");
-    if (phev_jread_object(body, "", &err) ||
-        phev_jread_known_keys(body, "", create_keys, &err) ||
+    if (phev_jread_object(body, "", &err) || phev_jread_known_keys(body, "", create_keys, &err) ||
         (!n && phev_fail(&err, "/name", "missing field 'name'")) ||
         phev_jread_string(n, "/name", 1, PHEV_TEAM_NAME_MAX, name, &err) ||
         (!valid_name(name) &&
@@ -77,7 +76,9 @@ void phev_h_team_list(phev_request *rq, phev_response *rs) {
     phev_reply_json(rs, 200, phev_page_end(&p));
 }
 
-static void on_team(void *ctx, const store_team_row *r) { *(json_t **)ctx = team_json(r); }
+static void on_team(void *ctx, const store_team_row *r) {
+    *(json_t **)ctx = team_json(r);
+}
 
 void phev_h_team_self(phev_request *rq, phev_response *rs) {
     phev_store *s = phev_store_thread();

@@ -39,24 +39,42 @@ static double now_s(void) {
 
 static const char *reason(int status) {
     switch (status) {
-    case 200: return "OK";
-    case 201: return "Created";
-    case 202: return "Accepted";
-    case 204: return "No Content";
-    case 304: return "Not Modified";
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 409: return "Conflict";
-    case 413: return "Content Too Large";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 429: return "Too Many Requests";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    default: return "Error";
+    case 200:
+        return "OK";
+    case 201:
+        return "Created";
+    case 202:
+        return "Accepted";
+    case 204:
+        return "No Content";
+    case 304:
+        return "Not Modified";
+    case 400:
+        return "Bad Request";
+    case 401:
+        return "Unauthorized";
+    case 403:
+        return "Forbidden";
+    case 404:
+        return "Not Found";
+    case 405:
+        return "Method Not Allowed";
+    case 409:
+        return "Conflict";
+    case 413:
+        return "Content Too Large";
+    case 415:
+        return "Unsupported Media Type";
+    case 422:
+        return "Unprocessable Content";
+    case 429:
+        return "Too Many Requests";
+    case 500:
+        return "Internal Server Error";
+    case 503:
+        return "Service Unavailable";
+    default:
+        return "Error";
     }
 }
 
@@ -75,7 +93,9 @@ void phev_reply_raw(phev_response *rs, int status, const char *content_type, cha
     rs->len = body ? len : 0;
 }
 
-void phev_reply_empty(phev_response *rs, int status) { phev_reply_raw(rs, status, NULL, NULL, 0); }
+void phev_reply_empty(phev_response *rs, int status) {
+    phev_reply_raw(rs, status, NULL, NULL, 0);
+}
 
 void phev_reply_json(phev_response *rs, int status, json_t *body) {
     char *text = body ? json_dumps(body, PHEV_JSON_FLAGS) : NULL;
@@ -117,10 +137,13 @@ void phev_reply_bad_param(phev_response *rs, const char *param, const char *fmt,
     problem(rs, 400, "parameter", param, detail);
 }
 
+/* The engine names fields by JSON pointer; a field that is not one (a CLI option name) goes into
+ * the detail instead, so that "pointer" is always a pointer. */
 void phev_reply_invalid(phev_response *rs, const phev_error *err) {
-    const char *ptr = err->field[0] == '/' || err->field[0] == '\0' ? err->field : NULL;
-    phev_reply_problem(rs, 422, ptr ? ptr : "", "%s%s%s", ptr ? "" : err->field,
-                       ptr ? "" : ": ", err->message);
+    if (err->field[0] == '/' || err->field[0] == '\0')
+        phev_reply_problem(rs, 422, err->field, "%s", err->message);
+    else
+        phev_reply_problem(rs, 422, NULL, "%s: %s", err->field, err->message);
 }
 
 void phev_reply_store_error(phev_response *rs) {
@@ -184,13 +207,16 @@ static int authenticate(phev_request *rq, const phev_route *r, phev_response *rs
         if (!s) return phev_reply_store_error(rs), -1;
         if (!phev_auth_team(s, token, &rq->team_id, rq->team_name)) return 0;
         if (phev_auth_admin(token, rq->srv->admin_hash)) {
-            phev_reply_problem(rs, 403, NULL, "the admin token only manages teams; use a team "
-                                              "token (POST /api/v1/teams makes one)");
+            phev_reply_problem(rs, 403, NULL,
+                               "the admin token only manages teams; use a team "
+                               "token (POST /api/v1/teams makes one)");
             return -1;
         }
     }
-    phev_reply_problem(rs, 401, NULL, token ? "unknown token" : "missing bearer token "
-                                                                "(Authorization: Bearer TOKEN)");
+    phev_reply_problem(rs, 401, NULL,
+                       token ? "unknown token"
+                             : "missing bearer token "
+                               "(Authorization: Bearer TOKEN)");
     phev_add_header(rs, "WWW-Authenticate", "Bearer realm=\"phevlife\"");
     return -1;
 }
@@ -198,9 +224,12 @@ static int authenticate(phev_request *rq, const phev_route *r, phev_response *rs
 /* Route, authenticate, check the body, and run the handler. */
 static void dispatch(phev_request *rq, request_state *st, phev_response *rs) {
     char scratch[2048], allowed[128];
-    const phev_route *r = phev_route_match(rq->method, rq->path, rq->params, &rq->n_params,
-                                           scratch, sizeof scratch, allowed, sizeof allowed);
-    rq->route = r ? r->pattern : allowed[0] ? "other" : "static";
+    const phev_route *r = phev_route_match(rq->method, rq->path, rq->params, &rq->n_params, scratch,
+                                           sizeof scratch, allowed, sizeof allowed);
+    /* the metrics label: a route pattern, never the raw path (its cardinality is unbounded) */
+    rq->route = r                                              ? r->pattern
+                : strncmp(rq->path, "/api/", 5) && !allowed[0] ? "static"
+                                                               : "unmatched";
     if (!r && !allowed[0] && strncmp(rq->path, "/api/", 5)) {
         phev_h_static(rq, rs);
         return;
@@ -254,7 +283,8 @@ static struct MHD_Response *mhd_response(phev_response *rs) {
         if (m) rs->body = NULL;
     }
     if (!m) return NULL;
-    if (rs->content_type) MHD_add_response_header(m, MHD_HTTP_HEADER_CONTENT_TYPE, rs->content_type);
+    if (rs->content_type)
+        MHD_add_response_header(m, MHD_HTTP_HEADER_CONTENT_TYPE, rs->content_type);
     int has_cache = 0;
     for (int i = 0; i < rs->n_headers; i++) {
         MHD_add_response_header(m, rs->header_name[i], rs->header_value[i]);
@@ -280,10 +310,11 @@ static enum MHD_Result respond(struct MHD_Connection *c, phev_server *srv, const
     rs.fd = -1;
     dispatch(&rq, st, &rs);
     if (rs.status == 0) phev_reply_problem(&rs, 500, NULL, "the handler gave no answer");
+    /* counted before the answer leaves, so that a client's next request sees it counted */
+    phev_metrics_request(rq.route, method, rs.status, now_s() - st->t0);
     struct MHD_Response *m = mhd_response(&rs);
     enum MHD_Result ok = m ? MHD_queue_response(c, (unsigned)rs.status, m) : MHD_NO;
     if (m) MHD_destroy_response(m);
-    phev_metrics_request(rq.route, method, rs.status, now_s() - st->t0);
     free_response(&rs);
     return ok;
 }
@@ -315,16 +346,16 @@ static void take_body(request_state *st, const char *data, size_t n, size_t max)
 }
 
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
-                                  const char *method, const char *version,
-                                  const char *upload_data, size_t *upload_size, void **con_cls) {
+                                  const char *method, const char *version, const char *upload_data,
+                                  size_t *upload_size, void **con_cls) {
     (void)version;
     phev_server *srv = cls;
     request_state *st = *con_cls;
     if (!st) {
         if (!(st = calloc(1, sizeof *st))) return MHD_NO;
         st->t0 = now_s();
-        const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
-                                                     MHD_HTTP_HEADER_CONTENT_LENGTH);
+        const char *cl =
+            MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl && strtoull(cl, NULL, 10) > srv->cfg.max_body) st->too_large = 1;
         *con_cls = st;
         return MHD_YES;
@@ -363,12 +394,12 @@ int phev_http_start(phev_server *srv, struct MHD_Daemon **out) {
         return -1;
     }
     unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG;
-    struct MHD_Daemon *d = MHD_start_daemon(
-        flags, (uint16_t)srv->cfg.port, NULL, NULL, on_request, srv, MHD_OPTION_SOCK_ADDR, &addr,
-        MHD_OPTION_THREAD_POOL_SIZE, (unsigned)srv->cfg.http_threads,
-        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)CONNECTION_TIMEOUT_S,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log,
-        NULL, MHD_OPTION_END);
+    struct MHD_Daemon *d =
+        MHD_start_daemon(flags, (uint16_t)srv->cfg.port, NULL, NULL, on_request, srv,
+                         MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, NULL, MHD_OPTION_SOCK_ADDR, &addr,
+                         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)srv->cfg.http_threads,
+                         MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)CONNECTION_TIMEOUT_S,
+                         MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_END);
     if (!d) {
         fprintf(stderr, "phevlife serve: cannot listen on %s:%d\n", srv->cfg.bind, srv->cfg.port);
         return -1;

@@ -8,7 +8,14 @@
 
 #define PHEV_ID_MAX 32
 
-typedef enum { PHEV_ID_TEAM, PHEV_ID_VEHICLE, PHEV_ID_PRICES, PHEV_ID_CYCLE, PHEV_ID_BANK, PHEV_ID_RUN } phev_id_kind;
+typedef enum {
+    PHEV_ID_TEAM,
+    PHEV_ID_VEHICLE,
+    PHEV_ID_PRICES,
+    PHEV_ID_CYCLE,
+    PHEV_ID_BANK,
+    PHEV_ID_RUN
+} phev_id_kind;
 
 void phev_id_format(char out[PHEV_ID_MAX], phev_id_kind kind, int64_t id);
 /* 0 and *id when `s` is an id of that kind; -1 otherwise. */

@@ -23,8 +23,10 @@ int phev_query_int(const phev_request *rq, phev_response *rs, const char *key, l
 int phev_query_bool(const phev_request *rq, phev_response *rs, const char *key, int *out) {
     const char *v = phev_query(rq, key);
     if (!v) return 0;
-    if (!strcmp(v, "true") || !strcmp(v, "1")) *out = 1;
-    else if (!strcmp(v, "false") || !strcmp(v, "0")) *out = 0;
+    if (!strcmp(v, "true") || !strcmp(v, "1"))
+        *out = 1;
+    else if (!strcmp(v, "false") || !strcmp(v, "0"))
+        *out = 0;
     else {
         phev_reply_bad_param(rs, key, "'%s' must be true or false", key);
         return -1;

@@ -24,7 +24,9 @@ typedef struct {
 /* -1 after a 400 naming the bad parameter. */
 int phev_page_begin(const phev_request *rq, phev_response *rs, phev_page *p);
 /* Rows are fetched with limit + 1 so that the extra one tells whether a next page exists. */
-static inline int phev_page_fetch_limit(const phev_page *p) { return p->limit + 1; }
+static inline int phev_page_fetch_limit(const phev_page *p) {
+    return p->limit + 1;
+}
 /* Adds an item of row `id` unless the page is full (then it only notes that there is more). */
 void phev_page_add(phev_page *p, int64_t id, json_t *item);
 /* {"items", "next"}: the page's JSON (consumes the items). */

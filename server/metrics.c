@@ -8,8 +8,8 @@
 
 #define MAX_SERIES 512
 
-static const double buckets[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
-                                 0.05,   0.1,   0.25,   0.5,   1.0,  2.5, 5.0};
+static const double buckets[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                 0.1,    0.25,  0.5,    1.0,   2.5,  5.0};
 #define N_BUCKETS (sizeof buckets / sizeof buckets[0])
 
 typedef struct {
@@ -38,8 +38,8 @@ void phev_metrics_request(const char *route, const char *method, int status, dou
     const char *m = method_name(method);
     pthread_mutex_lock(&g_mu);
     int i = 0;
-    while (i < g_n_series && !(g_series[i].route == route && g_series[i].method == m &&
-                               g_series[i].status == status))
+    while (i < g_n_series &&
+           !(g_series[i].route == route && g_series[i].method == m && g_series[i].status == status))
         i++;
     if (i == g_n_series && g_n_series < MAX_SERIES)
         g_series[g_n_series++] = (series){route, m, status, 0};
@@ -97,14 +97,17 @@ static void render_store(text *t, phev_store *s) {
     static const char *const st[] = {"queued", "running", "done", "failed", "cancelled"};
     add(t, "# HELP phevlife_runs Runs in the store by status.\n# TYPE phevlife_runs gauge\n");
     for (int i = 0; i < 5; i++) add(t, "phevlife_runs{status=\"%s\"} %ld\n", st[i], c.runs[i]);
-    add(t, "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
-           "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
+    add(t,
+        "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
+        "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
         c.runs[0] + c.banks_queued);
-    add(t, "# HELP phevlife_banks_generating Banks being generated.\n"
-           "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
+    add(t,
+        "# HELP phevlife_banks_generating Banks being generated.\n"
+        "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
         c.banks_running);
-    add(t, "# HELP phevlife_stored_days Days stored over all runs.\n"
-           "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
+    add(t,
+        "# HELP phevlife_stored_days Days stored over all runs.\n"
+        "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
         c.days);
     add(t, "# HELP phevlife_teams Teams.\n# TYPE phevlife_teams gauge\nphevlife_teams %ld\n",
         c.teams);
@@ -132,21 +135,25 @@ static void render_requests(text *t) {
 char *phev_metrics_render(phev_store *s, int workers, int busy, size_t *len) {
     text t = {NULL, 0, 0};
     render_store(&t, s);
-    add(&t, "# HELP phevlife_workers Worker threads.\n# TYPE phevlife_workers gauge\n"
-            "phevlife_workers %d\n",
+    add(&t,
+        "# HELP phevlife_workers Worker threads.\n# TYPE phevlife_workers gauge\n"
+        "phevlife_workers %d\n",
         workers);
-    add(&t, "# HELP phevlife_workers_busy Workers computing a run or a bank.\n"
-            "# TYPE phevlife_workers_busy gauge\nphevlife_workers_busy %d\n",
+    add(&t,
+        "# HELP phevlife_workers_busy Workers computing a run or a bank.\n"
+        "# TYPE phevlife_workers_busy gauge\nphevlife_workers_busy %d\n",
         busy);
     pthread_mutex_lock(&g_mu);
-    add(&t, "# HELP phevlife_days_computed_total Days computed by the workers since start.\n"
-            "# TYPE phevlife_days_computed_total counter\nphevlife_days_computed_total %ld\n",
+    add(&t,
+        "# HELP phevlife_days_computed_total Days computed by the workers since start.\n"
+        "# TYPE phevlife_days_computed_total counter\nphevlife_days_computed_total %ld\n",
         g_days);
-    add(&t, "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
-            "# TYPE phevlife_runs_finished_total counter\n"
-            "phevlife_runs_finished_total{status=\"done\"} %ld\n"
-            "phevlife_runs_finished_total{status=\"failed\"} %ld\n"
-            "phevlife_runs_finished_total{status=\"cancelled\"} %ld\n",
+    add(&t,
+        "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
+        "# TYPE phevlife_runs_finished_total counter\n"
+        "phevlife_runs_finished_total{status=\"done\"} %ld\n"
+        "phevlife_runs_finished_total{status=\"failed\"} %ld\n"
+        "phevlife_runs_finished_total{status=\"cancelled\"} %ld\n",
         g_finished[0], g_finished[1], g_finished[2]);
     render_requests(&t);
     pthread_mutex_unlock(&g_mu);

@@ -173,7 +173,9 @@ int phev_queue_busy(phev_queue *q) {
     return n;
 }
 
-int phev_queue_workers(const phev_queue *q) { return q->n; }
+int phev_queue_workers(const phev_queue *q) {
+    return q->n;
+}
 
 void phev_queue_stop(phev_queue *q) {
     if (!q) return;

@@ -61,11 +61,12 @@ static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk
     return 0;
 }
 
-static const char *text_of(const json_t *ref) { return json_string_value(ref); }
+static const char *text_of(const json_t *ref) {
+    return json_string_value(ref);
+}
 
 int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
-                         phev_resolved *out, const char **price_set, int *status,
-                         phev_error *err) {
+                         phev_resolved *out, const char **price_set, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
     *price_set = "default";
     phev_vehicle v;
@@ -85,15 +86,15 @@ int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const c
         if (phev_vehicle_from_json(ref, &v, err)) return prefix_pointer(err, ptr), -1;
         snprintf(out->label, sizeof out->label, "inline");
     } else {
-        return fail(status, 422, err, ptr, "must be a preset name, a vehicle id or a vehicle object%s", "");
+        return fail(status, 422, err, ptr,
+                    "must be a preset name, a vehicle id or a vehicle object%s", "");
     }
     out->json = phev_vehicle_to_json(&v);
     return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the vehicle%s", "");
 }
 
 int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
-                        const char *default_set, phev_resolved *out, int *status,
-                        phev_error *err) {
+                        const char *default_set, phev_resolved *out, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
     if (ref && json_is_string(ref) && phev_id_looks_like(text_of(ref), PHEV_ID_PRICES))
         return stored(s, team, STORE_PRICES, PHEV_ID_PRICES, text_of(ref), ptr, "price set", out,
@@ -123,8 +124,8 @@ int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const cha
                        phev_resolved *out, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
     if (json_is_string(ref) && phev_id_looks_like(text_of(ref), PHEV_ID_CYCLE))
-        return stored(s, team, STORE_CYCLES, PHEV_ID_CYCLE, text_of(ref), ptr, "cycle", out,
-                      status, err);
+        return stored(s, team, STORE_CYCLES, PHEV_ID_CYCLE, text_of(ref), ptr, "cycle", out, status,
+                      err);
     *status = 422;
     phev_cycle c;
     if (json_is_string(ref)) {
@@ -174,9 +175,11 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
     } else {
         int64_t id;
         bank_ctx b = {NULL, ""};
-        int rc = phev_id_parse(text, PHEV_ID_BANK, &id) ? STORE_NOT_FOUND
-                                                         : store_bank_get(s, team, id, 1, on_bank, &b);
-        if (rc == STORE_NOT_FOUND) return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
+        int rc = phev_id_parse(text, PHEV_ID_BANK, &id)
+                     ? STORE_NOT_FOUND
+                     : store_bank_get(s, team, id, 1, on_bank, &b);
+        if (rc == STORE_NOT_FOUND)
+            return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
         if (rc != STORE_OK) return fail(status, 503, err, ptr, "the store failed%s", "");
         if (!b.body) {
             *status = 409;

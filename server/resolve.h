@@ -27,12 +27,10 @@ void phev_resolved_free(phev_resolved *r);
 
 /* *price_set receives the preset's price set when the vehicle is a preset, else "default". */
 int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
-                         phev_resolved *out, const char **price_set, int *status,
-                         phev_error *err);
+                         phev_resolved *out, const char **price_set, int *status, phev_error *err);
 /* ref NULL: the named default set. */
 int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
-                        const char *default_set, phev_resolved *out, int *status,
-                        phev_error *err);
+                        const char *default_set, phev_resolved *out, int *status, phev_error *err);
 int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
                        phev_resolved *out, int *status, phev_error *err);
 /* The bank's definition without its statistics. */

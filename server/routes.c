@@ -93,8 +93,8 @@ static void add_allowed(char *allowed, size_t len, const char *method) {
 }
 
 const phev_route *phev_route_match(const char *method, const char *path, const char **params,
-                                   int *n_params, char *scratch, size_t scratch_len,
-                                   char *allowed, size_t allowed_len) {
+                                   int *n_params, char *scratch, size_t scratch_len, char *allowed,
+                                   size_t allowed_len) {
     allowed[0] = '\0';
     *n_params = 0;
     char *seg[MAX_SEGMENTS];

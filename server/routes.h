@@ -26,7 +26,7 @@ typedef struct {
  * into segments). NULL when none: then `allowed` holds the methods the path has ("GET, DELETE",
  * for a 405) or "" (404). HEAD matches GET routes. */
 const phev_route *phev_route_match(const char *method, const char *path, const char **params,
-                                   int *n_params, char *scratch, size_t scratch_len,
-                                   char *allowed, size_t allowed_len);
+                                   int *n_params, char *scratch, size_t scratch_len, char *allowed,
+                                   size_t allowed_len);
 
 #endif

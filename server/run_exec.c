@@ -83,8 +83,8 @@ static int prepare(exec_state *x, const store_claim *c, phev_error *err) {
     if (c->days_done > 0) {
         if (!c->has_carry || phev_summary_unpack(c->summary_state, c->summary_state_len, &x->sum))
             return phev_fail(err, "/", "the stored state of day %d is unreadable", c->days_done);
-        phev_run_carry carry = {c->days_done, {c->carry[0], c->carry[1], c->carry[2]},
-                                c->replacements};
+        phev_run_carry carry = {
+            c->days_done, {c->carry[0], c->carry[1], c->carry[2]}, c->replacements};
         phev_run_restore(x->run, &carry);
     }
     return 0;
@@ -112,6 +112,20 @@ static int add_day(batch *b, const phev_day_result *d, const phev_profile *p, in
     return b->body[i] && (!keep || b->profile[i]) ? 0 : -1;
 }
 
+/* A commit that fails for a passing reason (a long lock held elsewhere beyond the busy timeout,
+ * a full disk being cleared) is retried with growing pauses, so that a run is not left stranded
+ * in `running` until the next restart. */
+static int commit_with_retry(phev_store *s, const store_batch *sb) {
+    int rc = store_commit_batch(s, sb);
+    for (int attempt = 0; rc == STORE_ERROR && attempt < PHEV_EXEC_COMMIT_RETRIES; attempt++) {
+        struct timespec pause = {0, 100000000L << attempt};
+        while (pause.tv_nsec >= 1000000000L) pause.tv_sec++, pause.tv_nsec -= 1000000000L;
+        nanosleep(&pause, NULL);
+        rc = store_commit_batch(s, sb);
+    }
+    return rc;
+}
+
 /* Commits the batch with the run's state after its last day. */
 static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char *status,
                   const char *error) {
@@ -136,7 +150,7 @@ static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char
         .eol_reason = x->sum.eol_reason,
         .error = error,
     };
-    int rc = store_commit_batch(s, &sb);
+    int rc = commit_with_retry(s, &sb);
     free(summary);
     if (rc == STORE_OK) phev_metrics_days(b->n);
     batch_clear(b);
@@ -149,15 +163,37 @@ static int record_failure(phev_store *s, const store_claim *c, exec_state *x, ba
     char msg[600];
     error_text(err, msg, sizeof msg);
     if (x->run) return commit(s, c->id, x, b, "failed", msg);
-    store_batch sb = {.run_id = c->id, .days_done = c->days_done, .status = "failed",
-                      .error = msg, .replacements = c->replacements,
+    store_batch sb = {.run_id = c->id,
+                      .days_done = c->days_done,
+                      .status = "failed",
+                      .error = msg,
+                      .replacements = c->replacements,
                       .carry = {c->carry[0], c->carry[1], c->carry[2]},
-                      .summary_state = c->summary_state, .summary_state_len = c->summary_state_len};
+                      .summary_state = c->summary_state,
+                      .summary_state_len = c->summary_state_len};
     return store_commit_batch(s, &sb);
 }
 
 static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
     return rc == STORE_OK ? ok : rc == STORE_NOT_FOUND ? PHEV_EXEC_GONE : PHEV_EXEC_STORE_ERROR;
+}
+
+/* The next day, and whether its profile is kept. Profiles are filled only for the days known in
+ * advance to be kept (filling one costs a few percent of a cheap day); the last day is known only
+ * once computed, so it is computed again from the carry before it, with its profile: the engine
+ * is deterministic, the result is the same. */
+static int next_day(exec_state *x, phev_day_result *d, int *keep, phev_error *err) {
+    phev_run_carry before = phev_run_get_carry(x->run);
+    int want = phev_run_params_keeps_profile(&x->in.params, before.day + 1);
+    int rc = phev_run_next(x->run, d, want ? &x->profile : NULL, err);
+    *keep = want;
+    if (rc == 1 && !want) {
+        phev_day_result again;
+        phev_run_restore(x->run, &before);
+        if (phev_run_next(x->run, &again, &x->profile, err) < 0) return -1;
+        *keep = 1;
+    }
+    return rc;
 }
 
 /* Days until the end, a cancel or a stop; each batch committed as it fills. */
@@ -166,11 +202,10 @@ static phev_exec_outcome compute(phev_store *s, const store_claim *c, exec_state
     phev_error err = {{0}, {0}};
     for (;;) {
         phev_day_result d;
-        int rc = phev_run_next(x->run, &d, &x->profile, &err);
+        int keep, rc = next_day(x, &d, &keep, &err);
         if (rc < 0) return outcome_of(record_failure(s, c, x, b, &err), PHEV_EXEC_FAILED);
         phev_summary_add(&x->sum, &d);
         if (rc == 1) x->sum.eol_reason = phev_run_end_reason(&x->spec, &d, d.day);
-        int keep = rc == 1 || phev_run_params_keeps_profile(&x->in.params, d.day);
         if (add_day(b, &d, &x->profile, keep)) {
             phev_fail(&err, "/", "out of memory");
             return outcome_of(record_failure(s, c, x, b, &err), PHEV_EXEC_FAILED);
@@ -195,10 +230,12 @@ phev_exec_outcome phev_run_exec(phev_store *s, const store_claim *c, const phev_
     batch_clear(&b);
     phev_error err = {{0}, {0}};
     phev_exec_outcome out;
-    if (prepare(&x, c, &err)) out = outcome_of(record_failure(s, c, &x, &b, &err), PHEV_EXEC_FAILED);
+    if (prepare(&x, c, &err))
+        out = outcome_of(record_failure(s, c, &x, &b, &err), PHEV_EXEC_FAILED);
     else if (c->cancel_requested)
         out = outcome_of(commit(s, c->id, &x, &b, "cancelled", NULL), PHEV_EXEC_CANCELLED);
-    else out = compute(s, c, &x, &b, ctl);
+    else
+        out = compute(s, c, &x, &b, ctl);
     batch_clear(&b);
     state_free(&x);
     return out;

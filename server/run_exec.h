@@ -13,8 +13,13 @@
 
 #include "store.h"
 
-#define PHEV_EXEC_BATCH_DAYS 50
-#define PHEV_EXEC_BATCH_S 1.0
+/* A crash loses at most this much work; fewer, larger transactions cost less (the store's share
+ * of a cheap 1 ms day is then a few percent). */
+#define PHEV_EXEC_BATCH_DAYS 500
+#define PHEV_EXEC_BATCH_S 0.5
+/* A failed commit is retried after 0.1, 0.2, 0.4, 0.8 and 1.6 s before the run is given up (it
+ * then resumes at the next start). */
+#define PHEV_EXEC_COMMIT_RETRIES 5
 
 typedef struct {
     atomic_int *cancel; /* set: stop after the current day, the run becomes cancelled */
@@ -23,10 +28,10 @@ typedef struct {
 
 typedef enum {
     PHEV_EXEC_DONE,
-    PHEV_EXEC_FAILED,    /* bad snapshot or an engine error: recorded on the run */
+    PHEV_EXEC_FAILED, /* bad snapshot or an engine error: recorded on the run */
     PHEV_EXEC_CANCELLED,
-    PHEV_EXEC_REQUEUED,  /* stopped by the server's shutdown */
-    PHEV_EXEC_GONE,      /* the run was deleted meanwhile */
+    PHEV_EXEC_REQUEUED, /* stopped by the server's shutdown */
+    PHEV_EXEC_GONE,     /* the run was deleted meanwhile */
     PHEV_EXEC_STORE_ERROR,
 } phev_exec_outcome;
 

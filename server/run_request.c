@@ -9,8 +9,8 @@
 #include "resolve.h"
 #include "run_json.h"
 
-static const char *const own_keys[] = {"name", "vehicle", "prices", "cycle", "bank",
-                                       "shared", "tags", NULL};
+static const char *const own_keys[] = {"name", "vehicle", "prices", "cycle",
+                                       "bank", "shared",  "tags",   NULL};
 
 static int known_key(const char *key) {
     for (const char *const *k = own_keys; *k; k++)
@@ -115,8 +115,10 @@ static json_t *snapshot_of(const resolved_set *x, const phev_run_params *p) {
     json_object_set_new(o, "format", json_string(PHEV_RUN_SNAPSHOT_FORMAT));
     json_object_set(o, "vehicle", x->vehicle.json);
     json_object_set(o, "prices", x->prices.json);
-    if (x->cycle.json) json_object_set(o, "cycle", x->cycle.json);
-    else json_object_set(o, "bank", x->bank.json);
+    if (x->cycle.json)
+        json_object_set(o, "cycle", x->cycle.json);
+    else
+        json_object_set(o, "bank", x->bank.json);
     json_object_update_new(o, phev_run_params_to_json(p));
     return o;
 }
@@ -125,8 +127,10 @@ static json_t *inputs_of(const resolved_set *x) {
     json_t *o = json_object();
     json_object_set_new(o, "vehicle", json_string(x->vehicle.label));
     json_object_set_new(o, "prices", json_string(x->prices.label));
-    if (x->cycle.json) json_object_set_new(o, "cycle", json_string(x->cycle.label));
-    else json_object_set_new(o, "bank", json_string(x->bank.label));
+    if (x->cycle.json)
+        json_object_set_new(o, "cycle", json_string(x->cycle.label));
+    else
+        json_object_set_new(o, "bank", json_string(x->bank.label));
     return o;
 }
 
@@ -173,9 +177,8 @@ static int build(phev_store *s, const phev_server *srv, int64_t team, const json
     return rc;
 }
 
-int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team,
-                           const json_t *body, phev_run_request *out, int *status,
-                           phev_error *err) {
+int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team, const json_t *body,
+                           phev_run_request *out, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
     resolved_set x;
     memset(&x, 0, sizeof x);

@@ -27,9 +27,8 @@ typedef struct {
 } phev_run_request;
 
 /* 0, or -1 with err and *status: 422 (invalid), 409 (a bank not done), 503 (store). */
-int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team,
-                           const json_t *body, phev_run_request *out, int *status,
-                           phev_error *err);
+int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team, const json_t *body,
+                           phev_run_request *out, int *status, phev_error *err);
 void phev_run_request_free(phev_run_request *r);
 
 /* The "tags" member: strings, no duplicates; *json the array as stored. */

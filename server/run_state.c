@@ -6,12 +6,24 @@ static const char tag[8] = {'p', 'h', 'v', 's', 'u', 'm', '0', '1'};
 
 /* The fields in storage order; integers travel as doubles (exact below 2^53). */
 static void to_array(const phev_summary *s, double v[18]) {
-    const double a[18] = {s->days,         s->distance_km,      s->h2_kg,
-                          s->grid_kwh,     s->cost_h2,          s->cost_battery,
-                          s->cost_grid,    s->cost_fc,          s->cost_replacement,
-                          s->cost_total,   s->fc_hours,         (double)s->fc_starts,
-                          (double)s->infeasible_s, s->infeasible_days, s->replacements,
-                          s->delta_b,      s->delta_fc,         s->compute_ms};
+    const double a[18] = {s->days,
+                          s->distance_km,
+                          s->h2_kg,
+                          s->grid_kwh,
+                          s->cost_h2,
+                          s->cost_battery,
+                          s->cost_grid,
+                          s->cost_fc,
+                          s->cost_replacement,
+                          s->cost_total,
+                          s->fc_hours,
+                          (double)s->fc_starts,
+                          (double)s->infeasible_s,
+                          s->infeasible_days,
+                          s->replacements,
+                          s->delta_b,
+                          s->delta_fc,
+                          s->compute_ms};
     memcpy(v, a, sizeof a);
 }
 

@@ -72,21 +72,21 @@ enum {
 enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
 
 /* The run column columns read by run_row(); the same in get, get-with-snapshot and list. */
-#define RUN_COLUMNS                                                                               \
-    "r.id, r.team_id, t.name, r.name, r.status, r.shared, r.strategy, r.tags, r.inputs, "       \
-    "r.max_days, r.days_done, r.summary, r.eol_reason, r.error, r.cancel_requested, "           \
-    "r.compute_s, r.created_at, r.started_at, r.finished_at, r.carry_soc, r.carry_delta_b, "    \
+#define RUN_COLUMNS                                                                                \
+    "r.id, r.team_id, t.name, r.name, r.status, r.shared, r.strategy, r.tags, r.inputs, "          \
+    "r.max_days, r.days_done, r.summary, r.eol_reason, r.error, r.cancel_requested, "              \
+    "r.compute_s, r.created_at, r.started_at, r.finished_at, r.carry_soc, r.carry_delta_b, "       \
     "r.carry_delta_fc"
 
-#define OBJ_SQL(table, ref)                                                                       \
-    "INSERT INTO " table " (team_id, name, body, info) VALUES (?1, ?2, ?3, ?4)",                  \
-        "SELECT id, team_id, name, NULL, info, created_at FROM " table                           \
-        " WHERE id = ?1 AND team_id = ?2",                                                        \
-        "SELECT id, team_id, name, body, info, created_at FROM " table                           \
-        " WHERE id = ?1 AND team_id = ?2",                                                        \
-        "SELECT id, team_id, name, NULL, info, created_at FROM " table                           \
-        " WHERE team_id = ?1 AND id < ?2 ORDER BY id DESC LIMIT ?3",                              \
-        "SELECT 1 FROM runs WHERE " ref " = ?1 AND status IN " ACTIVE " LIMIT 1",                 \
+#define OBJ_SQL(table, ref)                                                                        \
+    "INSERT INTO " table " (team_id, name, body, info) VALUES (?1, ?2, ?3, ?4)",                   \
+        "SELECT id, team_id, name, NULL, info, created_at FROM " table                             \
+        " WHERE id = ?1 AND team_id = ?2",                                                         \
+        "SELECT id, team_id, name, body, info, created_at FROM " table                             \
+        " WHERE id = ?1 AND team_id = ?2",                                                         \
+        "SELECT id, team_id, name, NULL, info, created_at FROM " table                             \
+        " WHERE team_id = ?1 AND id < ?2 ORDER BY id DESC LIMIT ?3",                               \
+        "SELECT 1 FROM runs WHERE " ref " = ?1 AND status IN " ACTIVE " LIMIT 1",                  \
         "DELETE FROM " table " WHERE id = ?1 AND team_id = ?2"
 
 static const char *const sql_text[Q_N] = {
@@ -117,8 +117,8 @@ static const char *const sql_text[Q_N] = {
     [Q_BANK_START] = "UPDATE banks SET status = 'running' WHERE id = ?1 AND status = 'queued'",
     [Q_BANK_DONE] = "UPDATE banks SET status = 'done', body = ?2, error = NULL, finished_at = " NOW
                     " WHERE id = ?1",
-    [Q_BANK_FAILED] = "UPDATE banks SET status = 'failed', error = ?2, finished_at = " NOW
-                      " WHERE id = ?1",
+    [Q_BANK_FAILED] =
+        "UPDATE banks SET status = 'failed', error = ?2, finished_at = " NOW " WHERE id = ?1",
     [Q_BANK_REQUEUE] = "UPDATE banks SET status = 'queued' WHERE id = ?1",
     [Q_RUN_QUEUED_COUNT] = "SELECT COUNT(*) FROM runs WHERE team_id = ?1 AND status = 'queued'",
     [Q_RUN_INSERT] = "INSERT INTO runs (team_id, name, status, shared, strategy, tags, inputs, "
@@ -200,21 +200,28 @@ static void store_free(phev_store *s) {
     free(s);
 }
 
-static void thread_exit(void *p) { store_free(p); }
+static void thread_exit(void *p) {
+    store_free(p);
+}
 
-static void make_key(void) { pthread_key_create(&g_key, thread_exit); }
+static void make_key(void) {
+    pthread_key_create(&g_key, thread_exit);
+}
 
 /* Each connection: a busy timeout (writers queue behind each other instead of failing), foreign
  * keys (days and tags go with their run), synchronous=NORMAL (in WAL mode a process crash never
- * loses a committed transaction; only a power cut may lose the last ones, never consistency). */
+ * loses a committed transaction; only a power cut may lose the last ones, never consistency),
+ * and the WAL file cut back to 64 MiB after a checkpoint (it may grow while readers are busy). */
 static phev_store *store_open(const char *path, char *errbuf, size_t errlen) {
     phev_store *s = calloc(1, sizeof *s);
     if (!s) return NULL;
     int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
     if (sqlite3_open_v2(path, &s->db, flags, NULL) != SQLITE_OK ||
         sqlite3_busy_timeout(s->db, BUSY_TIMEOUT_MS) != SQLITE_OK ||
-        sqlite3_exec(s->db, "PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;", NULL, NULL,
-                     NULL) != SQLITE_OK) {
+        sqlite3_exec(s->db,
+                     "PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL; "
+                     "PRAGMA journal_size_limit = 67108864;",
+                     NULL, NULL, NULL) != SQLITE_OK) {
         if (errbuf) snprintf(errbuf, errlen, "%s: %s", path, sqlite3_errmsg(s->db));
         store_free(s);
         return NULL;
@@ -265,7 +272,7 @@ static int exec_stmt(phev_store *s, sqlite3_stmt *st) {
         if (ext != SQLITE_CONSTRAINT_UNIQUE && ext != SQLITE_CONSTRAINT_FOREIGNKEY)
             log_db(s, sqlite3_sql(st));
         done(st);
-        return ext == SQLITE_CONSTRAINT_UNIQUE ? STORE_CONFLICT
+        return ext == SQLITE_CONSTRAINT_UNIQUE       ? STORE_CONFLICT
                : ext == SQLITE_CONSTRAINT_FOREIGNKEY ? STORE_NOT_FOUND
                                                      : STORE_ERROR;
     }
@@ -278,21 +285,29 @@ static int simple(phev_store *s, int id) {
     return st ? exec_stmt(s, st) : STORE_ERROR;
 }
 
-static int begin(phev_store *s) { return simple(s, Q_BEGIN); }
-static int commit(phev_store *s) { return simple(s, Q_COMMIT); }
+static int begin(phev_store *s) {
+    return simple(s, Q_BEGIN);
+}
+static int commit(phev_store *s) {
+    return simple(s, Q_COMMIT);
+}
 static void rollback(phev_store *s) {
     if (!sqlite3_get_autocommit(s->db)) simple(s, Q_ROLLBACK);
 }
 
 static void bind_text(sqlite3_stmt *st, int i, const char *v) {
-    if (v) sqlite3_bind_text(st, i, v, -1, SQLITE_TRANSIENT);
-    else sqlite3_bind_null(st, i);
+    if (v)
+        sqlite3_bind_text(st, i, v, -1, SQLITE_TRANSIENT);
+    else
+        sqlite3_bind_null(st, i);
 }
 
 /* 0 binds NULL: ids start at 1. */
 static void bind_id(sqlite3_stmt *st, int i, int64_t v) {
-    if (v) sqlite3_bind_int64(st, i, v);
-    else sqlite3_bind_null(st, i);
+    if (v)
+        sqlite3_bind_int64(st, i, v);
+    else
+        sqlite3_bind_null(st, i);
 }
 
 static const char *col_text(sqlite3_stmt *st, int i) {
@@ -318,7 +333,9 @@ static int each_row(phev_store *s, sqlite3_stmt *st, row_fn row, void *cb, void 
 }
 
 /* A list is never "not found": an empty page is a page. */
-static int list_rc(int rc) { return rc == STORE_NOT_FOUND ? STORE_OK : rc; }
+static int list_rc(int rc) {
+    return rc == STORE_NOT_FOUND ? STORE_OK : rc;
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Migrations                                                                                 */
@@ -357,8 +374,9 @@ static int list_migrations(const char *dir, migration *m, int *n, char *errbuf, 
     qsort(m, (size_t)*n, sizeof *m, cmp_migration);
     for (int i = 0; i < *n; i++)
         if (m[i].number != i + 1)
-            return snprintf(errbuf, errlen, "migrations must be numbered 001, 002, ... without "
-                                            "gaps or duplicates: found %s",
+            return snprintf(errbuf, errlen,
+                            "migrations must be numbered 001, 002, ... without "
+                            "gaps or duplicates: found %s",
                             m[i].name),
                    -1;
     return 0;
@@ -371,7 +389,8 @@ static char *read_text(const char *path) {
     long n;
     if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && fseek(f, 0, SEEK_SET) == 0 &&
         (buf = malloc((size_t)n + 1))) {
-        if (fread(buf, 1, (size_t)n, f) == (size_t)n) buf[n] = '\0';
+        if (fread(buf, 1, (size_t)n, f) == (size_t)n)
+            buf[n] = '\0';
         else {
             free(buf);
             buf = NULL;
@@ -501,8 +520,12 @@ int store_team_list(phev_store *s, int64_t before_id, int limit, store_team_cb c
 /* Vehicles, prices, cycles                                                                   */
 
 static void object_row(sqlite3_stmt *st, void *cb, void *ctx) {
-    store_object_row r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1),
-                          col_text(st, 2), col_text(st, 3), col_text(st, 4), col_text(st, 5)};
+    store_object_row r = {sqlite3_column_int64(st, 0),
+                          sqlite3_column_int64(st, 1),
+                          col_text(st, 2),
+                          col_text(st, 3),
+                          col_text(st, 4),
+                          col_text(st, 5)};
     ((store_object_cb)cb)(ctx, &r);
 }
 
@@ -561,16 +584,20 @@ static int owned(phev_store *s, int qid, int64_t team, int64_t id) {
 
 /* Deletes id of the team unless an active run was made from it, atomically. Ownership is
  * checked first so that another team's resource answers 404, never 409. */
-static int delete_unless_used(phev_store *s, int owned_q, int in_use_q, int delete_q,
-                              int64_t team, int64_t id) {
+static int delete_unless_used(phev_store *s, int owned_q, int in_use_q, int delete_q, int64_t team,
+                              int64_t id) {
     if (begin(s)) return STORE_ERROR;
     int mine = owned(s, owned_q, team, id), used = mine == 1 ? exists(s, in_use_q, id) : 0, rc;
-    if (mine < 0 || used < 0) rc = STORE_ERROR;
-    else if (!mine) rc = STORE_NOT_FOUND;
-    else if (used) rc = STORE_CONFLICT;
+    if (mine < 0 || used < 0)
+        rc = STORE_ERROR;
+    else if (!mine)
+        rc = STORE_NOT_FOUND;
+    else if (used)
+        rc = STORE_CONFLICT;
     else {
         sqlite3_stmt *st = q(s, delete_q);
-        if (!st) rc = STORE_ERROR;
+        if (!st)
+            rc = STORE_ERROR;
         else {
             sqlite3_bind_int64(st, 1, id);
             sqlite3_bind_int64(st, 2, team);
@@ -591,9 +618,15 @@ int store_object_delete(phev_store *s, store_kind kind, int64_t team, int64_t id
 /* Banks                                                                                      */
 
 static void bank_row(sqlite3_stmt *st, void *cb, void *ctx) {
-    store_bank_row r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1),
-                        col_text(st, 2), col_text(st, 3), col_text(st, 4), col_text(st, 5),
-                        col_text(st, 6), col_text(st, 7), col_text(st, 8)};
+    store_bank_row r = {sqlite3_column_int64(st, 0),
+                        sqlite3_column_int64(st, 1),
+                        col_text(st, 2),
+                        col_text(st, 3),
+                        col_text(st, 4),
+                        col_text(st, 5),
+                        col_text(st, 6),
+                        col_text(st, 7),
+                        col_text(st, 8)};
     ((store_bank_cb)cb)(ctx, &r);
 }
 
@@ -646,7 +679,8 @@ int store_bank_claim(phev_store *s, int64_t *id, char **params) {
     int out = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
     if (out == STORE_OK) {
         sqlite3_stmt *up = q(s, Q_BANK_START);
-        if (!up) out = STORE_ERROR;
+        if (!up)
+            out = STORE_ERROR;
         else {
             sqlite3_bind_int64(up, 1, *id);
             out = exec_stmt(s, up);
@@ -770,8 +804,8 @@ int store_run_get(phev_store *s, int64_t viewer_team, int64_t id, int with_snaps
     return each_row(s, st, run_row, (void *)cb, ctx);
 }
 
-int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f,
-                   int64_t before_id, int limit, store_run_cb cb, void *ctx) {
+int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f, int64_t before_id,
+                   int limit, store_run_cb cb, void *ctx) {
     sqlite3_stmt *st = q(s, Q_RUN_LIST);
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, viewer_team);
@@ -801,7 +835,8 @@ int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, 
     }
     if (rc == STORE_OK && tags_json) {
         sqlite3_stmt *clear = q(s, Q_TAG_CLEAR);
-        if (!clear) rc = STORE_ERROR;
+        if (!clear)
+            rc = STORE_ERROR;
         else {
             sqlite3_bind_int64(clear, 1, id);
             rc = exec_stmt(s, clear);
@@ -829,14 +864,17 @@ int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **statu
         sqlite3_bind_int64(st, 1, id);
         sqlite3_bind_int64(st, 2, team);
         int r = sqlite3_step(st);
-        if (r == SQLITE_ROW) *status = static_status(col_text(st, 0));
-        else rc = r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+        if (r == SQLITE_ROW)
+            *status = static_status(col_text(st, 0));
+        else
+            rc = r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
         done(st);
     }
     if (rc == STORE_OK && (!strcmp(*status, "queued") || !strcmp(*status, "running"))) {
-        sqlite3_stmt *up = q(s, !strcmp(*status, "queued") ? Q_RUN_CANCEL_QUEUED
-                                                           : Q_RUN_CANCEL_RUNNING);
-        if (!up) rc = STORE_ERROR;
+        sqlite3_stmt *up =
+            q(s, !strcmp(*status, "queued") ? Q_RUN_CANCEL_QUEUED : Q_RUN_CANCEL_RUNNING);
+        if (!up)
+            rc = STORE_ERROR;
         else {
             sqlite3_bind_int64(up, 1, id);
             rc = exec_stmt(s, up);
@@ -873,8 +911,8 @@ static void day_row(sqlite3_stmt *st, void *cb, void *ctx) {
                        (size_t)sqlite3_column_bytes(st, 1), col_text(st, 2));
 }
 
-int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile,
-               store_day_cb cb, void *ctx) {
+int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile, store_day_cb cb,
+               void *ctx) {
     sqlite3_stmt *st = q(s, with_profile ? Q_DAYS_PROFILE : Q_DAYS);
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, run_id);

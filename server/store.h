@@ -87,7 +87,7 @@ typedef struct {
     int n_tags;
     int shared, max_days;
     int64_t vehicle_id, prices_id, cycle_id, bank_id; /* 0: none */
-    int max_queued; /* per team; STORE_LIMIT beyond */
+    int max_queued;                                   /* per team; STORE_LIMIT beyond */
 } store_run_new;
 
 typedef struct {
@@ -110,8 +110,8 @@ int store_run_create(phev_store *s, const store_run_new *r, int64_t *id);
 /* A run the team owns, or any team's shared run. */
 int store_run_get(phev_store *s, int64_t viewer_team, int64_t id, int with_snapshot,
                   store_run_cb cb, void *ctx);
-int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f,
-                   int64_t before_id, int limit, store_run_cb cb, void *ctx);
+int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f, int64_t before_id,
+                   int limit, store_run_cb cb, void *ctx);
 /* The owner's edit of name (NULL: keep), shared (-1: keep) and tags (NULL: keep). */
 int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, int shared,
                      const char *tags_json, const char *const *tags, int n_tags);
@@ -123,10 +123,9 @@ int store_run_delete(phev_store *s, int64_t team, int64_t id);
 int store_run_owner(phev_store *s, int64_t viewer_team, int64_t id, int64_t *owner);
 
 /* Days of a run in [from, to], in order; `profile` NULL unless kept and asked for. */
-typedef void (*store_day_cb)(void *ctx, int day, const char *body, size_t len,
-                             const char *profile);
-int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile,
-               store_day_cb cb, void *ctx);
+typedef void (*store_day_cb)(void *ctx, int day, const char *body, size_t len, const char *profile);
+int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile, store_day_cb cb,
+               void *ctx);
 
 /* ---- the worker's side ---- */
 typedef struct {
@@ -134,8 +133,8 @@ typedef struct {
     char *snapshot; /* malloc'd */
     int days_done, replacements, cancel_requested;
     int has_carry;
-    double carry[3];          /* soc, delta_b, delta_fc after day days_done */
-    void *summary_state;      /* malloc'd, or NULL before day 1 */
+    double carry[3];     /* soc, delta_b, delta_fc after day days_done */
+    void *summary_state; /* malloc'd, or NULL before day 1 */
     size_t summary_state_len;
 } store_claim;
 void store_claim_free(store_claim *c);
@@ -156,7 +155,7 @@ typedef struct {
     const void *summary_state;
     size_t summary_state_len;
     const char *summary_json;
-    double compute_s; /* added to the run's total */
+    double compute_s;   /* added to the run's total */
     const char *status; /* NULL: stays running; else "done", "failed", "cancelled", "queued" */
     const char *eol_reason, *error;
 } store_batch;

@@ -91,6 +91,7 @@ function formatTick(v, digits) {
   const a = Math.abs(v);
   if (a === 0) return '0';
   if (a >= 10000) return `${(v / 1000).toFixed(0)}k`;
+  if (a >= 1000) return `${(v / 1000).toFixed(1).replace(/\.0$/, '')}k`;
   if (a >= 100) return v.toFixed(0);
   if (a >= 10) return v.toFixed(a % 1 ? 1 : 0);
   if (a >= 1) return v.toFixed(a % 1 ? 2 : 0).replace(/\.?0+$/, '');
@@ -110,17 +111,14 @@ function legendValue(digits) {
 export function chart(el, cfg) {
   const height = cfg.height || 220;
   const scales = { x: { time: false }, y: { auto: true } };
-  if (cfg.y && (cfg.y.min !== undefined || cfg.y.max !== undefined)) {
-    scales.y = { auto: cfg.y.min === undefined || cfg.y.max === undefined, range: yRange(cfg.y) };
-  }
+  if (cfg.y && (cfg.y.min !== undefined || cfg.y.max !== undefined)) scales.y = { auto: true, range: yRange(cfg.y) };
   const axes = [
     { label: cfg.x.label, labelSize: 18, size: 36, grid: { stroke: '#eceff1' }, ticks: { stroke: '#ced4da' } },
     { scale: 'y', label: cfg.y.label, labelSize: 18, size: 54, values: axisValues(cfg.y.digits),
       grid: { stroke: '#eceff1' }, ticks: { stroke: '#ced4da' } },
   ];
   if (cfg.y2) {
-    scales.y2 = cfg.y2.min !== undefined || cfg.y2.max !== undefined
-      ? { auto: cfg.y2.min === undefined || cfg.y2.max === undefined, range: yRange(cfg.y2) } : { auto: true };
+    scales.y2 = cfg.y2.min !== undefined || cfg.y2.max !== undefined ? { auto: true, range: yRange(cfg.y2) } : { auto: true };
     axes.push({ scale: 'y2', side: 1, label: cfg.y2.label, labelSize: 18, size: 54, values: axisValues(cfg.y2.digits),
       grid: { show: false }, ticks: { stroke: '#ced4da' } });
   }
@@ -154,7 +152,7 @@ export function chart(el, cfg) {
     cursor: { sync: cfg.group ? { key: cfg.group, setSeries: false } : undefined, drag: { x: true, y: false },
       points: { size: 6 } },
     hooks: { setScale: [(u, key) => key === 'x' && propagateZoom(u)] },
-    padding: [8, 8, 0, 0],
+    padding: [8, cfg.y2 ? 4 : 18, 0, 0],
   };
   const u = new window.uPlot(opts, cfg.data, el);
   u.phev = { name: cfg.name, group: cfg.group, cfg };
@@ -181,8 +179,8 @@ export function chart(el, cfg) {
 function yRange(y) {
   return (u, dmin, dmax) => {
     const lo = y.min !== undefined ? y.min : dmin;
-    let hi = y.max !== undefined ? Math.max(y.max, y.fitMax ? dmax : y.max) : dmax;
-    if (hi <= lo) hi = lo + 1;
+    let hi = y.max !== undefined ? Math.max(y.max, y.fitMax ? dmax : y.max) : dmax + 0.05 * (dmax - lo);
+    if (!(hi > lo)) hi = lo + (Math.abs(lo) || 1);
     return [lo, hi];
   };
 }

@@ -2,6 +2,7 @@
 // team shown in the header, and a hash router over the views.
 import { api, ApiError, getToken, setToken } from './api.js';
 import { h, clear } from './ui.js';
+import { session } from './session.js';
 import { runsView } from './views/runs.js';
 import { newRunView } from './views/newrun.js';
 import { detailView } from './views/detail.js';
@@ -13,7 +14,6 @@ const banner = document.getElementById('banner');
 const teamEl = document.getElementById('team');
 const signout = document.getElementById('signout');
 let current = null; // {destroy()}
-export const session = { team: null };
 
 function showBanner(text, kind = 'error') {
   if (!text) { banner.hidden = true; return; }
@@ -94,7 +94,7 @@ function tokenForm(err) {
   },
   h('h1', null, 'Team token'),
   h('p', null, 'The dashboard calls the phevlife API with your team\u2019s bearer token. ',
-    '`phevlife serve` prints a dashboard address carrying it (', h('code', null, '#token=\u2026'),
+    h('code', null, 'phevlife serve'), ' prints a dashboard address carrying it (', h('code', null, '#token=\u2026'),
     '); it is also in ', h('code', null, 'var/default.token'), ' next to the database.'),
   input, msg,
   h('button', { class: 'primary', type: 'submit' }, 'Use this token'),

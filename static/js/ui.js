@@ -26,8 +26,16 @@ function append(el, children) {
   }
 }
 
-export function clear(el) {
+/** Empties el, then adds the children (arrays flattened, null and false skipped). */
+export function clear(el, ...children) {
   while (el.firstChild) el.firstChild.remove();
+  append(el, children);
+  return el;
+}
+
+/** Adds children to el (arrays flattened, null and false skipped). */
+export function add(el, ...children) {
+  append(el, children);
   return el;
 }
 

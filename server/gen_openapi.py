@@ -1,0 +1,165 @@
+#!/usr/bin/env python3
+"""Regenerates server/openapi.json, the OpenAPI 3 document of the service (run by hand only, after
+changing an endpoint in server/routes.c; the API tests check that the two list the same routes).
+
+Usage: PHEVLIFE_BIN=build/phevlife python3 server/gen_openapi.py
+The binary is only run to read the field names of a day object. The build never needs this
+script: the generated file is committed."""
+import json, os
+HERE = os.path.dirname(os.path.abspath(__file__))
+BIN = os.environ.get("PHEVLIFE_BIN", os.path.join(HERE, "..", "build", "phevlife"))
+P = lambda name, where="query", schema=None, desc="", required=False: {
+    "name": name, "in": where, "required": required or where == "path",
+    "schema": schema or {"type": "string"}, "description": desc}
+def ref(n): return {"$ref": "#/components/schemas/" + n}
+def resp(desc, schema=None, headers=None, ctype="application/json"):
+    r = {"description": desc}
+    if schema is not None: r["content"] = {ctype: {"schema": schema}}
+    if headers: r["headers"] = headers
+    return r
+def problem(desc): return {"description": desc, "content": {"application/problem+json": {"schema": ref("Problem")}}}
+E = {
+ "400": problem("Malformed JSON, or a bad query parameter (the problem names it in `parameter`)."),
+ "401": problem("No token, or an unknown one."),
+ "403": problem("The token may not do this (the admin token outside /teams; a shared run of another team)."),
+ "404": problem("No such resource for this team."),
+ "405": problem("Method not allowed here; the `Allow` header lists those that are."),
+ "409": problem("Conflict: the resource is in use, not ready, or already finished."),
+ "413": problem("The body is larger than --max-body (default 8 MiB)."),
+ "415": problem("Wrong Content-Type."),
+ "422": problem("A value is out of range or inconsistent; `pointer` is the JSON pointer of the member."),
+ "429": problem("The team has --max-queued runs queued already (default 100); see `Retry-After`."),
+ "503": problem("The database is unavailable; retry."),
+}
+def errs(*codes): return {c: E[c] for c in codes}
+LOC = {"Location": {"description": "URL of the new resource", "schema": {"type": "string"}}}
+ID = P("id", "path", desc="The resource id (`veh_1`, `run_3`, ...), or a preset name where presets exist.")
+LIMIT = P("limit", schema={"type": "integer", "minimum": 1, "maximum": 500, "default": 100}, desc="Items per page.")
+NEXT = P("next", desc="The `next` cursor of the previous page (also accepted as `cursor`).")
+JSON_BODY = lambda schema, desc="": {"required": True, "description": desc, "content": {"application/json": {"schema": schema}}}
+sec = [{"bearer": []}]
+paths = {}
+def op(path, method, summary, responses, params=None, body=None, auth=True, desc=None, tags=None):
+    o = {"summary": summary, "responses": responses}
+    if desc: o["description"] = desc
+    if params: o["parameters"] = params
+    if body: o["requestBody"] = body
+    o["security"] = sec if auth else []
+    if tags: o["tags"] = tags
+    paths.setdefault(path, {})[method] = o
+
+op("/healthz", "get", "Liveness and database health", {"200": resp("Healthy", ref("Health")), "503": resp("Database unavailable", ref("Health"))}, auth=False, tags=["service"])
+op("/metrics", "get", "Prometheus metrics", {"200": resp("Text exposition format 0.0.4: phevlife_runs{status}, phevlife_queue_length, phevlife_days_computed_total, phevlife_http_requests_total{route,method,code}, phevlife_http_request_duration_seconds (histogram), ...", {"type": "string"}, ctype="text/plain")}, auth=False, tags=["service"])
+op("/api/v1/openapi.json", "get", "This document", {"200": resp("OpenAPI 3", {"type": "object"})}, auth=False, tags=["service"])
+op("/api/v1/presets", "get", "Built-in vehicles, price sets, cycles, banks, strategies and the vehicle schema", {"200": resp("Presets", ref("Presets"))}, auth=False, tags=["service"])
+op("/api/v1/teams", "post", "Create a team (admin token); its token is returned once", {"201": resp("Created", ref("TeamCreated"), LOC), **errs("400", "401", "409", "413", "415", "422")}, body=JSON_BODY({"type": "object", "required": ["name"], "additionalProperties": False, "properties": {"name": {"type": "string", "minLength": 1, "maxLength": 63, "pattern": "^[A-Za-z0-9._-]+$"}}}), tags=["teams"])
+op("/api/v1/teams", "get", "List teams (admin token)", {"200": resp("Page", ref("TeamPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["teams"])
+op("/api/v1/team", "get", "The caller's team", {"200": resp("Team", ref("Team")), **errs("401", "403")}, tags=["teams"])
+for kind, label, schema, extra in [("vehicles", "vehicle", "Vehicle", []), ("prices", "price set", "Prices", [P("name", desc="Label of the price set (1 to 63 bytes; default `prices`).")])]:
+    op(f"/api/v1/{kind}", "post", f"Store a {label} (the JSON schema of the CLI files, docs/json-formats.md)", {"201": resp("Stored, resolved", ref("LibraryItem"), LOC), **errs("400", "401", "413", "415", "422")}, params=extra or None, body=JSON_BODY(ref(schema)), tags=["library"])
+    op(f"/api/v1/{kind}", "get", f"List the team's {kind}, newest first", {"200": resp("Page", ref("LibraryPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["library"])
+    op(f"/api/v1/{kind}/{{id}}", "get", f"A {label} with its body", {"200": resp(label, ref("LibraryItem")), **errs("401", "404")}, params=[ID], tags=["library"])
+    op(f"/api/v1/{kind}/{{id}}", "delete", f"Delete a {label}", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["library"], desc="409 while a queued or running run was made from it.")
+op("/api/v1/cycles", "post", "Upload a 1 Hz drive cycle", {"201": resp("Stored", ref("CycleInfo"), LOC), **errs("400", "401", "413", "415", "422")},
+   params=[P("name", desc="Name of a CSV upload (1 to 63 bytes; default `upload`).")],
+   body={"required": True, "content": {"application/json": {"schema": ref("CycleUpload")}, "text/csv": {"schema": {"type": "string", "description": "Header `time_s,speed_kmh`, rows at 1 Hz from t = 0, 2 to 86401 rows."}}}}, tags=["library"])
+op("/api/v1/cycles", "get", "Built-in cycles (first page) and the team's uploads", {"200": resp("Page", ref("CyclePage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["library"])
+op("/api/v1/cycles/{id}", "get", "A cycle: a built-in name or an upload id", {"200": resp("Cycle", ref("CycleInfo")), **errs("400", "401", "404")}, params=[ID, P("samples", schema={"type": "boolean", "default": False}, desc="Include the trace `speed_kmh`.")], tags=["library"])
+op("/api/v1/cycles/{id}", "delete", "Delete an uploaded cycle", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["library"], desc="409 for built-in cycles and while a queued or running run uses it.")
+op("/api/v1/banks", "post", "Generate a Markov cycle bank on a worker (the parameters of `phevlife bank`)", {"202": resp("Queued", ref("Bank"), LOC), **errs("400", "401", "409", "413", "415", "422")}, body=JSON_BODY(ref("BankRequest")), tags=["banks"],
+   desc="The parameters are checked at once (including generating cycle 0); bad ones answer 422 before any work.")
+op("/api/v1/banks", "get", "Preset banks (first page) and the team's", {"200": resp("Page", ref("BankPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["banks"])
+op("/api/v1/banks/{id}", "get", "A bank with its statistics against the seed", {"200": resp("Bank", ref("Bank")), **errs("400", "401", "404")}, params=[ID, P("cycles", schema={"type": "boolean", "default": False}, desc="Include the per-cycle figures.")], tags=["banks"])
+op("/api/v1/banks/{id}", "delete", "Delete a bank", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["banks"])
+op("/api/v1/banks/{id}/cycles/{index}", "get", "One cycle of a bank, regenerated from (bank seed, index)", {"200": {"description": "The cycle", "content": {"application/json": {"schema": ref("BankCycle")}, "text/csv": {"schema": {"type": "string"}}}}, **errs("401", "404", "409")},
+   params=[ID, P("index", "path", {"type": "integer", "minimum": 0}, "0 to count - 1"), P("format", schema={"type": "string", "enum": ["json", "csv"]}, desc="Or `Accept: text/csv`.")], tags=["banks"])
+op("/api/v1/runs", "post", "Queue a lifetime run", {"202": resp("Queued", ref("Run"), LOC), **errs("400", "401", "409", "413", "415", "422", "429")}, body=JSON_BODY(ref("RunRequest")), tags=["runs"],
+   desc="Every input is resolved and frozen into the run's snapshot; the engine's checks (grid sizes, schedule length, ranges) run before the run is queued.")
+op("/api/v1/runs", "get", "Runs visible to the team (its own and every shared run), newest first", {"200": resp("Page", ref("RunPage")), **errs("400", "401")},
+   params=[P("status", schema={"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}), P("strategy", schema=ref("Strategy")), P("tag"), P("shared", schema={"type": "boolean"}), P("mine", schema={"type": "boolean"}, desc="true: the team's own runs only; false: other teams' shared runs only."), LIMIT, NEXT], tags=["runs"])
+op("/api/v1/runs/{id}", "get", "A run: status, progress, ETA, summary", {"200": resp("Run", ref("Run")), **errs("400", "401", "404")}, params=[ID, P("snapshot", schema={"type": "boolean", "default": False}, desc="Include the frozen inputs.")], tags=["runs"])
+op("/api/v1/runs/{id}", "patch", "Rename, share or tag a run (owner only)", {"200": resp("Run", ref("Run")), **errs("400", "401", "403", "404", "415", "422")}, params=[ID],
+   body=JSON_BODY({"type": "object", "additionalProperties": False, "properties": {"name": {"type": "string", "maxLength": 128}, "shared": {"type": "boolean"}, "tags": ref("Tags")}}), tags=["runs"])
+op("/api/v1/runs/{id}", "delete", "Delete a run and its days (owner only; a running run is stopped first)", {"204": resp("Deleted"), **errs("401", "403", "404")}, params=[ID], tags=["runs"])
+op("/api/v1/runs/{id}/cancel", "post", "Cancel a queued or running run (owner only)", {"200": resp("Cancelled", ref("Run")), "202": resp("The worker is finishing its current day", ref("Run")), **errs("401", "403", "404", "409")}, params=[ID], tags=["runs"],
+   desc="A running run stops within one day's compute; the days computed so far are kept.")
+op("/api/v1/runs/{id}/days", "get", "Per-day results, the objects `phevlife run` prints", {"200": resp("Days", ref("DaysPage")), **errs("400", "401", "404")},
+   params=[ID, P("from", schema={"type": "integer", "minimum": 1, "default": 1}), P("to", schema={"type": "integer", "minimum": 1}, desc="Default: the last computed day."), P("fields", desc="Comma-separated day fields to keep (`day` is always kept), e.g. `cost_total,delta_b`.")], tags=["runs"])
+op("/api/v1/runs/{id}/days/{day}", "get", "One day, with its per-stage profile where kept", {"200": resp("Day", ref("Day")), **errs("401", "404")}, params=[ID, P("day", "path", {"type": "integer", "minimum": 1})], tags=["runs"],
+   desc="Profiles are kept for the first and the last day, every 100th day and the run's `profile_days`.")
+op("/api/v1/compare", "get", "The lifetime table of finished runs (thesis tables 6 and 7)", {"200": resp("Comparison", ref("Compare")), **errs("400", "401", "404", "409")},
+   params=[P("runs", required=True, desc="1 to 16 run ids, comma-separated."), P("baseline", desc="One of `runs` (default the first).")], tags=["runs"])
+
+num = {"type": "number"}; integer = {"type": "integer"}; string = {"type": "string"}; boolean = {"type": "boolean"}
+nnum = {"type": "number", "nullable": True}
+# the day object's fields, read from the engine itself (`phevlife run` prints them)
+import subprocess
+_day = json.loads(subprocess.run([BIN, "run", "--vehicle", "sedan-lfp", "--cycle", "udds", "--strategy", "cdcs", "--days", "1"],
+                                 capture_output=True, text=True, check=True).stdout.splitlines()[0])
+day_fields = list(_day.keys())
+def typ(f):
+    v = _day[f]
+    if isinstance(v, bool): return boolean
+    if isinstance(v, int): return integer
+    if isinstance(v, str): return string
+    return nnum
+schemas = {
+ "Problem": {"type": "object", "description": "RFC 7807 problem details.", "required": ["type", "title", "status", "detail"], "properties": {"type": string, "title": string, "status": integer, "detail": string, "pointer": {"type": "string", "description": "JSON pointer (RFC 6901) of the offending body member, for 422."}, "parameter": {"type": "string", "description": "The offending query parameter, for 400."}}},
+ "Health": {"type": "object", "properties": {"status": string, "database": boolean, "workers": integer}},
+ "Presets": {"type": "object", "properties": {"vehicles": {"type": "array", "items": {"type": "object"}}, "prices": {"type": "array", "items": {"type": "object"}}, "cycles": {"type": "array", "items": ref("CycleInfo")}, "banks": {"type": "array", "items": {"type": "object"}}, "strategies": {"type": "array", "items": ref("Strategy")}, "vehicle_schema": {"type": "array", "items": {"type": "object"}}}},
+ "Team": {"type": "object", "properties": {"id": string, "name": string, "created_at": {"type": "string", "format": "date-time"}}},
+ "TeamCreated": {"type": "object", "properties": {"id": string, "name": string, "token": {"type": "string", "description": "Shown once; only its SHA-256 is stored."}}},
+ "TeamPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Team")}, "next": {"type": "string", "nullable": True}}},
+ "Vehicle": {"type": "object", "description": "A complete vehicle, or a partial one with `base` (docs/json-formats.md). Groups: drivetrain, battery, fuelcell, charger.", "properties": {"name": {"type": "string", "maxLength": 63}, "base": {"type": "string", "enum": ["sedan-lfp", "lsv-leadacid"]}, "drivetrain": {"type": "object"}, "battery": {"type": "object"}, "fuelcell": {"type": "object"}, "charger": {"type": "object"}}},
+ "Prices": {"type": "object", "additionalProperties": False, "properties": {"base": {"type": "string", "enum": ["default", "paper1"]}, "h2_per_kg": {"type": "number", "minimum": 0, "maximum": 1e6}, "battery_per_kwh": {"type": "number", "minimum": 0, "maximum": 1e6}, "grid_per_kwh": {"type": "number", "minimum": 0, "maximum": 1e6}, "fc_per_kw": {"type": "number", "minimum": 0, "maximum": 1e6}, "currency": {"type": "string", "minLength": 1, "maxLength": 7}}},
+ "LibraryItem": {"type": "object", "properties": {"id": string, "name": string, "created_at": string, "vehicle": ref("Vehicle"), "prices": ref("Prices")}},
+ "LibraryPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("LibraryItem")}, "next": {"type": "string", "nullable": True}}},
+ "CycleUpload": {"type": "object", "required": ["name", "speed_kmh"], "additionalProperties": False, "properties": {"name": {"type": "string", "minLength": 1, "maxLength": 63}, "speed_kmh": {"type": "array", "minItems": 2, "maxItems": 86401, "items": {"type": "number", "minimum": 0, "maximum": 250}, "description": "One speed per second from t = 0."}}},
+ "CycleInfo": {"type": "object", "properties": {"id": string, "builtin": boolean, "name": string, "samples": integer, "driving_s": integer, "parked_s": num, "n_pauses": integer, "distance_km": num, "max_speed_kmh": num, "mean_speed_kmh": num, "description": string, "pauses": {"type": "array", "items": {"type": "object", "properties": {"at": integer, "duration_s": num}}}, "speed_kmh": {"type": "array", "items": num}}},
+ "CyclePage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("CycleInfo")}, "next": {"type": "string", "nullable": True}}},
+ "BankRequest": {"type": "object", "required": ["seed_cycle"], "additionalProperties": False, "properties": {
+    "name": {"type": "string", "maxLength": 63}, "seed_cycle": {"description": "A built-in name, an upload id, or {name, speed_kmh}.", "oneOf": [string, ref("CycleUpload")]},
+    "count": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 1000}, "target_km": {"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 161},
+    "seed": {"type": "integer", "minimum": 0, "maximum": 9007199254740991, "default": 1}, "speed_bin_kmh": {"type": "number", "minimum": 0.01, "maximum": 100, "default": 2}, "accel_bin_ms2": {"type": "number", "minimum": 0.001, "maximum": 10, "default": 0.25},
+    "max_attempts": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 50},
+    "tolerances": {"type": "object", "additionalProperties": False, "properties": {k: {"type": "number", "minimum": 0} for k in ["mean_speed_rel", "max_speed_rel", "rms_accel_rel", "idle_fraction_abs", "pke_rel", "freq_distance_max"]}}}},
+ "Bank": {"type": "object", "properties": {"id": string, "name": string, "builtin": boolean, "status": {"type": "string", "enum": ["queued", "running", "done", "failed"]}, "seed_cycle": string, "params": {"type": "object"}, "error": {"type": "string", "nullable": True}, "stats": {"type": "object", "description": "rejections, seed and mean figures (mean_speed_kmh, max_speed_kmh, rms_accel_ms2, idle_fraction, pke_ms2, freq_distance, distance_km, duration_s); per-cycle columns with ?cycles=1."}, "created_at": string, "finished_at": {"type": "string", "nullable": True}}},
+ "BankPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Bank")}, "next": {"type": "string", "nullable": True}}},
+ "BankCycle": {"type": "object", "properties": {"bank": string, "index": integer, "name": string, "attempt": integer, "stats": {"type": "object"}, "speed_kmh": {"type": "array", "items": num}}},
+ "Strategy": {"type": "string", "enum": ["unmanaged", "cdcs", "sr", "schedule", "ddp", "ddp_nodeg"]},
+ "Tags": {"type": "array", "maxItems": 16, "items": {"type": "string", "minLength": 1, "maxLength": 64}},
+ "RunRequest": {"type": "object", "required": ["vehicle"], "additionalProperties": False, "description": "Exactly one of `cycle` and `bank`.", "properties": {
+    "name": {"type": "string", "maxLength": 128}, "vehicle": {"description": "A preset name, a vehicle id or an inline vehicle.", "oneOf": [string, ref("Vehicle")]},
+    "prices": {"description": "A preset name (default: the vehicle preset's), a price-set id or an inline object.", "oneOf": [string, ref("Prices")]},
+    "cycle": {"description": "A built-in name, an upload id or an inline {name, speed_kmh}.", "oneOf": [string, ref("CycleUpload")]},
+    "bank": {"type": "string", "description": "A preset bank or a done bank id; day d drives cycle index_for_day(d)."},
+    "strategy": ref("Strategy"),
+    "strategy_params": {"type": "object", "additionalProperties": False, "properties": {"soc_cs": num, "u_min_cs": num, "cs_band": num, "soc_on": num, "soc_off": num, "u_sr": num, "fallback_cs": boolean}},
+    "schedule": {"type": "array", "maxItems": 86400, "items": {"type": "number", "minimum": 0, "maximum": 1}, "description": "The `schedule` strategy: one command per decision interval."},
+    "dp": {"type": "object", "additionalProperties": False, "description": "Limits: stages x u_points x soc_points <= 4,000,000 and driving seconds x u_points x soc_points <= 5e8 per day.", "properties": {
+        "decision_s": {"type": "integer", "minimum": 1, "maximum": 3600, "default": 200}, "soc_points": {"type": "integer", "minimum": 3, "maximum": 1001, "default": 101}, "u_points": {"type": "integer", "minimum": 2, "maximum": 51, "default": 11},
+        "soc_grid_min": nnum, "soc_grid_max": nnum, "threads": {"type": "integer", "minimum": 1, "description": "At most --dp-threads-max (default: cores)."}, "soft_weight": num, "soft_width": num}},
+    "objective": {"type": "string", "enum": ["linear", "quadratic"], "default": "linear"},
+    "max_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: until end of life (capped at 20000 days)."},
+    "replace_at": {"type": "number", "minimum": 0, "maximum": 1, "default": 0},
+    "profile_days": {"type": "array", "maxItems": 100, "items": {"type": "integer", "minimum": 1, "maximum": 20000}},
+    "shared": {"type": "boolean", "default": False}, "tags": ref("Tags")}},
+ "Summary": {"type": "object", "nullable": True, "description": "The summary `phevlife run` prints.", "properties": {"strategy": string, "days": integer, "eol_reason": {"type": "string", "nullable": True}, **{k: nnum for k in ["distance_km", "h2_kg", "grid_kwh", "cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_replacement", "cost_total", "fc_hours", "delta_b", "delta_fc", "compute_ms"]}, "fc_starts": integer, "infeasible_s": integer, "infeasible_days": integer, "replacements": integer}},
+ "Run": {"type": "object", "properties": {"id": string, "name": string, "team": string, "team_name": string, "mine": boolean, "shared": boolean, "tags": ref("Tags"),
+    "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean, "strategy": ref("Strategy"), "inputs": {"type": "object"},
+    "max_days": integer, "days_done": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "eta_s": nnum, "eol_reason": {"type": "string", "nullable": True, "enum": ["battery", "fuelcell", "max_days", None]},
+    "summary": ref("Summary"), "error": {"type": "string", "nullable": True}, "compute_s": num, "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "snapshot": {"type": "object"}}},
+ "RunPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Run")}, "next": {"type": "string", "nullable": True}}},
+ "Day": {"type": "object", "description": "One day as `phevlife run` prints it (reals with 17 significant digits).", "properties": {**{f: typ(f) for f in day_fields}, "profile": {"type": "object", "properties": {"step_s": integer, "t_s": {"type": "array", "items": num}, "u": {"type": "array", "items": num}, "soc": {"type": "array", "items": num}, "p_batt_w": {"type": "array", "items": num}, "p_fc_w": {"type": "array", "items": num}}}}},
+ "DaysPage": {"type": "object", "properties": {"run": string, "status": string, "days_done": integer, "from": integer, "to": integer, "count": integer, "days": {"type": "array", "items": ref("Day")}}},
+ "Ratios": {"type": "object", "properties": {k: nnum for k in ["h2", "battery", "grid", "fc", "total"]}},
+ "Compare": {"type": "object", "properties": {"baseline": string, "runs": {"type": "array", "items": {"allOf": [ref("Run"), {"type": "object", "properties": {"relative_total": ref("Ratios"), "relative_same_day": {"allOf": [ref("Ratios")], "nullable": True}}}]}}}},
+}
+doc = {"openapi": "3.0.3",
+ "info": {"title": "phevlife service", "version": "1.0.0", "description": "Lifetime energy management of fuel-cell plug-in hybrids, as a service (issue 5). JSON in and out; errors are RFC 7807 problem documents. Authentication: `Authorization: Bearer TOKEN` (team tokens; the admin token only for /teams). Resources of other teams answer 404, except shared runs, which every team may read."},
+ "servers": [{"url": "/"}],
+ "tags": [{"name": n} for n in ["service", "teams", "library", "banks", "runs"]],
+ "paths": paths,
+ "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}, "schemas": schemas}}
+open(os.path.join(HERE, "openapi.json"), "w").write(json.dumps(doc, indent=1) + "\n")
+print("%d paths, %d operations" % (len(paths), sum(len(v) for v in paths.values())))

@@ -1,0 +1,636 @@
+#include "handlers_runs.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "day_json.h"
+#include "ids.h"
+#include "json_read.h"
+#include "listing.h"
+#include "queue.h"
+#include "run_request.h"
+#include "run_state.h"
+#include "store.h"
+#include "strategy.h"
+
+/* ------------------------------------------------------------------------------------------ */
+/* The run object                                                                             */
+
+static json_t *parsed(const char *text) {
+    json_t *j = text ? json_loads(text, 0, NULL) : NULL;
+    return j ? j : json_null();
+}
+
+static json_t *text_or_null(const char *s) {
+    return s ? json_string(s) : json_null();
+}
+
+static void add_progress(json_t *o, const store_run_row *r) {
+    double db = r->carry ? r->carry[1] : 0.0, dfc = r->carry ? r->carry[2] : 0.0;
+    double p =
+        !strcmp(r->status, "done") ? 1.0 : phev_run_progress(r->days_done, r->max_days, db, dfc);
+    double eta = !strcmp(r->status, "running") || !strcmp(r->status, "queued")
+                     ? phev_run_eta_s(p, r->compute_s)
+                     : -1.0;
+    json_object_set_new(o, "progress", json_real(p));
+    json_object_set_new(o, "eta_s", eta >= 0.0 ? json_real(eta) : json_null());
+}
+
+static json_t *run_json(const store_run_row *r, int64_t viewer) {
+    char id[PHEV_ID_MAX], team[PHEV_ID_MAX];
+    phev_id_format(id, PHEV_ID_RUN, r->id);
+    phev_id_format(team, PHEV_ID_TEAM, r->team_id);
+    json_t *o = json_object();
+    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "name", json_string(r->name));
+    json_object_set_new(o, "team", json_string(team));
+    json_object_set_new(o, "team_name", json_string(r->team_name));
+    json_object_set_new(o, "mine", json_boolean(r->team_id == viewer));
+    json_object_set_new(o, "shared", json_boolean(r->shared));
+    json_object_set_new(o, "tags", parsed(r->tags));
+    json_object_set_new(o, "status", json_string(r->status));
+    json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
+    json_object_set_new(o, "strategy", json_string(r->strategy));
+    json_object_set_new(o, "inputs", parsed(r->inputs));
+    json_object_set_new(o, "max_days", json_integer(r->max_days));
+    json_object_set_new(o, "days_done", json_integer(r->days_done));
+    add_progress(o, r);
+    json_object_set_new(o, "eol_reason", text_or_null(r->eol_reason));
+    json_object_set_new(o, "summary", parsed(r->summary));
+    json_object_set_new(o, "error", text_or_null(r->error));
+    json_object_set_new(o, "compute_s", json_real(r->compute_s));
+    json_object_set_new(o, "created_at", text_or_null(r->created_at));
+    json_object_set_new(o, "started_at", text_or_null(r->started_at));
+    json_object_set_new(o, "finished_at", text_or_null(r->finished_at));
+    if (r->snapshot) json_object_set_new(o, "snapshot", parsed(r->snapshot));
+    return o;
+}
+
+typedef struct {
+    int64_t viewer;
+    json_t *out;
+} view_ctx;
+
+static void on_run(void *ctx, const store_run_row *r) {
+    view_ctx *v = ctx;
+    v->out = run_json(r, v->viewer);
+}
+
+static int parse_run_id(phev_response *rs, const char *text, int64_t *id) {
+    if (!phev_id_parse(text, PHEV_ID_RUN, id)) return 0;
+    phev_reply_problem(rs, 404, NULL, "no run '%s'", text);
+    return -1;
+}
+
+/* Replies with the run as the caller sees it. */
+static void reply_run(phev_request *rq, phev_response *rs, int64_t id, int status,
+                      int with_snapshot) {
+    view_ctx v = {rq->team_id, NULL};
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_run_get(s, rq->team_id, id, with_snapshot, on_run, &v) : STORE_ERROR;
+    char ids[PHEV_ID_MAX];
+    phev_id_format(ids, PHEV_ID_RUN, id);
+    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no run '%s'", ids);
+    if (rc != STORE_OK || !v.out) return phev_reply_store_error(rs);
+    phev_reply_json(rs, status, v.out);
+    if (status == 201 || status == 202) {
+        char loc[96];
+        snprintf(loc, sizeof loc, "/api/v1/runs/%s", ids);
+        phev_add_header(rs, "Location", loc);
+    }
+}
+
+/* 0 when the caller owns the visible run `id`; else replies 404 (not visible) or 403. */
+static int require_owner(phev_request *rq, phev_response *rs, int64_t id) {
+    phev_store *s = phev_store_thread();
+    int64_t owner = 0;
+    int rc = s ? store_run_owner(s, rq->team_id, id, &owner) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]), -1;
+    if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
+    if (owner != rq->team_id)
+        return phev_reply_problem(rs, 403, NULL,
+                                  "run '%s' is shared by another team: it can be read, but only "
+                                  "its owner may change it",
+                                  rq->params[0]),
+               -1;
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Create, list, read, change                                                                 */
+
+void phev_h_run_create(phev_request *rq, phev_response *rs) {
+    json_t *body = phev_body_json(rq, rs);
+    if (!body) return;
+    phev_store *s = phev_store_thread();
+    if (!s) return json_decref(body), phev_reply_store_error(rs);
+    phev_run_request r;
+    phev_error err = {{0}, {0}};
+    int status = 422;
+    int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, &r, &status, &err);
+    json_decref(body);
+    if (rc && status == 503) return phev_reply_store_error(rs);
+    if (rc && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
+    if (rc && status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message);
+    if (rc) return phev_reply_invalid(rs, &err);
+    int64_t id = 0;
+    rc = store_run_create(s, &r.row, &id);
+    phev_run_request_free(&r);
+    if (rc == STORE_LIMIT) {
+        phev_reply_problem(rs, 429, NULL,
+                           "your team already has %d queued runs (the limit, --max-queued); "
+                           "wait for some to start",
+                           rq->srv->cfg.max_queued);
+        phev_add_header(rs, "Retry-After", "10");
+        return;
+    }
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    phev_queue_notify(rq->srv->queue);
+    reply_run(rq, rs, id, 202, 0);
+}
+
+static const char *const statuses[] = {"queued", "running", "done", "failed", "cancelled", NULL};
+
+static int in_list(const char *v, const char *const *list) {
+    for (; *list; list++)
+        if (!strcmp(v, *list)) return 1;
+    return 0;
+}
+
+static int read_filter(phev_request *rq, phev_response *rs, store_run_filter *f) {
+    f->status = phev_query(rq, "status");
+    f->strategy = phev_query(rq, "strategy");
+    f->tag = phev_query(rq, "tag");
+    f->shared = -1;
+    f->mine = -1;
+    phev_strategy_kind k;
+    phev_error err;
+    if (f->status && !in_list(f->status, statuses))
+        return phev_reply_bad_param(rs, "status",
+                                    "'status' must be queued, running, done, failed or cancelled"),
+               -1;
+    if (f->strategy && phev_strategy_parse(f->strategy, &k, &err))
+        return phev_reply_bad_param(rs, "strategy", "%s", err.message), -1;
+    return phev_query_bool(rq, rs, "shared", &f->shared) ||
+                   phev_query_bool(rq, rs, "mine", &f->mine)
+               ? -1
+               : 0;
+}
+
+typedef struct {
+    phev_page *page;
+    int64_t viewer;
+} list_ctx;
+
+static void on_list(void *ctx, const store_run_row *r) {
+    list_ctx *l = ctx;
+    phev_page_add(l->page, r->id, run_json(r, l->viewer));
+}
+
+void phev_h_run_list(phev_request *rq, phev_response *rs) {
+    store_run_filter f;
+    phev_page p;
+    if (read_filter(rq, rs, &f) || phev_page_begin(rq, rs, &p)) return;
+    list_ctx l = {&p, rq->team_id};
+    phev_store *s = phev_store_thread();
+    if (!s ||
+        store_run_list(s, rq->team_id, &f, p.before, phev_page_fetch_limit(&p), on_list, &l)) {
+        json_decref(phev_page_end(&p));
+        return phev_reply_store_error(rs);
+    }
+    phev_reply_json(rs, 200, phev_page_end(&p));
+}
+
+void phev_h_run_get(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    int snapshot = 0;
+    if (parse_run_id(rs, rq->params[0], &id) || phev_query_bool(rq, rs, "snapshot", &snapshot))
+        return;
+    reply_run(rq, rs, id, 200, snapshot);
+}
+
+static const char *const update_keys[] = {"name", "shared", "tags", NULL};
+
+void phev_h_run_update(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_run_id(rs, rq->params[0], &id) || require_owner(rq, rs, id)) return;
+    json_t *body = phev_body_json(rq, rs);
+    if (!body) return;
+    phev_error err = {{0}, {0}};
+    char name[PHEV_RUN_NAME_MAX + 1], *tags_json = NULL, *tags[PHEV_RUN_MAX_TAGS];
+    int shared = -1, n_tags = 0;
+    const json_t *jn = json_object_get(body, "name"), *js = json_object_get(body, "shared"),
+                 *jt = json_object_get(body, "tags");
+    int bad = phev_jread_object(body, "", &err) ||
+              phev_jread_known_keys(body, "", update_keys, &err) ||
+              (jn && phev_jread_string(jn, "/name", 1, PHEV_RUN_NAME_MAX, name, &err)) ||
+              (js && phev_jread_bool(js, "/shared", &shared, &err)) ||
+              (jt && phev_run_tags_read(jt, tags, &n_tags, &tags_json, &err));
+    json_decref(body);
+    if (bad) return phev_reply_invalid(rs, &err);
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_run_update(s, rq->team_id, id, jn ? name : NULL, shared, tags_json,
+                                  (const char *const *)tags, n_tags)
+               : STORE_ERROR;
+    free(tags_json);
+    phev_run_tags_free(tags, n_tags);
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]);
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    reply_run(rq, rs, id, 200, 0);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Cancel and delete                                                                          */
+
+/* Asks the store and the worker to stop the run; *was receives the status it had. */
+static int stop_run(phev_request *rq, phev_response *rs, int64_t id, const char **was,
+                    int *released) {
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_run_cancel(s, rq->team_id, id, was) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]), -1;
+    if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
+    *released = 1;
+    if (!strcmp(*was, "running"))
+        *released = phev_queue_cancel(rq->srv->queue, id, PHEV_CANCEL_WAIT_MS);
+    return 0;
+}
+
+void phev_h_run_cancel(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_run_id(rs, rq->params[0], &id) || require_owner(rq, rs, id)) return;
+    const char *was;
+    int released;
+    if (stop_run(rq, rs, id, &was, &released)) return;
+    if (strcmp(was, "queued") && strcmp(was, "running"))
+        return phev_reply_problem(rs, 409, NULL, "run '%s' is already %s", rq->params[0], was);
+    /* 202 only if the worker is still finishing its day (a long optimiser day) */
+    reply_run(rq, rs, id, released ? 200 : 202, 0);
+}
+
+void phev_h_run_delete(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_run_id(rs, rq->params[0], &id) || require_owner(rq, rs, id)) return;
+    const char *was;
+    int released;
+    if (stop_run(rq, rs, id, &was, &released)) return;
+    /* even if the worker has not let go yet, its next commit finds the run gone and drops it */
+    int rc = store_run_delete(phev_store_thread(), rq->team_id, id);
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]);
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    phev_reply_empty(rs, 204);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Days                                                                                       */
+
+typedef struct {
+    char *buf;
+    size_t len, cap;
+    int failed;
+} text;
+
+static void put(text *t, const char *s, size_t n) {
+    if (t->failed) return;
+    if (t->len + n + 1 > t->cap) {
+        size_t cap = t->cap ? t->cap : 65536;
+        while (cap < t->len + n + 1) cap *= 2;
+        char *grown = realloc(t->buf, cap);
+        if (!grown) {
+            t->failed = 1;
+            return;
+        }
+        t->buf = grown;
+        t->cap = cap;
+    }
+    memcpy(t->buf + t->len, s, n);
+    t->len += n;
+    t->buf[t->len] = '\0';
+}
+
+static void puts_(text *t, const char *s) {
+    put(t, s, strlen(s));
+}
+
+static void putf(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void putf(text *t, const char *fmt, ...) {
+    char buf[256];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    if (n > 0) put(t, buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
+}
+
+/* The field names of a day object, as phev_day_to_json writes them. */
+static json_t *g_day_keys;
+static pthread_once_t g_keys_once = PTHREAD_ONCE_INIT;
+
+static void make_day_keys(void) {
+    phev_day_result d;
+    memset(&d, 0, sizeof d);
+    g_day_keys = phev_day_to_json(&d, NULL);
+}
+
+typedef struct {
+    int64_t viewer;
+    int found, days_done;
+    char status[16];
+} run_info;
+
+static void on_info(void *ctx, const store_run_row *r) {
+    run_info *i = ctx;
+    i->found = 1;
+    i->days_done = r->days_done;
+    snprintf(i->status, sizeof i->status, "%s", r->status);
+}
+
+/* The visible run of the path: 0, or -1 after replying. */
+static int visible_run(phev_request *rq, phev_response *rs, int64_t *id, run_info *info) {
+    if (parse_run_id(rs, rq->params[0], id)) return -1;
+    memset(info, 0, sizeof *info);
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_run_get(s, rq->team_id, *id, 0, on_info, info) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]), -1;
+    if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
+    return 0;
+}
+
+#define MAX_FIELDS 64
+
+typedef struct {
+    text out;
+    int count;
+    const char *fields[MAX_FIELDS];
+    int n_fields;
+} days_ctx;
+
+/* The day with only the asked fields (and "day"), in the order asked. */
+static void put_selected(days_ctx *c, const char *body, size_t len) {
+    json_t *d = json_loadb(body, len, 0, NULL), *o = json_object();
+    json_object_set(o, "day", json_object_get(d, "day"));
+    for (int i = 0; i < c->n_fields; i++)
+        json_object_set(o, c->fields[i], json_object_get(d, c->fields[i]));
+    char *s = json_dumps(o, PHEV_JSON_FLAGS);
+    if (s)
+        puts_(&c->out, s);
+    else
+        c->out.failed = 1;
+    free(s);
+    json_decref(o);
+    json_decref(d);
+}
+
+static void on_day(void *ctx, int day, const char *body, size_t len, const char *profile) {
+    (void)day, (void)profile;
+    days_ctx *c = ctx;
+    if (c->count++) put(&c->out, ",", 1);
+    if (c->n_fields)
+        put_selected(c, body, len);
+    else
+        put(&c->out, body, len); /* stored exactly as served: no re-encoding */
+}
+
+/* ?fields=a,b,c against the day's field names; -1 after a 400. */
+static int read_fields(phev_request *rq, phev_response *rs, char *buf, size_t n, days_ctx *c) {
+    const char *f = phev_query(rq, "fields");
+    if (!f || !*f) return 0;
+    if (strlen(f) >= n) return phev_reply_bad_param(rs, "fields", "'fields' is too long"), -1;
+    strcpy(buf, f);
+    pthread_once(&g_keys_once, make_day_keys);
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
+         tok = strtok_r(NULL, ",", &save)) {
+        if (!json_object_get(g_day_keys, tok))
+            return phev_reply_bad_param(rs, "fields", "unknown day field '%s'", tok), -1;
+        if (c->n_fields == MAX_FIELDS)
+            return phev_reply_bad_param(rs, "fields", "at most %d fields", MAX_FIELDS), -1;
+        if (strcmp(tok, "day")) c->fields[c->n_fields++] = tok;
+    }
+    return 0;
+}
+
+void phev_h_run_days(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    run_info info;
+    if (visible_run(rq, rs, &id, &info)) return;
+    long from = 1, to = info.days_done;
+    if (phev_query_int(rq, rs, "from", 1, PHEV_MAX_DAYS, &from) ||
+        phev_query_int(rq, rs, "to", 1, PHEV_MAX_DAYS, &to))
+        return;
+    if (to < from) return phev_reply_bad_param(rs, "to", "'to' must not be below 'from'");
+    if (to > info.days_done) to = info.days_done;
+    days_ctx c;
+    memset(&c, 0, sizeof c);
+    char fields[2048];
+    if (read_fields(rq, rs, fields, sizeof fields, &c)) return;
+    putf(&c.out,
+         "{\"run\":\"%s\",\"status\":\"%s\",\"days_done\":%d,\"from\":%ld,\"to\":%ld,\"days\":[",
+         rq->params[0], info.status, info.days_done, from, to);
+    int rc = to >= from ? store_days(phev_store_thread(), id, (int)from, (int)to, 0, on_day, &c)
+                        : STORE_OK;
+    putf(&c.out, "],\"count\":%d}", c.count);
+    if (rc != STORE_OK || c.out.failed) {
+        free(c.out.buf);
+        return phev_reply_store_error(rs);
+    }
+    phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
+}
+
+typedef struct {
+    text out;
+    int found;
+} day_ctx;
+
+/* The day as `phevlife run --profile` prints it: the profile member last. */
+static void on_one_day(void *ctx, int day, const char *body, size_t len, const char *profile) {
+    (void)day;
+    day_ctx *c = ctx;
+    c->found = 1;
+    if (!profile || len < 2) return put(&c->out, body, len);
+    put(&c->out, body, len - 1);
+    puts_(&c->out, ",\"profile\":");
+    puts_(&c->out, profile);
+    put(&c->out, "}", 1);
+}
+
+void phev_h_run_day(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    run_info info;
+    if (visible_run(rq, rs, &id, &info)) return;
+    char *end;
+    long d = strtol(rq->params[1], &end, 10);
+    if (!*rq->params[1] || *end || d < 1 || d > info.days_done)
+        return phev_reply_problem(rs, 404, NULL, "run '%s' has days 1 to %d", rq->params[0],
+                                  info.days_done);
+    day_ctx c;
+    memset(&c, 0, sizeof c);
+    int rc = store_days(phev_store_thread(), id, (int)d, (int)d, 1, on_one_day, &c);
+    if (rc != STORE_OK || c.out.failed) {
+        free(c.out.buf);
+        return phev_reply_store_error(rs);
+    }
+    if (!c.found) return phev_reply_problem(rs, 404, NULL, "day %ld is not stored", d);
+    phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Compare (thesis tables 6 and 7, as `phevlife compare --json`)                              */
+
+#define N_COSTS 5
+static const char *const cost_keys[N_COSTS] = {"h2", "battery", "grid", "fc", "total"};
+
+/* A run's money by component, the battery including replacements (as the CLI's totals_of). */
+static void costs_of(const json_t *o, double c[N_COSTS]) {
+    c[0] = json_number_value(json_object_get(o, "cost_h2"));
+    c[1] = json_number_value(json_object_get(o, "cost_battery")) +
+           json_number_value(json_object_get(o, "cost_replacement"));
+    c[2] = json_number_value(json_object_get(o, "cost_grid"));
+    c[3] = json_number_value(json_object_get(o, "cost_fc"));
+    c[4] = json_number_value(json_object_get(o, "cost_total"));
+}
+
+static json_t *ratios(const double *num, const double *den) {
+    json_t *o = json_object();
+    for (int i = 0; i < N_COSTS; i++)
+        json_object_set_new(o, cost_keys[i],
+                            phev_json_number(den[i] != 0.0 ? num[i] / den[i] : NAN));
+    return o;
+}
+
+typedef struct {
+    int64_t viewer;
+    json_t *run;
+    int done;
+} compare_row;
+
+static void on_compare_run(void *ctx, const store_run_row *r) {
+    compare_row *c = ctx;
+    c->run = run_json(r, c->viewer);
+    c->done = !strcmp(r->status, "done");
+}
+
+/* The baseline's cumulative costs after each day, summed in day order as the CLI does. */
+typedef struct {
+    double (*cum)[N_COSTS];
+    int n, cap;
+    double acc[N_COSTS];
+} history;
+
+static void on_history_day(void *ctx, int day, const char *body, size_t len, const char *p) {
+    (void)day, (void)p;
+    history *h = ctx;
+    json_t *d = json_loadb(body, len, 0, NULL);
+    double c[N_COSTS];
+    costs_of(d, c);
+    json_decref(d);
+    if (h->n == h->cap) return;
+    for (int i = 0; i < N_COSTS; i++) {
+        h->acc[i] += c[i];
+        h->cum[h->n][i] = h->acc[i];
+    }
+    h->n++;
+}
+
+/* ids in ?runs=, at most PHEV_COMPARE_MAX_RUNS; -1 after a 400. */
+static int read_run_ids(phev_request *rq, phev_response *rs, int64_t *ids,
+                        char names[][PHEV_ID_MAX], int *n, int *baseline) {
+    const char *list = phev_query(rq, "runs"), *base = phev_query(rq, "baseline");
+    char buf[PHEV_COMPARE_MAX_RUNS * PHEV_ID_MAX];
+    if (!list || !*list || strlen(list) >= sizeof buf)
+        return phev_reply_bad_param(rs, "runs", "'runs' must list 1 to %d run ids, comma-separated",
+                                    PHEV_COMPARE_MAX_RUNS),
+               -1;
+    strcpy(buf, list);
+    *n = 0;
+    for (char *save = NULL, *tok = strtok_r(buf, ",", &save); tok;
+         tok = strtok_r(NULL, ",", &save)) {
+        if (*n == PHEV_COMPARE_MAX_RUNS)
+            return phev_reply_bad_param(rs, "runs", "at most %d runs", PHEV_COMPARE_MAX_RUNS), -1;
+        if (phev_id_parse(tok, PHEV_ID_RUN, &ids[*n]))
+            return phev_reply_bad_param(rs, "runs", "'%s' is not a run id", tok), -1;
+        snprintf(names[*n], PHEV_ID_MAX, "%s", tok);
+        (*n)++;
+    }
+    *baseline = 0;
+    if (base) {
+        *baseline = -1;
+        for (int i = 0; i < *n; i++)
+            if (!strcmp(names[i], base)) *baseline = i;
+        if (*baseline < 0)
+            return phev_reply_bad_param(rs, "baseline", "'baseline' must be one of 'runs'"), -1;
+    }
+    return 0;
+}
+
+/* The runs of the comparison, all finished; 0, or -1 after replying (404, 409, 503). */
+static int load_rows(phev_request *rq, phev_response *rs, phev_store *s, const int64_t *ids,
+                     char names[][PHEV_ID_MAX], int n, compare_row *rows, int *max_days) {
+    *max_days = 0;
+    for (int i = 0; i < n; i++) {
+        rows[i].viewer = rq->team_id;
+        int rc = store_run_get(s, rq->team_id, ids[i], 0, on_compare_run, &rows[i]);
+        if (rc == STORE_NOT_FOUND)
+            return phev_reply_problem(rs, 404, NULL, "no run '%s'", names[i]), -1;
+        if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
+        if (!rows[i].done)
+            return phev_reply_problem(rs, 409, NULL, "run '%s' is %s; compare needs finished runs",
+                                      names[i],
+                                      json_string_value(json_object_get(rows[i].run, "status"))),
+                   -1;
+        int d = (int)json_integer_value(json_object_get(rows[i].run, "days_done"));
+        if (d > *max_days) *max_days = d;
+    }
+    return 0;
+}
+
+/* Table 6 (each run's totals over the baseline's) and table 7 (each run's totals over the
+ * baseline's cumulative costs on the run's last day; null if the baseline ended before). */
+static json_t *compare_json(compare_row *rows, int n, int b, const history *h, const char *base) {
+    double t0[N_COSTS];
+    costs_of(json_object_get(rows[b].run, "summary"), t0);
+    json_t *arr = json_array();
+    for (int k = 0; k < n; k++) {
+        json_t *o = rows[k].run;
+        double t[N_COSTS];
+        costs_of(json_object_get(o, "summary"), t);
+        int d = (int)json_integer_value(json_object_get(o, "days_done"));
+        json_object_set_new(o, "relative_total", ratios(t, t0));
+        json_object_set_new(o, "relative_same_day",
+                            d >= 1 && d <= h->n ? ratios(t, h->cum[d - 1]) : json_null());
+        json_array_append(arr, o);
+    }
+    json_t *out = json_object();
+    json_object_set_new(out, "baseline", json_string(base));
+    json_object_set_new(out, "runs", arr);
+    return out;
+}
+
+void phev_h_compare(phev_request *rq, phev_response *rs) {
+    int64_t ids[PHEV_COMPARE_MAX_RUNS];
+    char names[PHEV_COMPARE_MAX_RUNS][PHEV_ID_MAX];
+    int n, b, max_days;
+    if (read_run_ids(rq, rs, ids, names, &n, &b)) return;
+    phev_store *s = phev_store_thread();
+    if (!s) return phev_reply_store_error(rs);
+    compare_row rows[PHEV_COMPARE_MAX_RUNS];
+    memset(rows, 0, sizeof rows);
+    history h = {NULL, 0, 0, {0}};
+    if (!load_rows(rq, rs, s, ids, names, n, rows, &max_days)) {
+        h.cap = max_days;
+        h.cum = calloc((size_t)(max_days > 0 ? max_days : 1), sizeof *h.cum);
+        if (!h.cum || store_days(s, ids[b], 1, max_days, 0, on_history_day, &h) != STORE_OK)
+            phev_reply_store_error(rs);
+        else
+            phev_reply_json(rs, 200, compare_json(rows, n, b, &h, names[b]));
+    }
+    for (int k = 0; k < n; k++) json_decref(rows[k].run);
+    free(h.cum);
+}

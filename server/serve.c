@@ -1,0 +1,390 @@
+#include "serve.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "auth.h"
+#include "bank_cache.h"
+#include "context.h"
+#include "http.h"
+#include "queue.h"
+#include "store.h"
+
+#define DEFAULT_MAX_BODY (8u << 20)
+#define DEFAULT_MAX_QUEUED 100
+#define MAX_BODY_LIMIT (1024u << 20)
+
+static int cores(void) {
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : n > 256 ? 256 : (int)n;
+}
+
+static void defaults(phev_config *c) {
+    memset(c, 0, sizeof *c);
+    c->port = 8080;
+    snprintf(c->bind, sizeof c->bind, "127.0.0.1");
+    snprintf(c->db, sizeof c->db, "var/phevlife.db");
+    c->workers = cores();
+    c->http_threads = cores() < 4 ? 4 : cores();
+    c->dp_threads_max = cores();
+    c->max_body = DEFAULT_MAX_BODY;
+    c->max_queued = DEFAULT_MAX_QUEUED;
+}
+
+static int bad(const char *opt, const char *msg) {
+    fprintf(stderr, "phevlife: %s: %s\n", opt, msg);
+    return -1;
+}
+
+static int parse_long(const char *v, long min, long max, long *out) {
+    char *end;
+    errno = 0;
+    long x = strtol(v, &end, 10);
+    if (!*v || *end || errno || x < min || x > max) return -1;
+    *out = x;
+    return 0;
+}
+
+/* "8388608", "512K", "8M" */
+static int parse_size(const char *v, size_t *out) {
+    char *end;
+    errno = 0;
+    unsigned long long x = strtoull(v, &end, 10);
+    if (end == v || errno || *v == '-') return -1;
+    if (*end == 'K' || *end == 'k')
+        x <<= 10, end++;
+    else if (*end == 'M' || *end == 'm')
+        x <<= 20, end++;
+    if (*end || x < 1 || x > MAX_BODY_LIMIT) return -1;
+    *out = (size_t)x;
+    return 0;
+}
+
+static int copy_path(char *dst, size_t n, const char *v, const char *opt) {
+    if (strlen(v) >= n || !*v) return bad(opt, "path empty or too long");
+    snprintf(dst, n, "%s", v);
+    return 0;
+}
+
+static int parse_int_opt(const char *opt, const char *v, long min, long max, int *out) {
+    long x;
+    if (parse_long(v, min, max, &x)) {
+        char msg[96];
+        snprintf(msg, sizeof msg, "must be an integer from %ld to %ld", min, max);
+        return bad(opt, msg);
+    }
+    *out = (int)x;
+    return 0;
+}
+
+static void usage(void) {
+    printf(
+        "usage: phevlife serve [--port 8080] [--bind 127.0.0.1] [--db var/phevlife.db]\n"
+        "                      [--workers N] [--admin-token-file FILE] [--max-body 8M]\n"
+        "                      [--max-queued 100] [--http-threads N] [--dp-threads-max N]\n"
+        "                      [--root DIR] [--quiet]\n"
+        "Serves the REST API (/api/v1, documented at /api/v1/openapi.json) and the dashboard.\n");
+}
+
+/* 0 to serve, 1 after --help, -1 on a bad option. */
+static int parse_options(int argc, char **argv, phev_config *c) {
+    defaults(c);
+    for (int i = 0; i < argc; i++) {
+        const char *o = argv[i];
+        if (!strcmp(o, "--help") || !strcmp(o, "-h")) return usage(), 1;
+        if (!strcmp(o, "--quiet")) {
+            c->quiet = 1;
+            continue;
+        }
+        if (i + 1 >= argc) return bad(o, strncmp(o, "--", 2) ? "unknown option" : "needs a value");
+        const char *v = argv[++i];
+        int rc;
+        if (!strcmp(o, "--port"))
+            rc = parse_int_opt(o, v, 0, 65535, &c->port);
+        else if (!strcmp(o, "--workers"))
+            rc = parse_int_opt(o, v, 1, PHEV_QUEUE_MAX_WORKERS, &c->workers);
+        else if (!strcmp(o, "--http-threads"))
+            rc = parse_int_opt(o, v, 1, 256, &c->http_threads);
+        else if (!strcmp(o, "--dp-threads-max"))
+            rc = parse_int_opt(o, v, 1, 64, &c->dp_threads_max);
+        else if (!strcmp(o, "--max-queued"))
+            rc = parse_int_opt(o, v, 1, 1000000, &c->max_queued);
+        else if (!strcmp(o, "--max-body"))
+            rc =
+                parse_size(v, &c->max_body) ? bad(o, "must be 1 byte to 1024M (K, M suffixes)") : 0;
+        else if (!strcmp(o, "--bind"))
+            rc = copy_path(c->bind, sizeof c->bind, v, o);
+        else if (!strcmp(o, "--db"))
+            rc = copy_path(c->db, sizeof c->db, v, o);
+        else if (!strcmp(o, "--root"))
+            rc = copy_path(c->root, sizeof c->root, v, o);
+        else if (!strcmp(o, "--admin-token-file"))
+            rc = copy_path(c->admin_token_file, sizeof c->admin_token_file, v, o);
+        else
+            rc = bad(o, "unknown option (see phevlife --help)");
+        if (rc) return -1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Files                                                                                      */
+
+static int is_dir(const char *p) {
+    struct stat st;
+    return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/* The current directory if it has migrations/, else the parent of the executable's directory. */
+static int find_root(phev_config *c) {
+    if (c->root[0]) return is_dir(c->root) ? 0 : bad("--root", "not a directory");
+    if (is_dir("migrations")) return snprintf(c->root, sizeof c->root, "."), 0;
+    char exe[PHEV_PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n > 0) {
+        exe[n] = '\0';
+        for (int up = 0; up < 2; up++) {
+            char *slash = strrchr(exe, '/');
+            if (slash) *slash = '\0';
+        }
+        char m[PHEV_PATH_MAX + 16];
+        snprintf(m, sizeof m, "%s/migrations", exe);
+        if (is_dir(m)) return snprintf(c->root, sizeof c->root, "%s", exe), 0;
+    }
+    return bad("--root", "cannot find migrations/: run from the source tree or give --root");
+}
+
+static void dir_of(const char *path, char *out, size_t n) {
+    snprintf(out, n, "%s", path);
+    char *slash = strrchr(out, '/');
+    if (slash)
+        *slash = '\0';
+    else
+        snprintf(out, n, ".");
+}
+
+static int mkdirs(const char *dir) {
+    char buf[PHEV_PATH_MAX];
+    snprintf(buf, sizeof buf, "%s", dir);
+    for (char *p = buf + 1; *p; p++) {
+        if (*p != '/') continue;
+        *p = '\0';
+        if (mkdir(buf, 0755) && errno != EEXIST) return -1;
+        *p = '/';
+    }
+    return mkdir(buf, 0755) && errno != EEXIST ? -1 : 0;
+}
+
+static char *read_small(const char *path, size_t max, size_t *len) {
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    char *buf = malloc(max + 1);
+    size_t n = buf ? fread(buf, 1, max + 1, f) : 0;
+    fclose(f);
+    if (!buf || n > max) {
+        free(buf);
+        return NULL;
+    }
+    buf[n] = '\0';
+    if (len) *len = n;
+    return buf;
+}
+
+/* A secret next to the database, readable by the owner only (0600 even if it existed). */
+static int write_secret(const char *path, const char *text) {
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    if (fd < 0) return -1;
+    size_t n = strlen(text);
+    int ok = fchmod(fd, 0600) == 0 && write(fd, text, n) == (ssize_t)n && write(fd, "\n", 1) == 1;
+    return close(fd) == 0 && ok ? 0 : -1;
+}
+
+static void trim(char *s) {
+    size_t n = strlen(s);
+    while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ' || s[n - 1] == '\t'))
+        s[--n] = '\0';
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Start-up                                                                                   */
+
+/* The admin token: from --admin-token-file, else admin.token next to the database, made on
+ * first start. Only its hash stays in memory. */
+static int load_admin(phev_server *srv, const char *dbdir) {
+    char path[PHEV_PATH_MAX + 32], token[PHEV_ADMIN_TOKEN_MAX + 2];
+    int given = srv->cfg.admin_token_file[0] != '\0';
+    if (given)
+        snprintf(path, sizeof path, "%s", srv->cfg.admin_token_file);
+    else
+        snprintf(path, sizeof path, "%s/admin.token", dbdir);
+    char *text = read_small(path, PHEV_ADMIN_TOKEN_MAX + 2, NULL);
+    if (!text && given)
+        return fprintf(stderr, "phevlife: --admin-token-file: cannot read '%s'\n", path), -1;
+    if (text) {
+        snprintf(token, sizeof token, "%s", text);
+        free(text);
+        trim(token);
+    } else if (phev_admin_token_new(token) || write_secret(path, token)) {
+        return fprintf(stderr, "phevlife serve: cannot write %s: %s\n", path, strerror(errno)), -1;
+    }
+    size_t n = strlen(token);
+    if (n < PHEV_ADMIN_TOKEN_MIN || n > PHEV_ADMIN_TOKEN_MAX)
+        return fprintf(stderr, "phevlife: %s: the admin token must be %d to %d characters\n", path,
+                       PHEV_ADMIN_TOKEN_MIN, PHEV_ADMIN_TOKEN_MAX),
+               -1;
+    phev_sha256(token, n, srv->admin_hash);
+    return 0;
+}
+
+/* On a new database, team "default" and its token file; later, the token file if still there. */
+static int default_team(int created, const char *dbdir, char token[PHEV_TOKEN_MAX]) {
+    char path[PHEV_PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/default.token", dbdir);
+    token[0] = '\0';
+    if (!created) {
+        char *t = read_small(path, PHEV_TOKEN_MAX, NULL);
+        if (t) {
+            snprintf(token, PHEV_TOKEN_MAX, "%s", t);
+            trim(token);
+            free(t);
+        }
+        return 0;
+    }
+    phev_store *s = phev_store_thread();
+    int64_t id;
+    if (!s || phev_auth_new_team(s, "default", token, &id) != STORE_OK)
+        return fprintf(stderr, "phevlife serve: cannot create the default team\n"), -1;
+    if (write_secret(path, token))
+        return fprintf(stderr, "phevlife serve: cannot write %s: %s\n", path, strerror(errno)), -1;
+    return 0;
+}
+
+static int load_openapi(phev_server *srv) {
+    char path[PHEV_PATH_MAX + 32];
+    snprintf(path, sizeof path, "%s/server/openapi.json", srv->cfg.root);
+    srv->openapi = read_small(path, 4u << 20, &srv->openapi_len);
+    json_error_t e;
+    json_t *j = srv->openapi ? json_loadb(srv->openapi, srv->openapi_len, 0, &e) : NULL;
+    if (!j) {
+        fprintf(stderr, "phevlife serve: %s: %s\n", path,
+                srv->openapi ? e.text : "cannot read the OpenAPI document");
+        return -1;
+    }
+    json_decref(j);
+    return 0;
+}
+
+/* One server per database: a second one would put the first one's running runs back in the
+ * queue at its start-up and compute them twice. The lock goes with the process (also on kill -9).
+ */
+static int lock_database(const char *db) {
+    char path[PHEV_PATH_MAX + 8];
+    snprintf(path, sizeof path, "%s.lock", db);
+    int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    if (fd < 0)
+        return fprintf(stderr, "phevlife serve: cannot open %s: %s\n", path, strerror(errno)), -1;
+    if (flock(fd, LOCK_EX | LOCK_NB)) {
+        fprintf(stderr, "phevlife serve: %s is in use by another phevlife serve\n", db);
+        close(fd);
+        return -1;
+    }
+    return 0; /* fd stays open, and locked, until the process ends */
+}
+
+static int open_store(phev_server *srv, int *created) {
+    char dbdir[PHEV_PATH_MAX], migrations[PHEV_PATH_MAX + 16], err[1024];
+    dir_of(srv->cfg.db, dbdir, sizeof dbdir);
+    if (mkdirs(dbdir))
+        return fprintf(stderr, "phevlife serve: cannot create %s: %s\n", dbdir, strerror(errno)),
+               -1;
+    if (lock_database(srv->cfg.db)) return -1;
+    snprintf(migrations, sizeof migrations, "%s/migrations", srv->cfg.root);
+    if (phev_store_init(srv->cfg.db, migrations, created, err, sizeof err))
+        return fprintf(stderr, "phevlife serve: %s\n", err), -1;
+    int requeued = 0;
+    phev_store *s = phev_store_thread();
+    if (!s || store_recover(s, &requeued) != STORE_OK)
+        return fprintf(stderr, "phevlife serve: cannot recover interrupted runs\n"), -1;
+    if (requeued && !srv->cfg.quiet)
+        printf("phevlife serve: %d interrupted run(s) resume from their last committed day\n",
+               requeued);
+    return 0;
+}
+
+static void announce(const phev_server *srv, const char *token) {
+    const char *host = strcmp(srv->cfg.bind, "0.0.0.0") ? srv->cfg.bind : "localhost";
+    printf("phevlife serve: listening on http://%s:%d/ (%d workers, database %s)\n", host,
+           srv->port, srv->cfg.workers, srv->cfg.db);
+    if (token[0])
+        printf("phevlife serve: dashboard http://%s:%d/#token=%s\n", host, srv->port, token);
+    fflush(stdout);
+}
+
+/* SIGINT and SIGTERM are blocked in every thread and taken here by sigwait, so that the stop
+ * runs in order on the main thread: no new requests, workers checkpoint, database closed. */
+static int wait_for_signal(void) {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    int sig = 0;
+    sigwait(&set, &sig);
+    return sig;
+}
+
+static void block_signals(void) {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    signal(SIGPIPE, SIG_IGN);
+}
+
+static int start(phev_server *srv, struct MHD_Daemon **d) {
+    int created = 0;
+    char dbdir[PHEV_PATH_MAX], token[PHEV_TOKEN_MAX];
+    dir_of(srv->cfg.db, dbdir, sizeof dbdir);
+    snprintf(srv->static_dir, sizeof srv->static_dir, "%s/static", srv->cfg.root);
+    if (load_openapi(srv) || open_store(srv, &created) || load_admin(srv, dbdir) ||
+        default_team(created, dbdir, token))
+        return -1;
+    if (phev_queue_start(srv->cfg.workers, &srv->queue))
+        return fprintf(stderr, "phevlife serve: cannot start the workers\n"), -1;
+    if (phev_http_start(srv, d)) return -1;
+    announce(srv, token); /* always: tests and scripts read the port from it */
+    return 0;
+}
+
+int phev_cmd_serve(int argc, char **argv) {
+    static phev_server srv;
+    memset(&srv, 0, sizeof srv);
+    int parsed = parse_options(argc, argv, &srv.cfg);
+    if (parsed) return parsed > 0 ? 0 : 2;
+    if (find_root(&srv.cfg)) return 2;
+    block_signals();
+    umask(077); /* the database and the token files are the teams' business only */
+    struct MHD_Daemon *d = NULL;
+    int rc = start(&srv, &d);
+    if (!rc) {
+        int sig = wait_for_signal();
+        if (!srv.cfg.quiet)
+            printf("phevlife serve: %s: stopping; running runs are checkpointed\n",
+                   sig == SIGINT ? "SIGINT" : "SIGTERM");
+    }
+    phev_http_stop(d);
+    phev_queue_stop(srv.queue);
+    phev_bank_cache_clear();
+    phev_store_close_thread();
+    free(srv.openapi);
+    if (!rc && !srv.cfg.quiet) printf("phevlife serve: stopped\n");
+    return rc ? 1 : 0;
+}

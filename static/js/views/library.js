@@ -1,0 +1,262 @@
+// Cycles and banks: a cycle's speed trace; a bank's statistics against its seed cycle, the spread
+// of one statistic over its cycles, and any of its cycles' speed trace beside the seed's.
+import { api, apiList, ApiError } from '../api.js';
+import { h, clear, add, fmt, pct, routeParams, setRouteParams, when } from '../ui.js';
+import { chart, emptyChart } from '../charts.js';
+
+const FIGURES = [
+  { key: 'mean_speed_kmh', label: 'mean speed', unit: 'km/h', digits: 2 },
+  { key: 'max_speed_kmh', label: 'max speed', unit: 'km/h', digits: 2 },
+  { key: 'rms_accel_ms2', label: 'RMS acceleration', unit: 'm/s²', digits: 3 },
+  { key: 'idle_fraction', label: 'idle fraction', unit: '', digits: 3 },
+  { key: 'pke_ms2', label: 'PKE', unit: 'm/s²', digits: 3 },
+  { key: 'freq_distance', label: 'freq. table distance', unit: '', digits: 3 },
+  { key: 'distance_km', label: 'distance', unit: 'km', digits: 2 },
+  { key: 'duration_s', label: 'duration', unit: 's', digits: 0 },
+];
+const SEED_COLOR = '#868e96';
+const CYCLE_COLOR = '#1c7ed6';
+
+export function libraryView() {
+  const params = routeParams();
+  const state = { cycles: [], banks: [], sel: params.get('cycle') ? { kind: 'cycle', id: params.get('cycle') }
+    : params.get('bank') ? { kind: 'bank', id: params.get('bank'), index: Number(params.get('index')) || 0 } : null,
+  figure: params.get('figure') || 'mean_speed_kmh' };
+  let alive = true;
+  let charts = [];
+  const ctrl = new AbortController();
+  const list = h('div', { class: 'list', id: 'library-list' });
+  const detail = h('div', { id: 'library-detail' });
+  const el = h('section', { class: 'library-view layout-2' }, list, detail);
+
+  function destroyCharts() { for (const u of charts) u.phevDestroy(); charts = []; }
+
+  function sync() {
+    const p = new URLSearchParams();
+    if (state.sel) {
+      p.set(state.sel.kind, state.sel.id);
+      if (state.sel.kind === 'bank') { if (state.sel.index) p.set('index', state.sel.index); if (state.figure !== 'mean_speed_kmh') p.set('figure', state.figure); }
+    }
+    setRouteParams('/library', p);
+  }
+
+  function drawList() {
+    clear(list);
+    list.append(h('h3', null, 'Cycles'));
+    for (const c of state.cycles) {
+      const id = c.id || c.name;
+      list.append(h('a', { href: '#', class: state.sel && state.sel.kind === 'cycle' && state.sel.id === id ? 'selected' : '', dataset: { cycle: id },
+        onclick: (e) => { e.preventDefault(); state.sel = { kind: 'cycle', id }; sync(); drawList(); show(); } },
+      c.name, h('div', { class: 'sub' }, `${c.builtin === false ? 'team · ' : ''}${fmt(c.distance_km, 1)} km${driving(c) !== undefined ? ` · ${fmt(driving(c), 0)} s` : ''}`)));
+    }
+    list.append(h('h3', null, 'Banks'));
+    if (!state.banks.length) list.append(h('div', { class: 'item muted' }, 'none'));
+    for (const b of state.banks) {
+      list.append(h('a', { href: '#', class: state.sel && state.sel.kind === 'bank' && state.sel.id === b.id ? 'selected' : '', dataset: { bank: b.id },
+        onclick: (e) => { e.preventDefault(); state.sel = { kind: 'bank', id: b.id, index: 0 }; sync(); drawList(); show(); } },
+      b.name, h('div', { class: 'sub' }, `${b.builtin ? 'preset' : 'team'} · from ${b.seed_cycle || '?'}${b.params ? ` · ${b.params.count} × ${fmt(b.params.target_km, 0)} km` : ''}${b.status && b.status !== 'done' ? ` · ${b.status}` : ''}`)));
+    }
+  }
+
+  let req = 0;
+  async function show() {
+    const mine = ++req;
+    destroyCharts();
+    clear(detail);
+    if (!state.sel) { detail.append(h('div', { class: 'empty-state' }, 'Pick a cycle or a bank.')); return; }
+    detail.append(h('p', { class: 'muted' }, 'loading…'));
+    try {
+      if (state.sel.kind === 'cycle') {
+        const c = await api(`/cycles/${encodeURIComponent(state.sel.id)}`, { query: { samples: 1 }, signal: ctrl.signal });
+        if (alive && mine === req) showCycle(c);
+      } else {
+        const b = await api(`/banks/${encodeURIComponent(state.sel.id)}`, { query: { cycles: 1 }, signal: ctrl.signal });
+        if (alive && mine === req) await showBank(b, mine);
+      }
+    } catch (e) {
+      if (!alive || e.name === 'AbortError' || mine !== req) return;
+      clear(detail).append(h('p', { class: 'error-text' }, e instanceof ApiError && e.status === 404 ? `Not found: ${state.sel.id}` : e.message));
+    }
+  }
+
+  function showCycle(c) {
+    clear(detail);
+    const v = c.speed_kmh || [];
+    const stats = traceStats(v);
+    add(detail,
+      h('div', { class: 'pagehead' }, h('h1', null, c.name), h('span', { class: 'muted' }, c.builtin ? 'built-in cycle' : `team cycle ${c.id}`)),
+      c.description ? h('p', null, c.description) : null,
+      h('div', { class: 'cards' },
+        card('distance', fmt(c.distance_km ?? stats.km, 2), ' km'),
+        card('driving', fmt(driving(c) ?? v.length - 1, 0), ' s'),
+        card('parked (pauses)', fmt(parked(c), 0), ' s'),
+        card('mean speed', fmt(stats.mean, 1), ' km/h'),
+        card('max speed', fmt(stats.max, 1), ' km/h'),
+        card('idle', pct(stats.idle), '')),
+      speedPanel('Speed trace', 'cycle-speed', [{ label: c.name, color: CYCLE_COLOR, v }], pausesNote(c)));
+  }
+
+  async function showBank(b, mine) {
+    clear(detail);
+    const st = b.stats || {};
+    const count = (b.params && b.params.count) || b.count || 0;
+    const idx = Math.max(0, Math.min(count - 1, state.sel.index || 0));
+    state.sel.index = idx;
+    const idxInput = h('input', { type: 'number', id: 'bank-index', min: 0, max: Math.max(0, count - 1), step: 1, value: idx, style: { width: '80px' },
+      onchange: () => { state.sel.index = Number(idxInput.value) || 0; sync(); loadCycle(); } });
+    const step = (dx) => h('button', { type: 'button', class: 'small', onclick: () => {
+      idxInput.value = String(Math.max(0, Math.min(count - 1, (Number(idxInput.value) || 0) + dx))); state.sel.index = Number(idxInput.value); sync(); loadCycle();
+    } }, dx < 0 ? '\u2190' : '\u2192');
+    const figSel = h('select', { id: 'bank-figure', onchange: () => { state.figure = figSel.value; sync(); drawSpread(); } },
+      FIGURES.map((f) => h('option', { value: f.key }, `${f.label}${f.unit ? ` (${f.unit})` : ''}`)));
+    figSel.value = state.figure;
+    const tbody = h('tbody');
+    const spreadBody = h('div', { class: 'chart', id: 'chart-bank-spread' });
+    let traceBox = h('div');
+    const p = b.params || {};
+    add(detail,
+      h('div', { class: 'pagehead' }, h('h1', null, b.name), h('span', { class: 'muted' }, b.builtin ? 'preset bank' : `team bank ${b.id}`),
+        b.status && b.status !== 'done' ? h('span', { class: `badge ${b.status}` }, b.status) : null),
+      h('p', { class: 'muted' }, `${fmt(count, 0)} cycles of ${fmt(p.target_km, 1)} km from seed cycle ${b.seed_cycle}, seed ${p.seed ?? '?'}`
+        + `${p.speed_bin_kmh ? `, bins ${p.speed_bin_kmh} km/h × ${p.accel_bin_ms2} m/s²` : ''}${st.rejections !== undefined ? `, ${st.rejections} rejected attempts` : ''}`
+        + `${b.created_at ? ` · created ${when(b.created_at)}` : ''}`),
+      b.error ? h('p', { class: 'error-text' }, b.error) : null,
+      h('div', { class: 'panel' }, h('div', { class: 'panel-head' }, h('h2', null, 'Statistics against the seed'),
+        h('span', { class: 'note' }, 'each generated cycle is checked against the seed\u2019s figures'), h('span', { class: 'spacer' }),
+        h('span', { class: 'inline' }, 'cycle ', step(-1), idxInput, step(1), h('span', { class: 'muted' }, ` of 0–${Math.max(0, count - 1)}`))),
+      h('div', { class: 'table-wrap' }, h('table', { class: 'grid compact', id: 'bank-stats' },
+        h('thead', null, h('tr', null, h('th', null, ''), FIGURES.map((f) => h('th', { class: 'num' }, `${f.label}${f.unit ? ` (${f.unit})` : ''}`)))),
+        tbody))),
+      h('div', { class: 'charts', style: { marginTop: '10px' } },
+        h('div', { class: 'panel' }, h('div', { class: 'panel-head' }, h('h2', null, 'Spread over the bank\u2019s cycles'), h('span', { class: 'spacer' }), figSel), spreadBody),
+        traceBox));
+
+    let cycleStats = null;
+    function drawStats() {
+      clear(tbody);
+      const rows = [['seed', st.seed], ['bank mean', st.mean], [`cycle ${state.sel.index}`, cycleStats]];
+      for (const [name, s] of rows) {
+        tbody.append(h('tr', null, h('td', null, name), FIGURES.map((f) => h('td', { class: 'num' }, s ? fmt(s[f.key], f.digits) : '–'))));
+      }
+    }
+    let spread = null;
+    function drawSpread() {
+      if (spread) { spread.phevDestroy(); charts = charts.filter((u) => u !== spread); spread = null; }
+      const col = st.cycles && st.cycles[state.figure];
+      const f = FIGURES.find((x) => x.key === state.figure);
+      if (!col || !col.length) { emptyChart(spreadBody, b.status && b.status !== 'done' ? 'The bank is not generated yet.' : 'No per-cycle statistics.'); return; }
+      clear(spreadBody);
+      const x = col.map((_, i) => i);
+      const seedV = st.seed ? st.seed[state.figure] : null;
+      const meanV = st.mean ? st.mean[state.figure] : null;
+      spread = chart(spreadBody, {
+        name: 'bank-spread', x: { label: 'cycle index' }, y: { label: `${f.label}${f.unit ? ` (${f.unit})` : ''}` },
+        series: [
+          { label: 'cycle', color: CYCLE_COLOR, width: 0, points: true, paths: () => null, digits: f.digits },
+          { label: 'seed', color: SEED_COLOR, width: 1.5, dash: [6, 3], digits: f.digits },
+          { label: 'bank mean', color: '#212529', width: 1, digits: f.digits },
+        ],
+        data: [x, col, x.map(() => seedV), x.map(() => meanV)],
+      });
+      charts.push(spread);
+    }
+
+    let trace = null;
+    let seedSpeeds = null;
+    let cycleReq = 0;
+    async function loadCycle() {
+      const my = ++cycleReq;
+      if (!count || (b.status && b.status !== 'done')) { clear(traceBox); return; }
+      try {
+        const [cy, seed] = await Promise.all([
+          api(`/banks/${encodeURIComponent(b.id)}/cycles/${state.sel.index}`, { signal: ctrl.signal }),
+          seedSpeeds ? Promise.resolve(null) : api(`/cycles/${encodeURIComponent(b.seed_cycle)}`, { query: { samples: 1 }, signal: ctrl.signal }).catch(() => null),
+        ]);
+        if (!alive || my !== cycleReq || mine !== req) return;
+        if (seed) seedSpeeds = seed.speed_kmh || null;
+        cycleStats = cy.stats || null;
+        drawStats();
+        if (trace) { trace.phevDestroy(); charts = charts.filter((u) => u !== trace); }
+        clear(traceBox);
+        const series = [{ label: `cycle ${state.sel.index}`, color: CYCLE_COLOR, v: cy.speed_kmh || [] }];
+        if (seedSpeeds) series.push({ label: `seed ${b.seed_cycle}`, color: SEED_COLOR, v: seedSpeeds, dash: [4, 2] });
+        const p2 = speedPanel(`Speed trace of cycle ${state.sel.index}`, 'bank-cycle-speed', series, 'the seed cycle overlaid from t = 0');
+        traceBox.replaceWith(p2);
+        traceBox = p2;
+        trace = charts[charts.length - 1];
+      } catch (e) {
+        if (!alive || e.name === 'AbortError') return;
+        clear(traceBox).append(h('p', { class: 'error-text' }, `cycle ${state.sel.index}: ${e.message}`));
+      }
+    }
+    drawStats();
+    drawSpread();
+    await loadCycle();
+  }
+
+  /** A panel with the speed traces (km/h against s) of one or more cycles. */
+  function speedPanel(title, name, traces, note) {
+    const body = h('div', { class: 'chart', id: `chart-${name}` });
+    const p = h('div', { class: 'panel wide' }, h('div', { class: 'panel-head' }, h('h2', null, title), note ? h('span', { class: 'note' }, note) : null), body);
+    detail.append(p);
+    const n = Math.max(...traces.map((t) => t.v.length));
+    const x = Array.from({ length: n }, (_, i) => i);
+    const pad = (a) => (a.length >= n ? a : a.concat(new Array(n - a.length).fill(null)));
+    charts.push(chart(body, {
+      name, x: { label: 'time (s)' }, y: { label: 'speed (km/h)', min: 0 }, height: 240,
+      series: traces.map((t) => ({ label: t.label, color: t.color, width: 1.25, dash: t.dash, digits: 1 })),
+      data: [x, ...traces.map((t) => pad(t.v))],
+    }));
+    return p;
+  }
+
+  (async () => {
+    try {
+      const [presets, cycles, banks] = await Promise.all([
+        api('/presets', { signal: ctrl.signal }),
+        apiList('/cycles').catch(() => []),
+        apiList('/banks').catch(() => []),
+      ]);
+      if (!alive) return;
+      const seen = new Set();
+      state.cycles = [...cycles, ...(presets.cycles || []).map((c) => ({ ...c, id: c.id || c.name, builtin: true }))]
+        .filter((c) => { const k = c.id || c.name; if (seen.has(k)) return false; seen.add(k); return true; });
+      const bseen = new Set();
+      state.banks = [...banks, ...(presets.banks || []).map((b) => ({ ...b, id: b.id || b.name, builtin: true }))]
+        .filter((b) => { if (bseen.has(b.id)) return false; bseen.add(b.id); return true; });
+      if (!state.sel && state.cycles.length) state.sel = { kind: 'cycle', id: state.cycles[0].id || state.cycles[0].name };
+      drawList();
+      show();
+    } catch (e) {
+      if (!alive || e.name === 'AbortError') return;
+      list.append(h('p', { class: 'error-text' }, e.message));
+    }
+  })();
+
+  return { el, destroy() { alive = false; ctrl.abort(); destroyCharts(); } };
+}
+
+function card(k, v, unit) {
+  return h('div', { class: 'card' }, h('div', { class: 'k' }, k), h('div', { class: 'v' }, v, h('small', null, unit)));
+}
+
+function driving(c) { return c.driving_s ?? c.drive_s ?? c.duration_s; }
+
+function parked(c) {
+  if (typeof c.parked_s === 'number') return c.parked_s;
+  if (typeof c.pause_s === 'number') return c.pause_s;
+  return (c.pauses || []).reduce((a, p) => a + (p.duration_s ?? p.seconds ?? 0), 0);
+}
+
+function pausesNote(c) {
+  const p = c.pauses || [];
+  return p.length ? `${p.length} parked pause${p.length > 1 ? 's' : ''} (compressed out of the trace)` : null;
+}
+
+function traceStats(v) {
+  let max = 0;
+  let sum = 0;
+  let idle = 0;
+  for (const s of v) { if (s > max) max = s; sum += s; if (s < 0.5) idle++; }
+  return { max, mean: v.length ? sum / v.length : 0, idle: v.length ? idle / v.length : 0, km: sum / 3600 };
+}
