@@ -421,12 +421,13 @@ void phev_h_run_days(phev_request *rq, phev_response *rs) {
     int64_t id;
     run_info info;
     if (visible_run(rq, rs, &id, &info)) return;
-    long from = 1, to = info.days_done;
+    long from = 1, to = -1; /* no 'to': up to the last committed day */
     if (phev_query_int(rq, rs, "from", 1, PHEV_MAX_DAYS, &from) ||
         phev_query_int(rq, rs, "to", 1, PHEV_MAX_DAYS, &to))
         return;
-    if (to < from) return phev_reply_bad_param(rs, "to", "'to' must not be below 'from'");
-    if (to > info.days_done) to = info.days_done;
+    if (to != -1 && to < from)
+        return phev_reply_bad_param(rs, "to", "'to' must not be below 'from'");
+    if (to == -1 || to > info.days_done) to = info.days_done; /* polling past the end: no days */
     days_ctx c;
     memset(&c, 0, sizeof c);
     char fields[2048];

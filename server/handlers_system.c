@@ -197,7 +197,6 @@ void phev_h_static(phev_request *rq, phev_response *rs) {
     gmtime_r(&st.st_mtim.tv_sec, &tm);
     strftime(modified, sizeof modified, "%a, %d %b %Y %H:%M:%S GMT", &tm);
     const char *inm = phev_header(rq, "If-None-Match");
-    int html = strstr(content_type_of(rel), "text/html") != NULL;
     if (inm && !strcmp(inm, etag)) {
         close(fd);
         phev_reply_empty(rs, 304);
@@ -209,5 +208,7 @@ void phev_h_static(phev_request *rq, phev_response *rs) {
     }
     phev_add_header(rs, "ETag", etag);
     phev_add_header(rs, "Last-Modified", modified);
-    phev_add_header(rs, "Cache-Control", html ? "no-cache" : "public, max-age=3600");
+    /* module URLs carry no version: always revalidate (ETag, 304) so that after an upgrade a
+     * browser never runs old and new modules together */
+    phev_add_header(rs, "Cache-Control", "no-cache");
 }

@@ -35,6 +35,11 @@ test('a full lifetime through the API equals `phevlife run` day by day', { timeo
   assert.equal(some.json.count, 3);
   const tail = await srv.get(`/api/v1/runs/${run.id}/days?from=95&to=5000`);
   assert.deepEqual(tail.json.days.map((d) => d.day), [95, 96, 97, 98]);
+  // polling past the last committed day: no days yet, not an error
+  const ahead = await srv.get(`/api/v1/runs/${run.id}/days?from=99`);
+  assert.equal(ahead.status, 200);
+  assert.deepEqual(ahead.json.days, []);
+  assert.equal(ahead.json.count, 0);
   assertProblem(await srv.get(`/api/v1/runs/${run.id}/days?fields=nope`), 400, { parameter: 'fields' });
   assertProblem(await srv.get(`/api/v1/runs/${run.id}/days?from=5&to=4`), 400, { parameter: 'to' });
   assertProblem(await srv.get(`/api/v1/runs/${run.id}/days?from=0`), 400, { parameter: 'from' });

@@ -95,7 +95,7 @@ test('static files: index at /, content types, ETag and 304, no escape from stat
   const js = await srv.get('/js/app.js', { token: null });
   assert.equal(js.text, APP);
   assert.equal(js.headers.get('content-type'), 'text/javascript; charset=utf-8');
-  assert.equal(js.headers.get('cache-control'), 'public, max-age=3600');
+  assert.equal(js.headers.get('cache-control'), 'no-cache');
   const etag = js.headers.get('etag');
   assert.match(etag, /^"[0-9a-f]+-[0-9a-f]+"$/);
   const again = await srv.get('/js/app.js', { token: null, headers: { 'if-none-match': etag } });
