@@ -1,4 +1,5 @@
 #include "bank_json.h"
+#include "json_read.h"
 
 #include <limits.h>
 #include <math.h>
@@ -6,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define POINTER_MAX 128
+#define POINTER_MAX PHEV_POINTER_MAX
 #define MS_TO_KMH 3.6
 
 typedef struct {
@@ -128,29 +129,6 @@ json_t *phev_bank_to_json(const phev_bank *b) {
 }
 
 /* ------------------------------------------------------------------------------------------ */
-/* JSON pointers                                                                              */
-
-/* base + "/" + token, escaping '~' and '/' as RFC 6901 says (an unknown key "a/b" must still be
- * named unambiguously). Cut at POINTER_MAX. */
-static void pointer(char out[POINTER_MAX], const char *base, const char *token) {
-    size_t n = (size_t)snprintf(out, POINTER_MAX, "%s/", base);
-    if (n >= POINTER_MAX) n = POINTER_MAX - 1;
-    for (const char *c = token; *c && n + 3 < POINTER_MAX; c++) {
-        if (*c == '~' || *c == '/') {
-            out[n++] = '~';
-            out[n++] = *c == '~' ? '0' : '1';
-        } else {
-            out[n++] = *c;
-        }
-    }
-    out[n] = '\0';
-}
-
-static void pointer_at(char out[POINTER_MAX], const char *base, size_t index) {
-    char token[24];
-    snprintf(token, sizeof token, "%zu", index);
-    pointer(out, base, token);
-}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Reading                                                                                    */
@@ -177,7 +155,7 @@ static int reject_unknown(const json_t *obj, const char *base, const char *const
         int known = (list && in_list(key, list)) || (fields && in_fields(key, fields, n_fields));
         if (json_object_iter_key_len(it) != strlen(key) || !known) {
             char ptr[POINTER_MAX];
-            pointer(ptr, base, key);
+            phev_pointer_join(ptr, base, key);
             return phev_fail(err, ptr, "unknown field '%s'", key);
         }
     }
@@ -208,7 +186,7 @@ static int member(const json_t *obj, const char *key, int required, const json_t
     *out = json_object_get(obj, key);
     if (*out || !required) return 0;
     char ptr[POINTER_MAX];
-    pointer(ptr, "", key);
+    phev_pointer_join(ptr, "", key);
     return phev_fail(err, ptr, "missing field '%s'", key);
 }
 
@@ -220,7 +198,7 @@ static int read_tolerances(const json_t *j, phev_bank_tolerances *tol, phev_erro
         const json_t *v = json_object_get(j, tol_fields[i].name);
         if (!v) continue;
         char ptr[POINTER_MAX];
-        pointer(ptr, "/tolerances", tol_fields[i].name);
+        phev_pointer_join(ptr, "/tolerances", tol_fields[i].name);
         double x = 0.0;
         if (read_number(v, ptr, &x, err)) return -1;
         set_double(tol, &tol_fields[i], x);
@@ -245,7 +223,7 @@ static int read_seed_cycle(const json_t *root, phev_cycle *out, phev_error *err)
     if (!kmh) return phev_fail(err, "/seed_speed_kmh", "out of memory");
     for (size_t k = 0; k < n; k++) {
         char ptr[POINTER_MAX];
-        pointer_at(ptr, "/seed_speed_kmh", k);
+        phev_pointer_index(ptr, "/seed_speed_kmh", k);
         if (read_number(json_array_get(speeds, k), ptr, &kmh[k], err)) {
             free(kmh);
             return -1;
@@ -268,7 +246,7 @@ static int read_attempts(const json_t *root, int count, int **out, phev_error *e
     if (!*out) return phev_fail(err, "/attempts", "out of memory");
     for (int i = 0; i < count; i++) {
         char ptr[POINTER_MAX];
-        pointer_at(ptr, "/attempts", (size_t)i);
+        phev_pointer_index(ptr, "/attempts", (size_t)i);
         if (read_int(json_array_get(arr, (size_t)i), ptr, &(*out)[i], err)) {
             free(*out);
             *out = NULL;
@@ -323,7 +301,7 @@ static int check_figures(const json_t *j, const char *base, const phev_cycle_sta
     for (size_t f = 0; f < N_STATS; f++) {
         const json_t *v = json_object_get(j, stat_fields[f].name);
         char ptr[POINTER_MAX];
-        pointer(ptr, base, stat_fields[f].name);
+        phev_pointer_join(ptr, base, stat_fields[f].name);
         if (v && same_number(v, get_double(s, &stat_fields[f]), ptr, err)) return -1;
     }
     return 0;
@@ -337,12 +315,12 @@ static int check_columns(const json_t *j, const phev_bank *b, phev_error *err) {
         const json_t *col = json_object_get(j, stat_fields[f].name);
         if (!col) continue;
         char ptr[POINTER_MAX];
-        pointer(ptr, base, stat_fields[f].name);
+        phev_pointer_join(ptr, base, stat_fields[f].name);
         if (!json_is_array(col) || (long)json_array_size(col) != b->params.count)
             return phev_fail(err, ptr, "must be an array of %d numbers", b->params.count);
         for (int i = 0; i < b->params.count; i++) {
             char at[POINTER_MAX];
-            pointer_at(at, ptr, (size_t)i);
+            phev_pointer_index(at, ptr, (size_t)i);
             if (same_number(json_array_get(col, (size_t)i),
                             get_double(&b->stats[i], &stat_fields[f]), at, err))
                 return -1;

@@ -1,4 +1,5 @@
 #include "vehicle_json.h"
+#include "json_read.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -9,31 +10,9 @@
 #include <string.h>
 
 /* JSON pointers are at most as long as phev_error.field; longer ones are cut there. */
-#define POINTER_MAX 128
+#define POINTER_MAX PHEV_POINTER_MAX
 
 /* ------------------------------------------------------------------------------------------ */
-/* JSON pointers and small helpers                                                            */
-
-/* base + "/" + token, with '~' and '/' in the token escaped as RFC 6901 requires, so that an
- * unknown key such as "a/b" is still named unambiguously. */
-static void pointer_join(char out[POINTER_MAX], const char *base, const char *token) {
-    size_t n = (size_t)snprintf(out, POINTER_MAX, "%s/", base);
-    for (const char *c = token; *c && n + 3 < POINTER_MAX; c++) {
-        if (*c == '~' || *c == '/') {
-            out[n++] = '~';
-            out[n++] = *c == '~' ? '0' : '1';
-        } else {
-            out[n++] = *c;
-        }
-    }
-    out[n < POINTER_MAX ? n : POINTER_MAX - 1] = '\0';
-}
-
-static void pointer_index(char out[POINTER_MAX], const char *base, size_t index) {
-    char token[24];
-    snprintf(token, sizeof token, "%zu", index);
-    pointer_join(out, base, token);
-}
 
 static const char *type_name(const json_t *j) {
     switch (json_typeof(j)) {
@@ -58,13 +37,13 @@ static const char *type_name(const json_t *j) {
 
 static int fail_unknown(phev_error *err, const char *base, const char *key) {
     char ptr[POINTER_MAX];
-    pointer_join(ptr, base, key);
+    phev_pointer_join(ptr, base, key);
     return phev_fail(err, ptr, "unknown field '%s'", key);
 }
 
 static int fail_missing(phev_error *err, const char *base, const char *key) {
     char ptr[POINTER_MAX];
-    pointer_join(ptr, base, key);
+    phev_pointer_join(ptr, base, key);
     return phev_fail(err, ptr, "missing field '%s'", key);
 }
 
@@ -247,7 +226,7 @@ static int read_reals(const json_t *a, const char *ptr, int max, double *out, in
         return phev_fail(err, ptr, "has %zu points; at most %d are allowed", size, max);
     for (size_t i = 0; i < size; i++) {
         char elem[POINTER_MAX];
-        pointer_index(elem, ptr, i);
+        phev_pointer_index(elem, ptr, i);
         if (read_number(json_array_get(a, i), elem, &out[i], err)) return -1;
     }
     *n = (int)size;
@@ -261,8 +240,8 @@ static int read_table(const json_t *j, const char *ptr, phev_table *out, phev_er
     phev_table t;
     memset(&t, 0, sizeof t); /* points past n stay 0 so that equal tables compare equal */
     char ptr_x[POINTER_MAX], ptr_y[POINTER_MAX];
-    pointer_join(ptr_x, ptr, "x");
-    pointer_join(ptr_y, ptr, "y");
+    phev_pointer_join(ptr_x, ptr, "x");
+    phev_pointer_join(ptr_y, ptr, "y");
     int ny = 0;
     if (read_reals(m[0], ptr_x, PHEV_TABLE_MAX, t.x, &t.n, err) ||
         read_reals(m[1], ptr_y, PHEV_TABLE_MAX, t.y, &ny, err))
@@ -282,7 +261,7 @@ static int read_map_rows(const json_t *z, const char *ptr, phev_map *m, phev_err
                          json_array_size(z));
     for (int i = 0; i < m->nx; i++) {
         char row_ptr[POINTER_MAX];
-        pointer_index(row_ptr, ptr, (size_t)i);
+        phev_pointer_index(row_ptr, ptr, (size_t)i);
         const json_t *row = json_array_get(z, (size_t)i);
         int n = 0;
         if (read_reals(row, row_ptr, PHEV_MAP_MAX, m->z[i], &n, err)) return -1;
@@ -299,9 +278,9 @@ static int read_map(const json_t *j, const char *ptr, phev_map *out, phev_error 
     phev_map m;
     memset(&m, 0, sizeof m);
     char ptr_x[POINTER_MAX], ptr_y[POINTER_MAX], ptr_z[POINTER_MAX];
-    pointer_join(ptr_x, ptr, "x");
-    pointer_join(ptr_y, ptr, "y");
-    pointer_join(ptr_z, ptr, "z");
+    phev_pointer_join(ptr_x, ptr, "x");
+    phev_pointer_join(ptr_y, ptr, "y");
+    phev_pointer_join(ptr_z, ptr, "z");
     if (read_reals(members[0], ptr_x, PHEV_MAP_MAX, m.x, &m.nx, err) ||
         read_reals(members[1], ptr_y, PHEV_MAP_MAX, m.y, &m.ny, err) ||
         read_map_rows(members[2], ptr_z, &m, err))
@@ -353,7 +332,7 @@ static int read_group(const json_t *root, const char *group, bool have_base, phe
     const json_t *g = json_object_get(root, group);
     if (!g) return have_base ? 0 : fail_missing(err, "", group);
     char ptr[POINTER_MAX];
-    pointer_join(ptr, "", group);
+    phev_pointer_join(ptr, "", group);
     if (!json_is_object(g)) return phev_fail(err, ptr, "must be an object, got %s", type_name(g));
     if (reject_unknown_keys(g, ptr, is_param_of_group, group, err)) return -1;
     for (const phev_param *p = phev_vehicle_params(); p->name; p++) {
@@ -507,7 +486,7 @@ int phev_prices_from_json(const json_t *j, phev_prices *out, phev_error *err) {
     for (size_t i = 0; i < N_PRICE_FIELDS; i++) {
         const json_t *value = json_object_get(j, price_fields[i].field);
         char ptr[POINTER_MAX];
-        pointer_join(ptr, "", price_fields[i].field);
+        phev_pointer_join(ptr, "", price_fields[i].field);
         if (value && read_number(value, ptr, price_at(&p, &price_fields[i]), err)) return -1;
     }
     const json_t *currency = json_object_get(j, "currency");
@@ -553,7 +532,7 @@ static int apply_spec_item(const char *begin, const char *end, phev_prices *p, p
     if (!key[0]) return phev_fail(err, "/prices", "empty item in the price spec");
     bool is_currency = !strcmp(key, "currency");
     const price_field *f = find_price_key(key);
-    pointer_join(ptr, "", is_currency ? "currency" : f ? f->field : key);
+    phev_pointer_join(ptr, "", is_currency ? "currency" : f ? f->field : key);
     if (!is_currency && !f)
         return phev_fail(err, ptr, "unknown price '%s' (known: h2, battery, grid, fc, currency)",
                          key);
