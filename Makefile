@@ -39,10 +39,12 @@ build/san/%.o: %.c $(HDRS)
 	@$(CC) $(CFLAGS_SAN) -c $< -o $@
 
 build/phevlife: $(REL_OBJ) build/rel/cli/main.o
-	$(CC) $(CFLAGS_REL) $^ -o $@ $(LIBS)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_REL) $^ -o $@ $(LIBS)
 
 build/san/phevlife: $(SAN_OBJ) build/san/cli/main.o
-	$(CC) $(CFLAGS_SAN) $^ -o $@ $(LIBS)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $^ -o $@ $(LIBS)
 
 build/san/tests/%: tests/unit/%.c $(SAN_OBJ) $(HDRS)
 	@mkdir -p $(dir $@)

@@ -83,9 +83,11 @@ int phev_cmd_range(int argc, char **argv) {
             vehicle = argv[i + 1];
         else if (!strcmp(argv[i], "--cycle"))
             cycle = argv[i + 1];
-        else if (!strcmp(argv[i], "--soc-stop"))
-            soc_stop = atof(argv[i + 1]);
-        else
+        else if (!strcmp(argv[i], "--soc-stop")) {
+            char *end;
+            soc_stop = strtod(argv[i + 1], &end);
+            if (end == argv[i + 1] || *end) return phev_cli_bad_input("/soc_stop", "not a number");
+        } else
             return phev_cli_bad_input(argv[i], "unknown option");
     }
     if (argc % 2) return phev_cli_bad_input(argv[argc - 1], "needs a value");

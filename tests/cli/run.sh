@@ -118,6 +118,8 @@ sys.exit(0 if abs(d-25)<0.5 else 1)' "$TMP/b3.csv"; then ok "a bank cycle prints
 json_check "a bank run drives bank cycles" "$TMP/bk.jsonl" 'all(l["cycle"].startswith("udds-25#") and abs(l["distance_km"] - 25) < 0.5 for l in lines[:4])'
 "$BIN" range --vehicle sedan-lfp >"$TMP/range.json" 2>"$TMP/err" || fail "range" "$TMP/err"
 json_check "electric range on repeated UDDS" "$TMP/range.json" 'lines[0]["stopped_by"] == "soc" and 40 < lines[0]["range_km"] < 90'
+expect_error "range bad stop" "/soc_stop" range --vehicle sedan-lfp --soc-stop abc
+expect_error "range stop out of range" "/soc_stop" range --vehicle sedan-lfp --soc-stop 2
 expect_error "bank count 0" "/count" bank --seed-cycle udds --count 0 --target-km 25 --seed 1 --out "$TMP/x.json"
 expect_error "bank count huge" "/count" bank --seed-cycle udds --count 1000000 --target-km 25 --seed 1 --out "$TMP/x.json"
 expect_error "bank unreachable target" "/target_km" bank --seed-cycle nycc --count 2 --target-km 900 --seed 1 --out "$TMP/x.json"
