@@ -64,6 +64,8 @@ static int parse_values(const char *text, const char *field, double **out, int *
             return phev_fail(err, field, "%.0f values exceed %d", count, PHEV_SWEEP_MAX_POINTS);
         *out = malloc((size_t)count * sizeof(double));
         for (int i = 0; i < (int)count; i++) (*out)[i] = a + i * step;
+        if (fabs((*out)[(int)count - 1] - b) < 1e-9 * step)
+            (*out)[(int)count - 1] = b; /* exact stop */
         *n = (int)count;
         return 0;
     }
@@ -290,7 +292,7 @@ int phev_cmd_replace_study(int argc, char **argv) {
             rest[n_rest++] = argv[i];
         }
     }
-    if (!thr && parse_values("0.5:0.95:0.05", "/thresholds", &thr, &n, &err)) goto out;
+    if (!thr && parse_values("0.5:1:0.05", "/thresholds", &thr, &n, &err)) goto out;
     if (phev_cli_parse(n_rest, rest, 0, &o, &err)) goto out;
     phev_run_spec base = phev_cli_spec(&o, o.strategy.kind);
     phev_replace_row *rows = calloc((size_t)n, sizeof *rows);
