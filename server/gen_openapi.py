@@ -92,6 +92,24 @@ op("/api/v1/compare", "get", "The lifetime table of finished runs (thesis tables
 
 num = {"type": "number"}; integer = {"type": "integer"}; string = {"type": "string"}; boolean = {"type": "boolean"}
 nnum = {"type": "number", "nullable": True}
+# sweeps and replacement studies (issue 7)
+SID = P("id", "path", desc="The sweep id (`swp_1`).")
+RID = P("id", "path", desc="The replacement-study id (`rps_1`).")
+op("/api/v1/sweeps", "post", "Queue a price / size sweep (cells computed on the worker pool)", {"202": resp("Queued", ref("Sweep"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("SweepRequest")), tags=["sweeps"],
+   desc="Validated before any work: at most 6 axes, 1000 values per axis, 6 strategies, 100000 cells (day horizon) or 2000 (lifetime); 422 names the member by JSON pointer.")
+op("/api/v1/sweeps", "get", "The team's sweeps, newest first", {"200": resp("Sweeps", {"type": "object", "properties": {"sweeps": {"type": "array", "items": ref("Sweep")}}}), **errs("400", "401")}, params=[LIMIT], tags=["sweeps"])
+op("/api/v1/sweeps/{id}", "get", "A sweep: status, cells done, axes, strategies, horizon", {"200": resp("Sweep", ref("Sweep")), **errs("401", "404")}, params=[SID], tags=["sweeps"])
+op("/api/v1/sweeps/{id}", "delete", "Delete a sweep (a queued or running one is cancelled first)", {"204": resp("Deleted"), **errs("401", "404")}, params=[SID], tags=["sweeps"])
+op("/api/v1/sweeps/{id}/cells", "get", "The computed cells, in index order (the cells of `phevlife sweep --out`)", {"200": resp("Cells", {"allOf": [ref("Sweep"), {"type": "object", "properties": {"cells": {"type": "array", "items": ref("SweepCell")}}}]}), **errs("401", "404")}, params=[SID], tags=["sweeps"])
+op("/api/v1/sweeps/{id}/bounds", "get", "The battery:H2 price-ratio bounds, one per grid price (thesis table 3)", {"200": resp("Bounds", {"type": "object", "properties": {"id": string, "status": string, "bounds": {"type": "array", "items": ref("RatioBounds")}}}), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"],
+   desc="409 when the sweep was queued without `bounds`, or until they are computed (after the cells).")
+op("/api/v1/sweeps/{id}/cancel", "post", "Cancel a queued or running sweep", {"200": resp("Cancelled", ref("Sweep")), "202": resp("The worker stops at its next commit", ref("Sweep")), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"])
+op("/api/v1/replace-studies", "post", "Queue a preemptive-replacement study (one lifetime per threshold)", {"202": resp("Queued", ref("ReplaceStudy"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("ReplaceStudyRequest")), tags=["sweeps"])
+op("/api/v1/replace-studies", "get", "The team's replacement studies, newest first (without rows)", {"200": resp("Studies", {"type": "object", "properties": {"replace_studies": {"type": "array", "items": ref("ReplaceStudy")}}}), **errs("400", "401")}, params=[LIMIT], tags=["sweeps"])
+op("/api/v1/replace-studies/{id}", "get", "A replacement study with its rows so far", {"200": resp("Study", ref("ReplaceStudy")), **errs("401", "404")}, params=[RID], tags=["sweeps"])
+op("/api/v1/replace-studies/{id}", "delete", "Delete a replacement study (cancelled first if active)", {"204": resp("Deleted"), **errs("401", "404")}, params=[RID], tags=["sweeps"])
+op("/api/v1/replace-studies/{id}/cancel", "post", "Cancel a queued or running replacement study", {"200": resp("Cancelled", ref("ReplaceStudy")), "202": resp("The worker stops at its next commit", ref("ReplaceStudy")), **errs("401", "404", "409")}, params=[RID], tags=["sweeps"])
+
 # the day object's fields, read from the engine itself (`phevlife run` prints them)
 import subprocess
 _day = json.loads(subprocess.run([BIN, "run", "--vehicle", "sedan-lfp", "--cycle", "udds", "--strategy", "cdcs", "--days", "1"],
@@ -154,11 +172,35 @@ schemas = {
  "DaysPage": {"type": "object", "properties": {"run": string, "status": string, "days_done": integer, "from": integer, "to": integer, "count": integer, "days": {"type": "array", "items": ref("Day")}}},
  "Ratios": {"type": "object", "properties": {k: nnum for k in ["h2", "battery", "grid", "fc", "total"]}},
  "Compare": {"type": "object", "properties": {"baseline": string, "runs": {"type": "array", "items": {"allOf": [ref("Run"), {"type": "object", "properties": {"relative_total": ref("Ratios"), "relative_same_day": {"allOf": [ref("Ratios")], "nullable": True}}}]}}}},
+ "Values": {"description": "A list of numbers, or a range (stop included).", "oneOf": [{"type": "array", "minItems": 1, "maxItems": 1000, "items": {"type": "number"}}, {"type": "object", "required": ["start", "stop", "step"], "additionalProperties": False, "properties": {"start": {"type": "number"}, "stop": {"type": "number"}, "step": {"type": "number", "exclusiveMinimum": 0}}}]},
+ "SweepRequest": {"type": "object", "required": ["vehicle", "strategies", "axes"], "description": "A run body (RunRequest) without `strategy`, plus the members below.", "properties": {
+    "name": {"type": "string", "maxLength": 128}, "vehicle": {"oneOf": [string, ref("Vehicle")]}, "prices": {"oneOf": [string, ref("Prices")]}, "cycle": {"oneOf": [string, ref("CycleUpload")]}, "bank": string,
+    "strategy_params": {"type": "object"}, "dp": {"type": "object"}, "objective": {"type": "string", "enum": ["linear", "quadratic"]}, "max_days": {"type": "integer", "minimum": 0, "maximum": 20000},
+    "strategies": {"type": "array", "minItems": 1, "maxItems": 6, "items": ref("Strategy")},
+    "axes": {"type": "object", "description": "Axes in the order given (the last varies fastest).", "additionalProperties": False, "properties": {k: ref("Values") for k in ["h2", "battery", "grid", "fc", "cells_parallel", "fc_power_kw"]}},
+    "horizon": {"type": "string", "enum": ["day", "lifetime"], "default": "day"},
+    "bounds": {"type": "object", "additionalProperties": False, "description": "Ask for the ratio bounds (pack price : H2 price range searched).", "properties": {"ratio_lo": {"type": "number", "default": 50}, "ratio_hi": {"type": "number", "default": 5000}}}}},
+ "Sweep": {"type": "object", "properties": {"id": string, "name": string, "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+    "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
+    "strategies": {"type": "array", "items": ref("Strategy")}, "axes": {"type": "array", "items": {"type": "object", "properties": {"name": string, "values": {"type": "array", "items": num}}}},
+    "bounds_requested": boolean, "bounds_range": {"type": "object", "properties": {"ratio_lo": num, "ratio_hi": num}}, "bounds_ready": boolean,
+    "error": {"type": "string", "nullable": True}, "compute_s": num, "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}}},
+ "SweepCell": {"type": "object", "description": "One cell as `phevlife sweep --out` writes it; the axis values are members named after their axes (h2, battery, ...).", "additionalProperties": {"type": "number"}, "properties": {"index": integer, "strategy": ref("Strategy"), "days": integer, "eol_reason": {"type": "string", "nullable": True},
+    **{k: nnum for k in ["cost_total", "cost_h2", "cost_battery", "cost_grid", "cost_fc", "h2_kg", "grid_kwh", "delta_b", "delta_fc", "life_days", "soc_end_drive", "soc_min", "battery_net_kwh", "fc_hours"]}, "fc_starts": integer, "infeasible_s": integer}},
+ "RatioBounds": {"type": "object", "properties": {"grid_per_kwh": num, "ratio_first_fc": nnum, "ratio_no_discharge": nnum, "evaluations": integer}},
+ "ReplaceStudyRequest": {"type": "object", "required": ["vehicle"], "description": "A run body (RunRequest) plus the members below.", "properties": {
+    "vehicle": {"oneOf": [string, ref("Vehicle")]}, "cycle": {"oneOf": [string, ref("CycleUpload")]}, "bank": string, "strategy": ref("Strategy"),
+    "thresholds": {"allOf": [ref("Values")], "description": "delta_b thresholds in (0, 1], at most 100 (default 0.5 to 0.95 by 0.05)."},
+    "horizon_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: twice the life without replacement."}}},
+ "ReplaceRow": {"type": "object", "properties": {"threshold": num, "days": integer, "replacements": integer, **{k: nnum for k in ["cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_forfeit", "total_with_forfeit", "total_without_forfeit"]}}},
+ "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+    "rows_done": integer, "rows_total": integer, "progress": num, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
+    "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "rows": {"type": "array", "items": ref("ReplaceRow")}}},
 }
 doc = {"openapi": "3.0.3",
  "info": {"title": "phevlife service", "version": "1.0.0", "description": "Lifetime energy management of fuel-cell plug-in hybrids, as a service (issue 5). JSON in and out; errors are RFC 7807 problem documents. Authentication: `Authorization: Bearer TOKEN` (team tokens; the admin token only for /teams). Resources of other teams answer 404, except shared runs, which every team may read."},
  "servers": [{"url": "/"}],
- "tags": [{"name": n} for n in ["service", "teams", "library", "banks", "runs"]],
+ "tags": [{"name": n} for n in ["service", "teams", "library", "banks", "runs", "sweeps"]],
  "paths": paths,
  "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}, "schemas": schemas}}
 open(os.path.join(HERE, "openapi.json"), "w").write(json.dumps(doc, indent=1) + "\n")

@@ -3,7 +3,8 @@
 #include <stdio.h>
 #include <string.h>
 
-static const char *const prefixes[] = {"team_", "veh_", "prc_", "cyc_", "bank_", "run_"};
+static const char *const prefixes[] = {"team_", "veh_", "prc_", "cyc_",
+                                       "bank_", "run_", "swp_", "rps_"};
 
 void phev_id_format(char out[PHEV_ID_MAX], phev_id_kind kind, int64_t id) {
     snprintf(out, PHEV_ID_MAX, "%s%lld", prefixes[kind], (long long)id);

@@ -14,7 +14,9 @@ typedef enum {
     PHEV_ID_PRICES,
     PHEV_ID_CYCLE,
     PHEV_ID_BANK,
-    PHEV_ID_RUN
+    PHEV_ID_RUN,
+    PHEV_ID_SWEEP,
+    PHEV_ID_REPLACE
 } phev_id_kind;
 
 void phev_id_format(char out[PHEV_ID_MAX], phev_id_kind kind, int64_t id);

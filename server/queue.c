@@ -10,6 +10,7 @@
 #include "metrics.h"
 #include "run_exec.h"
 #include "store.h"
+#include "study_exec.h"
 
 typedef struct {
     pthread_t thread;
@@ -72,6 +73,21 @@ static const char *outcome_status(phev_exec_outcome o) {
     return o == PHEV_EXEC_DONE ? "done" : o == PHEV_EXEC_FAILED ? "failed" : "cancelled";
 }
 
+/* A sweep or a replacement study (after banks and runs). */
+static int study_once(worker *w, phev_store *s) {
+    store_study_claim sc;
+    if (store_study_claim_next(s, &sc) != STORE_OK) return 0;
+    set_busy(w, 1);
+    phev_exec_control ctl = {&w->cancel, &w->q->stop};
+    phev_exec_outcome o = phev_study_exec(s, &sc, &ctl);
+    if (o == PHEV_EXEC_STORE_ERROR)
+        fprintf(stderr, "phevlife serve: %s %lld: the store failed; it resumes at restart\n",
+                sc.kind == STORE_SWEEP ? "sweep" : "replace study", (long long)sc.id);
+    store_study_claim_free(&sc);
+    set_busy(w, 0);
+    return 1;
+}
+
 /* One unit of work if there is any: 1 if something was done, 0 if the queue was empty. */
 static int work_once(worker *w, phev_store *s) {
     int64_t bank_id;
@@ -84,7 +100,7 @@ static int work_once(worker *w, phev_store *s) {
         return 1;
     }
     store_claim c;
-    if (claim_run(w, s, &c) != STORE_OK) return 0;
+    if (claim_run(w, s, &c) != STORE_OK) return study_once(w, s);
     phev_exec_control ctl = {&w->cancel, &w->q->stop};
     phev_exec_outcome o = phev_run_exec(s, &c, &ctl);
     if (o == PHEV_EXEC_DONE || o == PHEV_EXEC_FAILED || o == PHEV_EXEC_CANCELLED)

@@ -6,6 +6,7 @@
 #include "handlers_banks.h"
 #include "handlers_library.h"
 #include "handlers_runs.h"
+#include "handlers_sweeps.h"
 #include "handlers_system.h"
 #include "handlers_teams.h"
 
@@ -46,6 +47,19 @@ static const phev_route routes[] = {
     {"GET", V1 "/runs/{id}/days", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_days},
     {"GET", V1 "/runs/{id}/days/{day}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_day},
     {"GET", V1 "/compare", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_compare},
+    {"POST", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_sweep_create},
+    {"GET", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_list},
+    {"GET", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_get},
+    {"DELETE", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_delete},
+    {"GET", V1 "/sweeps/{id}/cells", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cells},
+    {"GET", V1 "/sweeps/{id}/bounds", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_bounds},
+    {"POST", V1 "/sweeps/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cancel},
+    {"POST", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_replace_create},
+    {"GET", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_list},
+    {"GET", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_get},
+    {"DELETE", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_delete},
+    {"POST", V1 "/replace-studies/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE,
+     phev_h_replace_cancel},
 };
 #define N_ROUTES (sizeof routes / sizeof routes[0])
 

@@ -65,11 +65,68 @@ enum {
     Q_COUNT_BANKS,
     Q_COUNT_DAYS,
     Q_COUNT_TEAMS,
-    Q_N
+    Q_STUDY_TABLES,
+    Q_STUDY_FIRST,
+    Q_N = Q_STUDY_FIRST + 17 * STORE_N_STUDY_KINDS
 };
 
 #define OBJ_Q(kind, op) (Q_OBJ_FIRST + 6 * (kind) + (op))
 enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
+
+#define STUDY_Q(kind, op) (Q_STUDY_FIRST + 17 * (kind) + (op))
+enum {
+    ST_INSERT,
+    ST_GET,
+    ST_LIST,
+    ST_STATUS,
+    ST_CANCEL_QUEUED,
+    ST_CANCEL_RUNNING,
+    ST_DELETE,
+    ST_ITEMS,
+    ST_NEXT,
+    ST_START,
+    ST_CLAIMED,
+    ST_ITEM_INSERT,
+    ST_CHECKPOINT,
+    ST_CANCEL_FLAG,
+    ST_RECOVER_CANCELLED,
+    ST_RECOVER,
+    ST_QUEUED_COUNT
+};
+
+#define STUDY_COLUMNS                                                                              \
+    "id, team_id, name, status, spec, items_total, items_done, bounds, cancel_requested, error, "  \
+    "compute_s, created_at, started_at, finished_at"
+
+/* A sweep (sweep_cells) or a replacement study (replace_rows), in the order of the ST_ enum. */
+#define STUDY_SQL(table, items, fk)                                                                \
+    "INSERT INTO " table " (team_id, name, status, snapshot, spec, items_total) "                  \
+    "VALUES (?1, ?2, 'queued', ?3, ?4, ?5)",                                                       \
+        "SELECT " STUDY_COLUMNS " FROM " table " WHERE id = ?1 AND team_id = ?2",                  \
+        "SELECT " STUDY_COLUMNS " FROM " table " WHERE team_id = ?1 ORDER BY id DESC LIMIT ?2",    \
+        "SELECT status FROM " table " WHERE id = ?1 AND team_id = ?2",                             \
+        "UPDATE " table " SET status = 'cancelled', finished_at = " NOW                            \
+        " WHERE id = ?1 AND status = 'queued'",                                                    \
+        "UPDATE " table " SET cancel_requested = 1 WHERE id = ?1 AND status = 'running'",          \
+        "DELETE FROM " table " WHERE id = ?1 AND team_id = ?2",                                    \
+        "SELECT idx, body FROM " items " WHERE " fk " = ?1 ORDER BY idx",                          \
+        "SELECT id FROM " table " WHERE status = 'queued' ORDER BY id LIMIT 1",                    \
+        "UPDATE " table " SET status = 'running', started_at = COALESCE(started_at, " NOW          \
+        ") WHERE id = ?1 AND status = 'queued'",                                                   \
+        "SELECT snapshot, spec, bounds, items_done, items_total, cancel_requested FROM " table     \
+        " WHERE id = ?1",                                                                          \
+        "INSERT INTO " items " (" fk ", idx, body) VALUES (?1, ?2, ?3)",                           \
+        "UPDATE " table " SET items_done = ?2, bounds = COALESCE(?3, bounds), "                    \
+        "compute_s = compute_s + ?4, error = ?6, "                                                 \
+        "finished_at = CASE WHEN COALESCE(?5, CASE WHEN cancel_requested = 1 THEN 'cancelled' "    \
+        "END) IN ('done', 'failed', 'cancelled') THEN " NOW " ELSE finished_at END, "              \
+        "status = CASE WHEN ?5 IS NULL AND cancel_requested = 1 THEN 'cancelled' "                 \
+        "ELSE COALESCE(?5, status) END WHERE id = ?1 AND status = 'running'",                      \
+        "SELECT cancel_requested FROM " table " WHERE id = ?1",                                    \
+        "UPDATE " table " SET status = 'cancelled', finished_at = " NOW                            \
+        " WHERE status = 'running' AND cancel_requested = 1",                                      \
+        "UPDATE " table " SET status = 'queued' WHERE status = 'running'",                         \
+        "SELECT COUNT(*) FROM " table " WHERE team_id = ?1 AND status = 'queued'"
 
 /* The run column columns read by run_row(); the same in get, get-with-snapshot and list. */
 #define RUN_COLUMNS                                                                                \
@@ -178,11 +235,16 @@ static const char *const sql_text[Q_N] = {
     [Q_COUNT_BANKS] = "SELECT status, COUNT(*) FROM banks GROUP BY status",
     [Q_COUNT_DAYS] = "SELECT COALESCE(SUM(days_done), 0) FROM runs",
     [Q_COUNT_TEAMS] = "SELECT COUNT(*) FROM teams",
+    [Q_STUDY_TABLES] = "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' "
+                       "AND name IN ('sweeps', 'sweep_cells', 'replace_studies', 'replace_rows')",
+    [Q_STUDY_FIRST] = STUDY_SQL("sweeps", "sweep_cells", "sweep_id"),
+    STUDY_SQL("replace_studies", "replace_rows", "study_id"),
 };
 
 struct phev_store {
     sqlite3 *db;
     sqlite3_stmt *stmt[Q_N];
+    int studies; /* the tables of migration 003: 0 not checked yet, 1 present, -1 absent */
 };
 
 static char g_path[4096];
@@ -1027,6 +1089,8 @@ int store_commit_batch(phev_store *s, const store_batch *b) {
     return rc;
 }
 
+static int recover_studies(phev_store *s);
+
 int store_recover(phev_store *s, int *requeued) {
     *requeued = 0;
     if (begin(s)) return STORE_ERROR;
@@ -1034,6 +1098,7 @@ int store_recover(phev_store *s, int *requeued) {
     if (rc == STORE_OK) rc = simple(s, Q_RECOVER_RUNS);
     if (rc == STORE_OK) *requeued = sqlite3_changes(s->db);
     if (rc == STORE_OK) rc = simple(s, Q_RECOVER_BANKS);
+    if (rc == STORE_OK) rc = recover_studies(s);
     if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
     if (rc != STORE_OK) rollback(s);
     return rc;
@@ -1077,4 +1142,254 @@ int store_counts_get(phev_store *s, store_counts *c) {
     if (scalar(s, Q_COUNT_DAYS, &c->days) || scalar(s, Q_COUNT_TEAMS, &c->teams))
         return STORE_ERROR;
     return STORE_OK;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Sweeps and replacement studies                                                             */
+
+static void study_row(sqlite3_stmt *st, void *cb, void *ctx) {
+    store_study_row r = {
+        .id = sqlite3_column_int64(st, 0),
+        .team_id = sqlite3_column_int64(st, 1),
+        .name = col_text(st, 2),
+        .status = col_text(st, 3),
+        .spec = col_text(st, 4),
+        .items_total = sqlite3_column_int(st, 5),
+        .items_done = sqlite3_column_int(st, 6),
+        .bounds = col_text(st, 7),
+        .cancel_requested = sqlite3_column_int(st, 8),
+        .error = col_text(st, 9),
+        .compute_s = sqlite3_column_double(st, 10),
+        .created_at = col_text(st, 11),
+        .started_at = col_text(st, 12),
+        .finished_at = col_text(st, 13),
+    };
+    ((store_study_cb)cb)(ctx, &r);
+}
+
+int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
+                       const char *snapshot, const char *spec, int items_total, int max_queued,
+                       int64_t *id) {
+    if (begin(s)) return STORE_ERROR;
+    int rc = STORE_OK;
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_QUEUED_COUNT));
+    if (!st) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, team);
+        int r = sqlite3_step(st);
+        long n = r == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : 0;
+        done(st);
+        if (r != SQLITE_ROW)
+            rc = STORE_ERROR;
+        else if (max_queued > 0 && n >= max_queued)
+            rc = STORE_LIMIT;
+    }
+    if (rc == STORE_OK && !(st = q(s, STUDY_Q(kind, ST_INSERT)))) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, team);
+        bind_text(st, 2, name);
+        bind_text(st, 3, snapshot);
+        bind_text(st, 4, spec);
+        sqlite3_bind_int(st, 5, items_total);
+        rc = exec_stmt(s, st);
+    }
+    if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
+}
+
+int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
+                    store_study_cb cb, void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_GET));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_int64(st, 2, team);
+    return each_row(s, st, study_row, (void *)cb, ctx);
+}
+
+int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int limit,
+                     store_study_cb cb, void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_LIST));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, team);
+    sqlite3_bind_int(st, 2, limit);
+    return list_rc(each_row(s, st, study_row, (void *)cb, ctx));
+}
+
+static int study_status(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
+                        const char **status) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_STATUS));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_int64(st, 2, team);
+    int r = sqlite3_step(st);
+    int rc = r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+    if (r == SQLITE_ROW) *status = static_status(col_text(st, 0));
+    done(st);
+    return rc;
+}
+
+int store_study_cancel(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
+                       const char **status) {
+    *status = NULL;
+    if (begin(s)) return STORE_ERROR;
+    int rc = study_status(s, kind, team, id, status);
+    if (rc == STORE_OK && (!strcmp(*status, "queued") || !strcmp(*status, "running"))) {
+        sqlite3_stmt *up =
+            q(s, STUDY_Q(kind, !strcmp(*status, "queued") ? ST_CANCEL_QUEUED : ST_CANCEL_RUNNING));
+        if (!up)
+            rc = STORE_ERROR;
+        else {
+            sqlite3_bind_int64(up, 1, id);
+            rc = exec_stmt(s, up);
+        }
+    }
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
+}
+
+int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64_t id) {
+    if (begin(s)) return STORE_ERROR;
+    const char *status = NULL;
+    int rc = study_status(s, kind, team, id, &status);
+    sqlite3_stmt *st = rc == STORE_OK ? q(s, STUDY_Q(kind, ST_DELETE)) : NULL;
+    if (rc == STORE_OK && !st) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, id);
+        sqlite3_bind_int64(st, 2, team);
+        rc = exec_stmt(s, st);
+    }
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
+}
+
+static void item_row(sqlite3_stmt *st, void *cb, void *ctx) {
+    ((store_item_cb)cb)(ctx, sqlite3_column_int(st, 0), col_text(st, 1),
+                        (size_t)sqlite3_column_bytes(st, 1));
+}
+
+int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_item_cb cb,
+                      void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_ITEMS));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    return list_rc(each_row(s, st, item_row, (void *)cb, ctx));
+}
+
+void store_study_claim_free(store_study_claim *c) {
+    free(c->snapshot);
+    free(c->spec);
+    free(c->bounds);
+    memset(c, 0, sizeof *c);
+}
+
+static char *dup_col(sqlite3_stmt *st, int i) {
+    const char *t = col_text(st, i);
+    return t ? strdup(t) : NULL;
+}
+
+static int claim_kind(phev_store *s, store_study_kind kind, store_study_claim *c) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_NEXT));
+    if (!st) return STORE_ERROR;
+    int r = sqlite3_step(st);
+    if (r == SQLITE_ROW) c->id = sqlite3_column_int64(st, 0);
+    done(st);
+    if (r != SQLITE_ROW) return r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+    c->kind = kind;
+    if (!(st = q(s, STUDY_Q(kind, ST_START)))) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, c->id);
+    if (exec_stmt(s, st)) return STORE_ERROR;
+    if (!(st = q(s, STUDY_Q(kind, ST_CLAIMED)))) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, c->id);
+    r = sqlite3_step(st);
+    if (r == SQLITE_ROW) {
+        c->snapshot = dup_col(st, 0);
+        c->spec = dup_col(st, 1);
+        c->bounds = dup_col(st, 2);
+        c->items_done = sqlite3_column_int(st, 3);
+        c->items_total = sqlite3_column_int(st, 4);
+        c->cancel_requested = sqlite3_column_int(st, 5);
+    }
+    done(st);
+    return r == SQLITE_ROW && c->snapshot && c->spec ? STORE_OK : STORE_ERROR;
+}
+
+/* Whether the database has the sweep tables (a database held at an earlier migration has not;
+ * the service then runs without sweeps). Checked once per connection: migrations only run at
+ * start-up. */
+static int have_studies(phev_store *s) {
+    if (s->studies) return s->studies > 0;
+    sqlite3_stmt *st = q(s, Q_STUDY_TABLES);
+    if (!st) return 0;
+    int r = sqlite3_step(st);
+    if (r == SQLITE_ROW) s->studies = sqlite3_column_int(st, 0) == 4 ? 1 : -1;
+    done(st);
+    return s->studies > 0;
+}
+
+int store_study_claim_next(phev_store *s, store_study_claim *out) {
+    memset(out, 0, sizeof *out);
+    if (!have_studies(s)) return STORE_NOT_FOUND;
+    if (begin(s)) return STORE_ERROR;
+    int rc = STORE_NOT_FOUND;
+    for (int k = 0; k < STORE_N_STUDY_KINDS && rc == STORE_NOT_FOUND; k++)
+        rc = claim_kind(s, (store_study_kind)k, out);
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) {
+        rollback(s);
+        store_study_claim_free(out);
+    }
+    return rc;
+}
+
+int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled) {
+    *cancelled = 0;
+    if (begin(s)) return STORE_ERROR;
+    int rc = STORE_OK;
+    sqlite3_stmt *st = q(s, STUDY_Q(b->kind, ST_CANCEL_FLAG));
+    if (!st) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, b->id);
+        int r = sqlite3_step(st);
+        if (r == SQLITE_ROW) *cancelled = sqlite3_column_int(st, 0);
+        rc = r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+        done(st);
+    }
+    if (rc == STORE_OK && !(st = q(s, STUDY_Q(b->kind, ST_CHECKPOINT)))) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, b->id);
+        sqlite3_bind_int(st, 2, b->items_done);
+        bind_text(st, 3, b->bounds);
+        sqlite3_bind_double(st, 4, b->compute_s);
+        bind_text(st, 5, b->status);
+        bind_text(st, 6, b->error);
+        rc = exec_stmt(s, st);
+        if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
+    }
+    for (int i = 0; rc == STORE_OK && i < b->n; i++) {
+        if (!(st = q(s, STUDY_Q(b->kind, ST_ITEM_INSERT)))) {
+            rc = STORE_ERROR;
+            break;
+        }
+        sqlite3_bind_int64(st, 1, b->id);
+        sqlite3_bind_int(st, 2, b->idx[i]);
+        sqlite3_bind_text(st, 3, b->body[i], -1, SQLITE_STATIC);
+        rc = exec_stmt(s, st);
+    }
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
+}
+
+static int recover_studies(phev_store *s) {
+    int rc = STORE_OK;
+    if (!have_studies(s)) return STORE_OK;
+    for (int k = 0; k < STORE_N_STUDY_KINDS && rc == STORE_OK; k++) {
+        rc = simple(s, STUDY_Q(k, ST_RECOVER_CANCELLED));
+        if (rc == STORE_OK) rc = simple(s, STUDY_Q(k, ST_RECOVER));
+    }
+    return rc;
 }

@@ -127,6 +127,62 @@ typedef void (*store_day_cb)(void *ctx, int day, const char *body, size_t len, c
 int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile, store_day_cb cb,
                void *ctx);
 
+/* ---- sweeps and replacement studies (issue 7): same shape, items computed in order ---- */
+typedef enum { STORE_SWEEP, STORE_REPLACE, STORE_N_STUDY_KINDS } store_study_kind;
+typedef struct {
+    int64_t id, team_id;
+    const char *name, *status, *spec, *bounds, *error, *created_at, *started_at, *finished_at;
+    int items_total, items_done, cancel_requested;
+    double compute_s;
+} store_study_row;
+typedef void (*store_study_cb)(void *ctx, const store_study_row *row);
+/* One item (a sweep cell, a study row) as stored. */
+typedef void (*store_item_cb)(void *ctx, int idx, const char *body, size_t len);
+
+/* STORE_LIMIT when the team has max_queued (> 0) of this kind queued. */
+int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
+                       const char *snapshot, const char *spec, int items_total, int max_queued,
+                       int64_t *id);
+int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
+                    store_study_cb cb, void *ctx);
+int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int limit,
+                     store_study_cb cb, void *ctx);
+/* As store_run_cancel. */
+int store_study_cancel(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
+                       const char **status);
+/* Also while running: the worker's next commit finds it gone and drops its items. */
+int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64_t id);
+/* The items committed so far, in order (the caller has checked the team owns the study). */
+int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_item_cb cb,
+                      void *ctx);
+
+typedef struct {
+    store_study_kind kind;
+    int64_t id;
+    char *snapshot, *spec, *bounds; /* malloc'd; bounds NULL until computed */
+    int items_done, items_total, cancel_requested;
+} store_study_claim;
+void store_study_claim_free(store_study_claim *c);
+/* The oldest queued sweep, else the oldest queued study, now running. STORE_NOT_FOUND if none. */
+int store_study_claim_next(phev_store *s, store_study_claim *out);
+
+typedef struct {
+    store_study_kind kind;
+    int64_t id;
+    int n;
+    const int *idx;
+    const char *const *body;
+    int items_done;
+    const char *bounds; /* NULL: keep */
+    double compute_s;
+    const char *status; /* NULL: stays running (or becomes cancelled when asked) */
+    const char *error;
+} store_study_batch;
+/* Commits the items and the progress in one transaction; *cancelled tells that a cancel was
+ * requested (the study is then cancelled unless `status` finished it). STORE_NOT_FOUND when the
+ * study is gone or no longer running. */
+int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled);
+
 /* ---- the worker's side ---- */
 typedef struct {
     int64_t id;

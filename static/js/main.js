@@ -8,6 +8,9 @@ import { newRunView } from './views/newrun.js';
 import { detailView } from './views/detail.js';
 import { compareView } from './views/compare.js';
 import { libraryView } from './views/library.js';
+import { sweepsView, newSweepView } from './views/sweeps.js';
+import { sweepView } from './views/sweep.js';
+import { replaceView } from './views/replace.js';
 
 const view = document.getElementById('view');
 const banner = document.getElementById('banner');
@@ -39,6 +42,10 @@ function routes() {
   if ((m = /^\/runs?\/([^/]+)$/.exec(path))) return ['runs', () => detailView(decodeURIComponent(m[1]))];
   if (path === '/compare') return ['compare', () => compareView()];
   if (path === '/library') return ['library', () => libraryView()];
+  if (path === '/sweeps') return ['sweeps', () => sweepsView()];
+  if (path === '/sweeps/new') return ['sweeps', () => newSweepView()];
+  if (path === '/replace') return ['sweeps', () => replaceView()];
+  if ((m = /^\/sweeps\/([^/]+)$/.exec(path))) return ['sweeps', () => sweepView(decodeURIComponent(m[1]))];
   return [null, () => ({ el: h('div', { class: 'empty-state' }, `No such page: ${path}`) })];
 }
 

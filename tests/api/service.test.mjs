@@ -61,6 +61,10 @@ test('GET /api/v1/openapi.json is OpenAPI 3 and documents every route', async ()
     '/api/v1/runs/{id}': ['get', 'patch', 'delete'], '/api/v1/runs/{id}/cancel': ['post'],
     '/api/v1/runs/{id}/days': ['get'], '/api/v1/runs/{id}/days/{day}': ['get'],
     '/api/v1/compare': ['get'],
+    '/api/v1/sweeps': ['get', 'post'], '/api/v1/sweeps/{id}': ['get', 'delete'],
+    '/api/v1/sweeps/{id}/cells': ['get'], '/api/v1/sweeps/{id}/bounds': ['get'],
+    '/api/v1/sweeps/{id}/cancel': ['post'], '/api/v1/replace-studies': ['get', 'post'],
+    '/api/v1/replace-studies/{id}': ['get', 'delete'], '/api/v1/replace-studies/{id}/cancel': ['post'],
   };
   assert.deepEqual(Object.keys(r.json.paths).sort(), Object.keys(routes).sort());
   for (const [p, methods] of Object.entries(routes))

@@ -1,0 +1,413 @@
+#include "handlers_sweeps.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ids.h"
+#include "queue.h"
+#include "run_request.h"
+#include "store.h"
+#include "strategy.h"
+#include "sweep_json.h"
+
+typedef struct {
+    store_study_kind kind;
+    phev_id_kind id_kind;
+    const char *what, *path, *items; /* "sweep", "/api/v1/sweeps/", "cells" */
+} study_type;
+
+static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP, "sweep", "/api/v1/sweeps/",
+                                      "cells"};
+static const study_type replace_type = {STORE_REPLACE, PHEV_ID_REPLACE, "replace study",
+                                        "/api/v1/replace-studies/", "rows"};
+
+static json_t *text_or_null(const char *s) {
+    return s ? json_string(s) : json_null();
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* The objects                                                                                */
+
+static json_t *study_json(const study_type *t, const store_study_row *r) {
+    char id[PHEV_ID_MAX];
+    phev_id_format(id, t->id_kind, r->id);
+    json_t *spec = r->spec ? json_loads(r->spec, 0, NULL) : NULL;
+    if (!spec) spec = json_object();
+    json_t *o = json_object();
+    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "name", text_or_null(r->name));
+    json_object_set_new(o, "status", json_string(r->status));
+    json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
+    char done[32], total[32];
+    snprintf(done, sizeof done, "%s_done", t->items);
+    snprintf(total, sizeof total, "%s_total", t->items);
+    json_object_set_new(o, done, json_integer(r->items_done));
+    json_object_set_new(o, total, json_integer(r->items_total));
+    double p = !strcmp(r->status, "done") ? 1.0
+               : r->items_total > 0       ? (double)r->items_done / r->items_total
+                                          : 0.0;
+    json_object_set_new(o, "progress", json_real(p));
+    if (t->kind == STORE_SWEEP) {
+        phev_sweep_params sp;
+        phev_error err;
+        if (!phev_sweep_params_from_json(spec, &sp, &err)) {
+            json_object_set_new(o, "horizon",
+                                json_string(sp.horizon == PHEV_HORIZON_DAY ? "day" : "lifetime"));
+            json_object_set_new(o, "strategies", phev_sweep_strategies_to_json(&sp));
+            json_object_set_new(o, "axes", phev_sweep_axes_to_json(&sp));
+            json_object_set_new(o, "bounds_requested", json_boolean(sp.bounds));
+            if (sp.bounds) {
+                json_t *b = json_object();
+                json_object_set_new(b, "ratio_lo", json_real(sp.ratio_lo));
+                json_object_set_new(b, "ratio_hi", json_real(sp.ratio_hi));
+                json_object_set_new(o, "bounds_range", b);
+            }
+        }
+        phev_sweep_params_free(&sp);
+        json_object_set_new(o, "bounds_ready", json_boolean(r->bounds != NULL));
+    } else {
+        json_object_set_new(o, "thresholds", json_incref(json_object_get(spec, "thresholds")));
+        json_object_set_new(o, "horizon_days", json_incref(json_object_get(spec, "horizon_days")));
+    }
+    json_object_set_new(o, "error", text_or_null(r->error));
+    json_object_set_new(o, "compute_s", json_real(r->compute_s));
+    json_object_set_new(o, "created_at", text_or_null(r->created_at));
+    json_object_set_new(o, "started_at", text_or_null(r->started_at));
+    json_object_set_new(o, "finished_at", text_or_null(r->finished_at));
+    json_decref(spec);
+    return o;
+}
+
+typedef struct {
+    const study_type *t;
+    json_t *out;
+    char *bounds;
+} view_ctx;
+
+static void on_study(void *ctx, const store_study_row *r) {
+    view_ctx *v = ctx;
+    v->out = study_json(v->t, r);
+    v->bounds = r->bounds ? strdup(r->bounds) : NULL;
+}
+
+static int parse_id(const study_type *t, phev_response *rs, const char *text, int64_t *id) {
+    if (!phev_id_parse(text, t->id_kind, id)) return 0;
+    phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, text);
+    return -1;
+}
+
+/* The study as a JSON object (v->out), or a reply (404, 503) and -1. */
+static int load(const study_type *t, phev_request *rq, phev_response *rs, int64_t *id,
+                view_ctx *v) {
+    v->t = t;
+    v->out = NULL;
+    v->bounds = NULL;
+    if (parse_id(t, rs, rq->params[0], id)) return -1;
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_study_get(s, t->kind, rq->team_id, *id, on_study, v) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]), -1;
+    if (rc != STORE_OK || !v->out) {
+        json_decref(v->out);
+        free(v->bounds);
+        return phev_reply_store_error(rs), -1;
+    }
+    return 0;
+}
+
+static void on_item(void *ctx, int idx, const char *body, size_t len) {
+    (void)idx;
+    json_t *j = json_loadb(body, len, 0, NULL);
+    json_array_append_new(ctx, j ? j : json_null());
+}
+
+static json_t *items_of(const study_type *t, int64_t id, int *rc) {
+    json_t *a = json_array();
+    phev_store *s = phev_store_thread();
+    *rc = s ? store_study_items(s, t->kind, id, on_item, a) : STORE_ERROR;
+    return a;
+}
+
+static void reply_study(const study_type *t, phev_request *rq, phev_response *rs, int64_t id,
+                        int status, int with_items) {
+    view_ctx v;
+    char ids[PHEV_ID_MAX];
+    phev_id_format(ids, t->id_kind, id);
+    const char *saved = rq->params[0];
+    rq->params[0] = ids;
+    int64_t got;
+    int bad = load(t, rq, rs, &got, &v);
+    rq->params[0] = saved;
+    if (bad) return;
+    free(v.bounds);
+    if (with_items) {
+        int rc;
+        json_object_set_new(v.out, t->items, items_of(t, id, &rc));
+        if (rc != STORE_OK) return json_decref(v.out), phev_reply_store_error(rs);
+    }
+    phev_reply_json(rs, status, v.out);
+    if (status == 202) {
+        char loc[96];
+        snprintf(loc, sizeof loc, "%s%s", t->path, ids);
+        phev_add_header(rs, "Location", loc);
+    }
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Create                                                                                     */
+
+/* The body without the study's own members, with `strategy` set: a run body. */
+static json_t *run_body(const json_t *body, const char *const *own, const char *strategy) {
+    json_t *r = json_deep_copy(body);
+    for (const char *const *k = own; *k; k++) json_object_del(r, *k);
+    if (strategy) json_object_set_new(r, "strategy", json_string(strategy));
+    return r;
+}
+
+/* Builds the run request of the base run (checked as a run is), or replies. */
+static int base_run(phev_request *rq, phev_response *rs, phev_store *s, const json_t *body,
+                    phev_run_request *r) {
+    phev_error err = {{0}, {0}};
+    int status = 422;
+    int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, r, &status, &err);
+    if (!rc) return 0;
+    if (status == 503) return phev_reply_store_error(rs), -1;
+    if (status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message), -1;
+    if (status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message), -1;
+    return phev_reply_invalid(rs, &err), -1;
+}
+
+static void create(const study_type *t, phev_request *rq, phev_response *rs, const char *spec,
+                   const phev_run_request *r, int total) {
+    phev_store *s = phev_store_thread();
+    int64_t id = 0;
+    int rc = s ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, spec, total,
+                                    rq->srv->cfg.max_queued, &id)
+               : STORE_ERROR;
+    if (rc == STORE_LIMIT) {
+        phev_reply_problem(rs, 429, NULL,
+                           "your team already has %d queued %ss (the limit, --max-queued)",
+                           rq->srv->cfg.max_queued, t->what);
+        phev_add_header(rs, "Retry-After", "10");
+        return;
+    }
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    phev_queue_notify(rq->srv->queue);
+    reply_study(t, rq, rs, id, 202, 0);
+}
+
+static int object_body(phev_request *rq, phev_response *rs, json_t **body) {
+    *body = phev_body_json(rq, rs);
+    if (!*body) return -1;
+    if (!json_is_object(*body)) {
+        json_decref(*body);
+        return phev_reply_problem(rs, 422, "", "the body must be a JSON object"), -1;
+    }
+    return 0;
+}
+
+void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
+    json_t *body;
+    if (object_body(rq, rs, &body)) return;
+    phev_store *s = phev_store_thread();
+    if (!s) return json_decref(body), phev_reply_store_error(rs);
+    phev_error err = {{0}, {0}};
+    phev_sweep_params p;
+    if (json_object_get(body, "strategy")) {
+        json_decref(body);
+        return phev_reply_problem(rs, 422, "/strategy",
+                                  "a sweep takes \"strategies\": [...] instead of \"strategy\"");
+    }
+    if (phev_sweep_params_from_json(body, &p, &err)) {
+        json_decref(body);
+        phev_sweep_params_free(&p);
+        return phev_reply_invalid(rs, &err);
+    }
+    phev_sweep_spec spec;
+    memset(&spec, 0, sizeof spec);
+    phev_sweep_params_apply(&p, &spec);
+    if (phev_sweep_check(&spec, &err)) {
+        json_decref(body);
+        phev_sweep_params_free(&p);
+        return phev_reply_invalid(rs, &err);
+    }
+    /* the base run as each strategy would run it: every one checked before any work */
+    phev_run_request first;
+    int ok = 1;
+    for (int i = 0; i < p.n_strategies && ok; i++) {
+        json_t *rb = run_body(body, phev_sweep_params_keys(), phev_strategy_name(p.strategies[i]));
+        phev_run_request r;
+        if (base_run(rq, rs, s, rb, i == 0 ? &first : &r)) {
+            ok = 0;
+            if (i > 0) phev_run_request_free(&first);
+        } else if (i > 0) {
+            phev_run_request_free(&r);
+        }
+        json_decref(rb);
+    }
+    json_decref(body);
+    if (ok) {
+        json_t *sj = phev_sweep_params_to_json(&p);
+        char *text = json_dumps(sj, JSON_REAL_PRECISION(17));
+        json_decref(sj);
+        create(&sweep_type, rq, rs, text, &first, (int)phev_sweep_count(&spec));
+        free(text);
+        phev_run_request_free(&first);
+    }
+    phev_sweep_params_free(&p);
+}
+
+void phev_h_replace_create(phev_request *rq, phev_response *rs) {
+    json_t *body;
+    if (object_body(rq, rs, &body)) return;
+    phev_store *s = phev_store_thread();
+    if (!s) return json_decref(body), phev_reply_store_error(rs);
+    phev_error err = {{0}, {0}};
+    phev_replace_params p;
+    if (phev_replace_params_from_json(body, &p, &err)) {
+        json_decref(body);
+        phev_replace_params_free(&p);
+        return phev_reply_invalid(rs, &err);
+    }
+    json_t *rb = run_body(body, phev_replace_params_keys(), NULL);
+    json_decref(body);
+    phev_run_request r;
+    int bad = base_run(rq, rs, s, rb, &r);
+    json_decref(rb);
+    if (!bad) {
+        json_t *spec = phev_replace_params_to_json(&p);
+        char *text = json_dumps(spec, JSON_REAL_PRECISION(17));
+        json_decref(spec);
+        create(&replace_type, rq, rs, text, &r, p.n);
+        free(text);
+        phev_run_request_free(&r);
+    }
+    phev_replace_params_free(&p);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* List, read, cancel, delete                                                                 */
+
+typedef struct {
+    const study_type *t;
+    json_t *list;
+} list_ctx;
+
+static void on_list(void *ctx, const store_study_row *r) {
+    list_ctx *l = ctx;
+    json_array_append_new(l->list, study_json(l->t, r));
+}
+
+static void list(const study_type *t, const char *key, phev_request *rq, phev_response *rs) {
+    int limit = 100;
+    const char *lim = phev_query(rq, "limit");
+    if (lim) {
+        char *end;
+        long v = strtol(lim, &end, 10);
+        if (*end || end == lim || v < 1 || v > PHEV_STUDY_LIST_MAX)
+            return phev_reply_bad_param(rs, "limit", "must be 1 to %d", PHEV_STUDY_LIST_MAX);
+        limit = (int)v;
+    }
+    list_ctx l = {t, json_array()};
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_study_list(s, t->kind, rq->team_id, limit, on_list, &l) : STORE_ERROR;
+    if (rc != STORE_OK) return json_decref(l.list), phev_reply_store_error(rs);
+    json_t *o = json_object();
+    json_object_set_new(o, key, l.list);
+    phev_reply_json(rs, 200, o);
+}
+
+static void cancel(const study_type *t, phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_id(t, rs, rq->params[0], &id)) return;
+    phev_store *s = phev_store_thread();
+    const char *was = NULL;
+    int rc = s ? store_study_cancel(s, t->kind, rq->team_id, id, &was) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    if (strcmp(was, "queued") && strcmp(was, "running"))
+        return phev_reply_problem(rs, 409, NULL, "%s '%s' is already %s", t->what, rq->params[0],
+                                  was);
+    /* a running one stops at its worker's next commit (within about PHEV_EXEC_BATCH_S) */
+    reply_study(t, rq, rs, id, strcmp(was, "running") ? 200 : 202, 0);
+}
+
+static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_id(t, rs, rq->params[0], &id)) return;
+    phev_store *s = phev_store_thread();
+    const char *was = NULL;
+    int rc = s ? store_study_cancel(s, t->kind, rq->team_id, id, &was) : STORE_ERROR;
+    if (rc == STORE_OK) rc = store_study_delete(s, t->kind, rq->team_id, id);
+    if (rc == STORE_NOT_FOUND)
+        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    phev_reply_empty(rs, 204);
+}
+
+void phev_h_sweep_list(phev_request *rq, phev_response *rs) {
+    list(&sweep_type, "sweeps", rq, rs);
+}
+
+void phev_h_sweep_get(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_id(&sweep_type, rs, rq->params[0], &id)) return;
+    reply_study(&sweep_type, rq, rs, id, 200, 0);
+}
+
+void phev_h_sweep_cells(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_id(&sweep_type, rs, rq->params[0], &id)) return;
+    reply_study(&sweep_type, rq, rs, id, 200, 1);
+}
+
+void phev_h_sweep_bounds(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    view_ctx v;
+    if (load(&sweep_type, rq, rs, &id, &v)) return;
+    json_t *req = json_object_get(v.out, "bounds_requested");
+    json_t *b = v.bounds ? json_loads(v.bounds, 0, NULL) : NULL;
+    free(v.bounds);
+    if (!b) {
+        int asked = json_is_true(req);
+        json_decref(v.out);
+        return phev_reply_problem(rs, 409, NULL,
+                                  asked ? "the bounds of sweep '%s' are not computed yet"
+                                        : "sweep '%s' was queued without \"bounds\"",
+                                  rq->params[0]);
+    }
+    json_t *o = json_object();
+    json_object_set_new(o, "id", json_incref(json_object_get(v.out, "id")));
+    json_object_set_new(o, "status", json_incref(json_object_get(v.out, "status")));
+    json_object_set_new(o, "bounds", b);
+    json_decref(v.out);
+    phev_reply_json(rs, 200, o);
+}
+
+void phev_h_sweep_cancel(phev_request *rq, phev_response *rs) {
+    cancel(&sweep_type, rq, rs);
+}
+
+void phev_h_sweep_delete(phev_request *rq, phev_response *rs) {
+    delete (&sweep_type, rq, rs);
+}
+
+void phev_h_replace_list(phev_request *rq, phev_response *rs) {
+    list(&replace_type, "replace_studies", rq, rs);
+}
+
+void phev_h_replace_get(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    if (parse_id(&replace_type, rs, rq->params[0], &id)) return;
+    reply_study(&replace_type, rq, rs, id, 200, 1);
+}
+
+void phev_h_replace_cancel(phev_request *rq, phev_response *rs) {
+    cancel(&replace_type, rq, rs);
+}
+
+void phev_h_replace_delete(phev_request *rq, phev_response *rs) {
+    delete (&replace_type, rq, rs);
+}

@@ -1,0 +1,489 @@
+// One sweep: its status and progress, heatmaps of each metric over two chosen axes (the other axes
+// fixed by selectors, one strategy selected), the battery:H2 cost-ratio bounds drawn as lines of
+// constant pack-price ratio on the H2 x battery-price heatmaps, and the figures of a clicked cell
+// for every strategy. While the sweep computes it is polled and the cells fill in.
+import { api, ApiError } from '../api.js';
+import { h, clear, fmt, badge, progressBar, when, routeParams, setRouteParams } from '../ui.js';
+import { STRATEGY, strategyColor } from '../charts.js';
+import { heatmap, tick } from '../heatmap.js';
+import { axisInfo, axisLabel, isActiveSweep, sweepProgress, sweepVehicle, sweepPrices, sweepSource, listOf } from './sweeps.js';
+
+const POLL_MS = 1500;
+
+/** The metrics drawn, in order; `cur` marks money (per day for a day sweep). */
+const METRICS = [
+  { key: 'cost_total', label: 'total cost', cur: true, digits: 2 },
+  { key: 'h2_kg', label: 'hydrogen used', unit: 'kg', perDay: true, digits: 3 },
+  { key: 'delta_b', label: 'battery wear δ_b', unit: '–', perDay: true, digits: 5 },
+  { key: 'life_days', label: 'projected battery life', unit: 'days', digits: 0 },
+  { key: 'cost_h2', label: 'hydrogen cost', cur: true, digits: 2 },
+  { key: 'cost_battery', label: 'battery wear cost', cur: true, digits: 2 },
+  { key: 'cost_grid', label: 'grid energy cost', cur: true, digits: 2 },
+  { key: 'grid_kwh', label: 'grid energy', unit: 'kWh', perDay: true, digits: 2 },
+  { key: 'cost_fc', label: 'fuel-cell wear cost', cur: true, digits: 2 },
+  { key: 'fc_hours', label: 'fuel-cell hours', unit: 'h', perDay: true, digits: 2 },
+];
+const EXTRA_FIELDS = ['delta_fc', 'soc_end_drive', 'soc_min', 'battery_net_kwh', 'fc_starts', 'infeasible_s', 'days', 'eol_reason'];
+const BOUND_LINES = [
+  { key: 'ratio_first_fc', label: 'fuel cell first used', color: '#e03131', dash: [] },
+  { key: 'ratio_no_discharge', label: 'no battery discharge', color: '#111111', dash: [7, 4] },
+];
+
+export function sweepView(id) {
+  const params = routeParams();
+  const state = {
+    sweep: null, cells: [], byIndex: [], presets: null, packKwh: null, nParallel: null, currency: '', bounds: null,
+    strategy: params.get('strategy') || '', x: params.get('x') || '', y: params.get('y') || '',
+    fixed: {}, selected: null, cellsDone: -1,
+  };
+  for (const [k, v] of params) if (k.startsWith('f.')) state.fixed[k.slice(2)] = Number(v);
+  let alive = true;
+  let timer = null;
+  let maps = [];
+  const ctrl = new AbortController();
+
+  const title = h('h1', null, id);
+  const headBadges = h('span', { class: 'status' });
+  const actions = h('span');
+  const progress = h('div', { class: 'status', id: 'sweep-progress' });
+  const meta = h('p', { class: 'muted', id: 'sweep-meta' });
+  const err = h('div');
+  const controls = h('div', { class: 'filters sweep-controls', id: 'sweep-controls' });
+  const boundsBox = h('div', { class: 'panel', id: 'sweep-bounds', hidden: true });
+  const grid = h('div', { class: 'charts heatmaps', id: 'sweep-heatmaps' });
+  const cellBox = h('div', { class: 'panel', id: 'sweep-cell' },
+    h('div', { class: 'panel-head' }, h('h2', null, 'Selected cell')),
+    h('p', { class: 'muted' }, 'Click a cell of any heatmap to see its figures for every strategy.'));
+  const el = h('section', { class: 'sweep-view' },
+    h('div', { class: 'pagehead' }, h('a', { href: '#/sweeps' }, '\u2190 Sweeps'), title, headBadges, h('span', { class: 'spacer' }), actions),
+    progress, meta, err, controls,
+    h('div', { class: 'sweep-layout' }, grid, h('div', { class: 'sweep-side' }, cellBox, boundsBox)));
+
+  const axes = () => (state.sweep && state.sweep.axes) || [];
+  const axisOf = (name) => axes().find((a) => a.name === name);
+  const horizonDay = () => (state.sweep && state.sweep.horizon) !== 'lifetime';
+
+  function syncUrl() {
+    const p = new URLSearchParams();
+    if (state.strategy) p.set('strategy', state.strategy);
+    if (state.x) p.set('x', state.x);
+    if (state.y) p.set('y', state.y);
+    for (const [k, v] of Object.entries(state.fixed)) p.set(`f.${k}`, v);
+    setRouteParams(`/sweeps/${encodeURIComponent(id)}`, p);
+  }
+
+  function metricUnit(m) {
+    const perDay = horizonDay() ? '/day' : '';
+    if (m.cur) return `${state.currency || 'money'}${perDay}`;
+    if (m.unit === '–') return horizonDay() ? 'per day' : '–';
+    return `${m.unit}${m.perDay ? perDay : ''}`;
+  }
+
+  function drawHead() {
+    const s = state.sweep;
+    title.textContent = s.name || s.id;
+    document.title = `${s.name || s.id} · phevlife`;
+    clear(headBadges, badge(s.status), h('span', { class: 'muted' }, `${s.horizon || 'day'} horizon`));
+    clear(actions);
+    if (isActiveSweep(s)) {
+      actions.append(h('button', { type: 'button', id: 'cancel-sweep', onclick: async () => {
+        try { await api(`/sweeps/${encodeURIComponent(id)}/cancel`, { method: 'POST' }); } catch (e) { showError(e); }
+        poll();
+      } }, 'Cancel'));
+    }
+    clear(progress);
+    if (isActiveSweep(s)) {
+      progress.append(progressBar(sweepProgress(s)),
+        h('span', null, `${s.status}: ${fmt(s.cells_done || 0, 0)} of ${fmt(s.cells_total || 0, 0)} cells computed`));
+    } else if (s.status === 'failed') {
+      progress.append(h('span', { class: 'error-text' }, `failed: ${s.error || 'no message'}`));
+    } else {
+      progress.append(h('span', { class: 'muted' }, `${fmt(s.cells_done ?? s.cells_total ?? 0, 0)} cells${s.finished_at ? ` · finished ${when(s.finished_at)}` : ''}`));
+    }
+    const src = sweepSource(s);
+    meta.textContent = [
+      s.id,
+      sweepVehicle(s) ? `vehicle ${sweepVehicle(s)}` : null,
+      packKwh() ? `pack ${fmt(packKwh(), 2)} kWh` : null,
+      sweepPrices(s) ? `prices ${sweepPrices(s)}` : null,
+      src.name ? `${src.kind} ${src.name}` : null,
+      `strategies ${(s.strategies || []).join(', ')}`,
+      `axes ${axes().map((a) => `${a.name} × ${a.values.length}`).join(', ')}`,
+      s.created_at ? `created ${when(s.created_at)}` : null,
+    ].filter(Boolean).join(' · ');
+  }
+
+  /** Picks defaults for the strategy, the two axes and the fixed values. */
+  function settle() {
+    const s = state.sweep;
+    const names = axes().map((a) => a.name);
+    const strategies = s.strategies || [];
+    if (!strategies.includes(state.strategy)) state.strategy = strategies.includes('ddp') ? 'ddp' : strategies[0] || '';
+    if (!names.includes(state.x)) state.x = names.includes('h2') ? 'h2' : names[0] || '';
+    if (!names.includes(state.y) || state.y === state.x) {
+      state.y = names.includes('battery') && state.x !== 'battery' ? 'battery' : names.find((n) => n !== state.x) || '';
+    }
+    for (const a of axes()) {
+      if (!a.values.some((v) => v === state.fixed[a.name])) state.fixed[a.name] = a.values[0];
+    }
+    for (const k of Object.keys(state.fixed)) if (!names.includes(k)) delete state.fixed[k];
+  }
+
+  function drawControls() {
+    const s = state.sweep;
+    const names = axes().map((a) => a.name);
+    const sel = (id2, values, current, labels, onchange) => {
+      const e = h('select', { id: id2, onchange: () => onchange(e.value) }, values.map((v, i) => h('option', { value: v }, labels[i])));
+      e.value = current;
+      return e;
+    };
+    const items = [
+      h('label', null, 'strategy ', sel('sweep-strategy', s.strategies || [], state.strategy,
+        (s.strategies || []).map((k) => (STRATEGY[k] ? `${k} — ${STRATEGY[k].label}` : k)),
+        (v) => { state.strategy = v; changed(); })),
+      h('label', null, 'x axis ', sel('sweep-x', names, state.x, names.map((n) => axisInfo(n).label),
+        (v) => { if (v === state.y) state.y = state.x; state.x = v; changed(true); })),
+    ];
+    if (names.length > 1) {
+      items.push(h('label', null, 'y axis ', sel('sweep-y', names, state.y, names.map((n) => axisInfo(n).label),
+        (v) => { if (v === state.x) state.x = state.y; state.y = v; changed(true); })));
+    }
+    const others = axes().filter((a) => a.name !== state.x && a.name !== state.y);
+    if (others.length) items.push(h('span', { class: 'muted sep' }, 'fixed:'));
+    for (const a of others) {
+      items.push(h('label', null, `${axisLabel(a.name, state.currency)} `,
+        sel(`sweep-fix-${a.name}`, a.values.map(String), String(state.fixed[a.name]), a.values.map(tick),
+          (v) => { state.fixed[a.name] = Number(v); changed(); })));
+    }
+    clear(controls, items);
+  }
+
+  function changed(rebuildControls = true) {
+    syncUrl();
+    if (rebuildControls) drawControls();
+    drawMaps();
+    drawCell();
+  }
+
+  /** The cell of a strategy at axis value indices {axis: k}; null when not computed. */
+  function cellAt(strategy, ks) {
+    const s = state.sweep;
+    const ax = axes();
+    const si = (s.strategies || []).indexOf(strategy);
+    if (si < 0) return null;
+    let idx = 0;
+    let n = 1;
+    for (let a = ax.length - 1; a >= 0; a--) {
+      idx += (ks[ax[a].name] ?? 0) * n;
+      n *= ax[a].values.length;
+    }
+    return state.byIndex[si * n + idx] || null;
+  }
+
+  function fixedIndices() {
+    const ks = {};
+    for (const a of axes()) ks[a.name] = Math.max(0, a.values.indexOf(state.fixed[a.name]));
+    return ks;
+  }
+
+  /** The bound entry for the grid price in view. */
+  function boundFor() {
+    if (!state.bounds || !state.bounds.length) return null;
+    const g = axisOf('grid');
+    if (g && state.x !== 'grid' && state.y !== 'grid') {
+      const v = state.fixed.grid;
+      return state.bounds.find((b) => Math.abs((b.grid_per_kwh ?? b.grid) - v) < 1e-9) || null;
+    }
+    return state.bounds.length === 1 ? state.bounds[0] : null;
+  }
+
+  /**
+   * Pack kWh of the cells in view: from the cells themselves (battery wear cost = δ_b × battery
+   * price × pack kWh), for the fixed cells-in-parallel value when that is an axis; else the vehicle's.
+   */
+  function packKwh() {
+    const cp = axisOf('cells_parallel');
+    if (cp && (state.x === 'cells_parallel' || state.y === 'cells_parallel')) return null;
+    const est = [];
+    for (const c of state.cells) {
+      if (cp && c.cells_parallel !== state.fixed.cells_parallel) continue;
+      if (c.battery > 0 && c.delta_b > 0 && c.cost_battery > 0) est.push(c.cost_battery / (c.delta_b * c.battery));
+      if (est.length >= 25) break;
+    }
+    if (est.length) return est.sort((a, b) => a - b)[Math.floor(est.length / 2)];
+    if (!state.packKwh) return null;
+    if (cp && state.nParallel) return state.packKwh * (state.fixed.cells_parallel / state.nParallel);
+    return state.packKwh;
+  }
+
+  /** Lines of constant battery:H2 pack-price ratio (battery = r × h2 / pack kWh) on the H2 × battery plane. */
+  function boundLines() {
+    const pair = [state.x, state.y].sort().join(',');
+    if (pair !== 'battery,h2') return [];
+    const b = boundFor();
+    const kwh = packKwh();
+    if (!b || !kwh) return [];
+    const xs = axisOf(state.x).values;
+    const ys = axisOf(state.y).values;
+    const lines = [];
+    for (const L of BOUND_LINES) {
+      const r = b[L.key];
+      if (!(r > 0)) continue;
+      const pts = [];
+      if (state.x === 'h2') {
+        const lo = xs[0] - (xs[1] - xs[0] || 1);
+        const hi = xs[xs.length - 1] + (xs[xs.length - 1] - xs[xs.length - 2] || 1);
+        for (let k = 0; k <= 200; k++) { const x = lo + ((hi - lo) * k) / 200; pts.push([x, (r * x) / kwh]); }
+      } else {
+        const lo = ys[0] - (ys[1] - ys[0] || 1);
+        const hi = ys[ys.length - 1] + (ys[ys.length - 1] - ys[ys.length - 2] || 1);
+        for (let k = 0; k <= 200; k++) { const y = lo + ((hi - lo) * k) / 200; pts.push([(r * y) / kwh, y]); }
+      }
+      lines.push({ label: `${L.label} (${fmt(r, 0)}:1)`, color: L.color, dash: L.dash, points: pts });
+    }
+    return lines;
+  }
+
+  function destroyMaps() {
+    for (const m of maps) m.destroy();
+    maps = [];
+  }
+
+  function drawMaps() {
+    destroyMaps();
+    clear(grid);
+    if (!state.sweep || !axes().length) { grid.append(h('div', { class: 'empty-state' }, 'This sweep has no axes.')); return; }
+    const xa = axisOf(state.x);
+    const ya = state.y ? axisOf(state.y) : null;
+    const yValues = ya ? ya.values : [null];
+    const base = fixedIndices();
+    const lines = boundLines();
+    const present = METRICS.filter((m) => !state.cells.length || state.cells.some((c) => c[m.key] !== undefined));
+    for (const m of present) {
+      const body = h('div', { class: 'chart heatmap-body', id: `heatmap-${m.key}` });
+      const legend = lines.length ? h('div', { class: 'heatmap-legend' }, lines.map((l) => h('span', null,
+        h('span', { class: `line-key${l.dash.length ? ' dashed' : ''}`, style: { borderColor: l.color } }), l.label))) : null;
+      const p = h('div', { class: 'panel', dataset: { panel: m.key } },
+        h('div', { class: 'panel-head' }, h('h2', null, m.label), h('span', { class: 'note' }, metricUnit(m)),
+          h('span', { class: 'spacer' }), h('span', { class: 'note' }, h('span', { class: 'swatch', style: { background: strategyColor(state.strategy) } }), state.strategy)),
+        body, legend);
+      grid.append(p);
+      const z = (i, j) => {
+        const ks = { ...base, [state.x]: i };
+        if (ya) ks[state.y] = j;
+        const c = cellAt(state.strategy, ks);
+        const v = c ? c[m.key] : null;
+        return v === undefined ? null : v;
+      };
+      const sel = state.selected;
+      maps.push(heatmap(body, {
+        name: m.key,
+        x: { label: axisLabel(state.x, state.currency), short: axisInfo(state.x).label, values: xa.values },
+        y: { label: ya ? axisLabel(state.y, state.currency) : '', short: ya ? axisInfo(state.y).label : '', values: yValues },
+        z,
+        unit: metricUnit(m),
+        format: (v) => fmtMetric(v, m),
+        lines,
+        selected: sel ? [sel[state.x], ya ? sel[state.y] : 0] : null,
+        height: Math.max(200, Math.min(320, 60 + yValues.length * 34)),
+        onSelect: (i, j) => {
+          state.selected = { ...base, [state.x]: i };
+          if (ya) state.selected[state.y] = j;
+          for (const mm of maps) mm.redraw({ selected: [i, j] });
+          drawCell();
+        },
+      }));
+    }
+  }
+
+  function fmtMetric(v, m) {
+    if (v === null || v === undefined || !Number.isFinite(v)) return '–';
+    if (m.key === 'life_days') return Math.abs(v) >= 100000 ? v.toExponential(1) : fmt(v, 0);
+    if (m.key === 'delta_b' || m.key === 'delta_fc') return v === 0 ? '0' : v.toExponential(2);
+    return tick(v);
+  }
+
+  function drawCell() {
+    const sel = state.selected;
+    const headEl = h('div', { class: 'panel-head' }, h('h2', null, 'Selected cell'));
+    if (!sel || !state.sweep) {
+      clear(cellBox, headEl, h('p', { class: 'muted' }, 'Click a cell of any heatmap to see its figures for every strategy.'));
+      return;
+    }
+    const where = axes().map((a) => h('div', null, h('span', { class: 'muted' }, `${axisLabel(a.name, state.currency)}: `),
+      h('b', null, tick(a.values[sel[a.name]]))));
+    const strategies = state.sweep.strategies || [];
+    const cells = strategies.map((s) => cellAt(s, sel));
+    const rows = [...METRICS.map((m) => [m.label, metricUnit(m), m.key, m]),
+      ...EXTRA_FIELDS.map((k) => [k, '', k, null])]
+      .filter(([, , k]) => cells.some((c) => c && c[k] !== undefined && c[k] !== null));
+    const table = h('table', { class: 'grid compact', id: 'sweep-cell-table' },
+      h('thead', null, h('tr', null, h('th', null, 'metric'), strategies.map((s) => h('th', { class: 'num' },
+        h('span', { class: 'swatch', style: { background: strategyColor(s) } }), s)))),
+      h('tbody', null, rows.map(([label, unit, k, m]) => h('tr', null,
+        h('td', null, label, unit ? h('span', { class: 'muted' }, ` (${unit})`) : null),
+        cells.map((c) => h('td', { class: 'num' }, c ? cellValue(c[k], m) : '–'))))));
+    clear(cellBox, headEl, h('div', { class: 'cell-where' }, where), h('div', { class: 'table-wrap' }, table),
+      h('p', { class: 'hint' }, 'The service keeps no power-split profile for sweep cells; launch a run at these prices to see the optimal day\u2019s profile.'));
+  }
+
+  function cellValue(v, m) {
+    if (v === null || v === undefined) return '–';
+    if (typeof v !== 'number') return String(v);
+    if (m) return m.key === 'delta_b' ? v.toExponential(3) : fmt(v, m.digits);
+    return Math.abs(v) > 0 && Math.abs(v) < 0.01 ? v.toExponential(2) : fmt(v, Number.isInteger(v) ? 0 : 3);
+  }
+
+  function drawBounds() {
+    if (!state.bounds) { boundsBox.hidden = true; return; }
+    boundsBox.hidden = false;
+    const kwh = packKwh();
+    const cur = state.currency || '';
+    const ratio = (r) => (r > 0 ? `${fmt(r, 0)}:1` : '–');
+    clear(boundsBox,
+      h('div', { class: 'panel-head' }, h('h2', null, 'Cost-ratio bounds'), h('span', { class: 'note' }, 'battery:H2 pack-price ratio, ddp')),
+      h('div', { class: 'table-wrap' }, h('table', { class: 'grid compact', id: 'sweep-bounds-table' },
+        h('thead', null, h('tr', null, h('th', { class: 'num' }, `grid (${cur}/kWh)`),
+          h('th', { class: 'num', title: BOUND_LINES[0].label }, 'FC first used'),
+          h('th', { class: 'num', title: BOUND_LINES[1].label }, 'no discharge'))),
+        h('tbody', null, state.bounds.map((b) => h('tr', null,
+          h('td', { class: 'num' }, tick(b.grid_per_kwh ?? b.grid)),
+          h('td', { class: 'num' }, ratio(b.ratio_first_fc)),
+          h('td', { class: 'num', title: b.evaluations ? `${b.evaluations} evaluations` : '' }, ratio(b.ratio_no_discharge))))))),
+      h('p', { class: 'hint' }, `ratio = battery price × pack kWh${kwh ? ` (${fmt(kwh, 2)} kWh)` : ''} / H2 price per kg. `
+        + 'Below the first ratio ddp never uses the fuel cell to spare the battery; above the second it stops discharging the battery. '
+        + 'Drawn as lines on the H2 × battery-price heatmaps. Thesis, lead-acid LSV: 295:1 to 545:1.'));
+  }
+
+  function showError(e) {
+    clear(err, h('p', { class: 'error-text' }, e.message));
+  }
+
+  async function loadCells() {
+    const res = await api(`/sweeps/${encodeURIComponent(id)}/cells`, { signal: ctrl.signal });
+    state.cells = (res && res.cells) || [];
+    state.byIndex = [];
+    for (const c of state.cells) state.byIndex[c.index] = c;
+    if (res && res.axes && res.axes.length) state.sweep.axes = res.axes;
+  }
+
+  async function loadBounds() {
+    try {
+      const res = await api(`/sweeps/${encodeURIComponent(id)}/bounds`, { signal: ctrl.signal });
+      state.bounds = listOf(res, 'bounds');
+    } catch (e) {
+      if (e.name === 'AbortError') throw e;
+      if (!(e instanceof ApiError && e.status === 409)) showError(e);
+      state.bounds = null;
+    }
+  }
+
+  async function vehicleInfo() {
+    const name = sweepVehicle(state.sweep);
+    let v = null;
+    const p = (state.presets.vehicles || []).find((x) => x.name === name);
+    if (p) v = p.vehicle;
+    else if (name) {
+      try {
+        const res = await api(`/vehicles/${encodeURIComponent(name)}`, { signal: ctrl.signal });
+        v = res && (res.vehicle && res.vehicle.battery ? res.vehicle : res.spec || res);
+      } catch (e) { if (e.name === 'AbortError') throw e; }
+    }
+    if (v && v.battery) {
+      state.packKwh = packEnergyKwh(v.battery);
+      state.nParallel = v.battery.n_parallel;
+    }
+    // currency: the sweep's price set, else the vehicle preset's
+    const pn = sweepPrices(state.sweep) || (p && p.prices) || 'default';
+    const ps = (state.presets.prices || []).find((x) => x.name === pn);
+    state.currency = (ps && ps.prices && ps.prices.currency) || (state.sweep.currency || '');
+  }
+
+  async function poll() {
+    clearTimeout(timer);
+    if (!alive) return;
+    try {
+      const s = await api(`/sweeps/${encodeURIComponent(id)}`, { signal: ctrl.signal });
+      if (!alive) return;
+      const axesBefore = JSON.stringify(axes());
+      state.sweep = { ...s, axes: s.axes || axes() };
+      if ((s.cells_done || 0) !== state.cellsDone || !isActiveSweep(s)) {
+        state.cellsDone = s.cells_done || 0;
+        await loadCells();
+        if (s.bounds_ready && !state.bounds) { await loadBounds(); drawBounds(); }
+        if (!alive) return;
+        if (JSON.stringify(axes()) !== axesBefore) { settle(); drawControls(); }
+        drawMaps();
+        drawCell();
+      }
+      drawHead();
+      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) timer = setTimeout(poll, POLL_MS);
+      else el.dataset.ready = '1';
+    } catch (e) {
+      if (!alive || e.name === 'AbortError') return;
+      showError(e);
+      timer = setTimeout(poll, POLL_MS * 5);
+    }
+  }
+
+  async function start() {
+    try {
+      const [s, presets] = await Promise.all([
+        api(`/sweeps/${encodeURIComponent(id)}`, { signal: ctrl.signal }),
+        api('/presets', { signal: ctrl.signal }),
+      ]);
+      if (!alive) return;
+      state.sweep = s;
+      state.presets = presets;
+      await vehicleInfo();
+      await loadCells();
+      state.cellsDone = s.cells_done || 0;
+      if (s.bounds_ready) await loadBounds();
+      if (!alive) return;
+      settle();
+      syncUrl();
+      drawHead();
+      drawControls();
+      drawMaps();
+      drawCell();
+      drawBounds();
+      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) timer = setTimeout(poll, POLL_MS);
+      else el.dataset.ready = '1';
+    } catch (e) {
+      if (!alive || e.name === 'AbortError') return;
+      if (e instanceof ApiError && e.status === 404) {
+        clear(el, h('div', { class: 'empty-state' }, `No sweep ${id} (it may have been deleted, or belong to another team). `,
+          h('a', { href: '#/sweeps' }, 'Back to sweeps')));
+      } else showError(e);
+    }
+  }
+
+  start();
+  return {
+    el,
+    destroy() {
+      alive = false;
+      ctrl.abort();
+      clearTimeout(timer);
+      destroyMaps();
+    },
+  };
+}
+
+/** Nominal pack energy (kWh): capacity × the OCV averaged over SOC 0..1 (core/battery.c). */
+export function packEnergyKwh(b) {
+  const t = b.ocv_v || {};
+  const xs = t.x || [];
+  const ys = t.y || [];
+  const at = (x) => {
+    if (ys.length === 1 || xs.length < 2) return ys[0] ?? 0;
+    let i = 0;
+    while (i < xs.length - 2 && x > xs[i + 1]) i++;
+    let f = (x - xs[i]) / (xs[i + 1] - xs[i]);
+    f = Math.max(0, Math.min(1, f));
+    return ys[i] + f * (ys[i + 1] - ys[i]);
+  };
+  let v = 0;
+  for (let i = 0; i < 100; i++) v += at((i + 0.5) / 100);
+  return (b.cell_capacity_ah * b.n_parallel * (v / 100) * b.n_series) / 1000;
+}

@@ -1,0 +1,422 @@
+// Sweeps: the team's price-sensitivity sweeps with live progress (GET /sweeps), and the form that
+// launches one (POST /sweeps): a base run (vehicle, prices, cycle or bank, DP settings), the
+// strategies, axes over prices and component sizes (ranges start:stop:step or lists), the horizon
+// and optional battery:H2 ratio bounds; the API's validation errors are shown at their fields.
+import { api, apiList, ApiError } from '../api.js';
+import { h, clear, fmt, badge, progressBar, when } from '../ui.js';
+import { STRATEGY, strategyColor } from '../charts.js';
+
+const POLL_ACTIVE_MS = 1500;
+const POLL_IDLE_MS = 15000;
+
+/** The sweepable axes (API keys), with their labels and units (currency filled in later). */
+export const AXES = [
+  { key: 'h2', label: 'hydrogen price', unit: '$/kg', money: true, per: 'kg', hint: 'e.g. 1:10:0.5 or 2.88, 5, 8' },
+  { key: 'battery', label: 'battery price', unit: '$/kWh', money: true, per: 'kWh', hint: 'pack price per kWh, e.g. 100:3000:100' },
+  { key: 'grid', label: 'grid price', unit: '$/kWh', money: true, per: 'kWh', hint: 'e.g. 0.10, 0.12' },
+  { key: 'fc', label: 'fuel-cell price', unit: '$/kW', money: true, per: 'kW', hint: 'stack price per rated kW' },
+  { key: 'cells_parallel', label: 'cells in parallel', unit: 'cells', hint: 'battery size: whole numbers, e.g. 1:4:1' },
+  { key: 'fc_power_kw', label: 'fuel-cell rated power', unit: 'kW', hint: 'stack size, e.g. 2:8:2' },
+];
+
+export function axisInfo(key) {
+  return AXES.find((a) => a.key === key) || { key, label: key, unit: '' };
+}
+
+/** "h2 price (CAD/kg)" with the sweep's currency. */
+export function axisLabel(key, currency) {
+  const a = axisInfo(key);
+  const unit = a.money ? `${currency || 'money'}/${a.per}` : a.unit;
+  return unit ? `${a.label} (${unit})` : a.label;
+}
+
+export function sweepsView() {
+  const state = { sweeps: [], error: null, loaded: false };
+  let timer = null;
+  let alive = true;
+  const count = h('span', { class: 'muted' });
+  const tbody = h('tbody');
+  const msg = h('div');
+  const el = h('section', { class: 'sweeps-view' },
+    h('div', { class: 'pagehead' }, h('h1', null, 'Sweeps'), count,
+      h('span', { class: 'muted' }, 'optimised days or lifetimes over grids of prices and component sizes'),
+      h('span', { class: 'spacer' }), h('a', { class: 'button', href: '#/replace', id: 'replace-studies' }, 'Replacement studies'),
+      h('a', { class: 'button primary', href: '#/sweeps/new', id: 'new-sweep' }, 'New sweep')),
+    msg,
+    h('table', { class: 'grid', id: 'sweeps-table' },
+      h('thead', null, h('tr', null,
+        h('th', null, 'name'), h('th', { class: 'base-col' }, 'base run'), h('th', null, 'strategies'),
+        h('th', null, 'axes'), h('th', null, 'horizon'), h('th', null, 'status'), h('th', { class: 'num' }, 'cells'),
+        h('th', null, 'created'), h('th', null, ''))),
+      tbody));
+
+  function draw() {
+    count.textContent = state.loaded ? `${state.sweeps.length}` : 'loading…';
+    clear(msg);
+    if (state.error) msg.append(h('p', { class: 'error-text' }, `Cannot list sweeps: ${state.error}`));
+    else if (state.loaded && !state.sweeps.length) {
+      msg.append(h('div', { class: 'empty-state' }, 'No sweeps yet. ', h('a', { href: '#/sweeps/new' }, 'Launch one'), '.'));
+    }
+    clear(tbody, state.sweeps.map(row));
+    // the base run's vehicle and drive, when the service reports them
+    const base = state.sweeps.some((s) => sweepVehicle(s) || sweepSource(s).name);
+    for (const c of el.querySelectorAll('.base-col')) c.hidden = !base;
+  }
+
+  function row(s) {
+    const status = h('span', { class: 'status' }, badge(s.status));
+    if (isActiveSweep(s)) status.append(progressBar(sweepProgress(s)), h('span', { class: 'muted' }, `${fmt(100 * sweepProgress(s), 0)} %`));
+    else if (s.status === 'failed' && s.error) status.append(h('span', { class: 'error-text', title: s.error }, s.error.slice(0, 60)));
+    const href = `#/sweeps/${encodeURIComponent(s.id)}`;
+    const src = sweepSource(s);
+    const actions = h('td', { class: 'actions' }, h('a', { class: 'button small', href }, 'Open'));
+    if (isActiveSweep(s)) actions.append(actionButton('Cancel', () => api(`/sweeps/${s.id}/cancel`, { method: 'POST' })));
+    else actions.append(actionButton('Delete', () => api(`/sweeps/${s.id}`, { method: 'DELETE' }), true));
+    return h('tr', { dataset: { id: s.id, status: s.status } },
+      h('td', null, h('a', { href }, s.name || s.id), s.name ? h('div', { class: 'muted mono' }, s.id) : null),
+      h('td', { class: 'base-col' }, [sweepVehicle(s), src.name ? `${src.kind} ${src.name}` : ''].filter(Boolean).join(' · ') || '–'),
+      h('td', null, (s.strategies || []).map((k) => h('span', { class: 'chip' },
+        h('span', { class: 'swatch', style: { background: strategyColor(k) } }), k))),
+      h('td', null, (s.axes || []).map((a) => `${a.name} × ${(a.values || []).length}`).join(', ')),
+      h('td', null, s.horizon || 'day'),
+      h('td', null, status),
+      h('td', { class: 'num' }, `${fmt(s.cells_done ?? 0, 0)} / ${fmt(s.cells_total ?? 0, 0)}`),
+      h('td', null, when(s.created_at)),
+      actions);
+  }
+
+  function actionButton(label, fn, confirmFirst) {
+    const b = h('button', { class: `small${confirmFirst ? ' danger' : ''}`, type: 'button' }, label);
+    let armed = false;
+    b.addEventListener('click', async () => {
+      if (confirmFirst && !armed) {
+        armed = true;
+        b.textContent = `${label}?`;
+        setTimeout(() => { armed = false; b.textContent = label; }, 3000);
+        return;
+      }
+      b.disabled = true;
+      try { await fn(); } catch (e) { state.error = e.message; }
+      refresh();
+    });
+    return b;
+  }
+
+  async function refresh() {
+    clearTimeout(timer);
+    try {
+      const res = await api('/sweeps');
+      state.sweeps = listOf(res, 'sweeps');
+      state.error = null;
+    } catch (e) {
+      state.error = e.message;
+    }
+    state.loaded = true;
+    if (!alive) return;
+    draw();
+    timer = setTimeout(refresh, state.sweeps.some(isActiveSweep) ? POLL_ACTIVE_MS : POLL_IDLE_MS);
+  }
+
+  draw();
+  refresh();
+  return { el, destroy() { alive = false; clearTimeout(timer); } };
+}
+
+export function listOf(res, key) {
+  if (Array.isArray(res)) return res;
+  return (res && (res[key] || res.items)) || [];
+}
+
+export function isActiveSweep(s) {
+  return s.status === 'queued' || s.status === 'running';
+}
+
+export function sweepProgress(s) {
+  if (s.status === 'done') return 1;
+  if (typeof s.progress === 'number') return s.progress;
+  return s.cells_total ? (s.cells_done || 0) / s.cells_total : 0;
+}
+
+function inputsOf(s) {
+  return s.inputs || s.spec || s.base || s.request || s;
+}
+
+const nameOf = (x) => (typeof x === 'string' ? x : (x && (x.name || x.id)) || '');
+
+export function sweepVehicle(s) {
+  return nameOf(inputsOf(s).vehicle ?? s.vehicle);
+}
+
+export function sweepPrices(s) {
+  return nameOf(inputsOf(s).prices ?? s.prices);
+}
+
+export function sweepSource(s) {
+  const i = inputsOf(s);
+  const c = i.cycle ?? s.cycle;
+  const b = i.bank ?? s.bank;
+  if (c) return { kind: 'cycle', name: nameOf(c) };
+  if (b) return { kind: 'bank', name: nameOf(b) };
+  return { kind: '', name: '' };
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* New sweep                                                                                  */
+
+export function newSweepView() {
+  const el = h('section', { class: 'newsweep-view' },
+    h('div', { class: 'pagehead' }, h('a', { href: '#/sweeps' }, '\u2190 Sweeps'), h('h1', null, 'New sweep'),
+      h('span', { class: 'muted' }, 'every combination of the axes\u2019 values, for each strategy: one optimised day per cell (projected life = 1 / daily wear), or a full lifetime')));
+  const body = h('div', null, h('p', { class: 'muted' }, 'Loading presets and the team\u2019s inputs…'));
+  el.append(body);
+  let alive = true;
+  Promise.all([
+    api('/presets'),
+    apiList('/vehicles').catch(() => []),
+    apiList('/prices').catch(() => []),
+    apiList('/cycles').catch(() => []),
+    apiList('/banks').catch(() => []),
+  ]).then(([presets, vehicles, prices, cycles, banks]) => {
+    if (!alive) return;
+    clear(body, buildForm({ presets, vehicles, prices, cycles, banks }));
+  }).catch((e) => {
+    if (!alive) return;
+    clear(body, h('p', { class: 'error-text' }, `Cannot load the inputs: ${e.message}`));
+  });
+  return { el, destroy() { alive = false; } };
+}
+
+function field(label, pointer, control, hint) {
+  return h('div', { class: 'field', 'data-pointer': pointer },
+    h('label', { class: 'label', for: control.id || undefined }, label),
+    control, hint ? h('div', { class: 'hint' }, hint) : null,
+    h('div', { class: 'error', 'data-error-for': pointer, hidden: true }));
+}
+
+function num(id, opts = {}) {
+  return h('input', { type: 'number', id, name: id, step: opts.step ?? 'any', placeholder: opts.placeholder ?? '', min: opts.min, max: opts.max });
+}
+
+const option = (value, label, extra = {}) => h('option', { value, ...extra }, label);
+
+/**
+ * "1:10:0.5" -> {start, stop, step}; "0.10, 0.12" -> [0.1, 0.12]; "" -> null. Text it cannot
+ * read is passed on as it is, for the API to name.
+ */
+export function parseAxis(text) {
+  const t = text.trim();
+  if (!t) return null;
+  const r = /^(-?[\d.eE+-]+)\s*:\s*(-?[\d.eE+-]+)\s*:\s*(-?[\d.eE+-]+)$/.exec(t);
+  if (r) {
+    const [start, stop, step] = r.slice(1).map(Number);
+    if ([start, stop, step].every(Number.isFinite)) return { start, stop, step };
+    return t;
+  }
+  const parts = t.split(/[\s,;]+/).filter(Boolean);
+  const vals = parts.map(Number);
+  return vals.every(Number.isFinite) ? vals : t;
+}
+
+/** How many values an axis text gives (null when unreadable). */
+function axisCount(v) {
+  if (v === null) return 0;
+  if (Array.isArray(v)) return v.length;
+  if (typeof v === 'object' && v.step > 0 && v.stop >= v.start) return Math.floor((v.stop - v.start) / v.step + 1e-9) + 1;
+  return null;
+}
+
+function buildForm(ctx) {
+  const { presets } = ctx;
+  const builtinCycles = presets.cycles || [];
+  const teamCycles = ctx.cycles.filter((c) => !c.builtin);
+  const strategies = presets.strategies || Object.keys(STRATEGY);
+
+  const name = h('input', { type: 'text', id: 'sweep-name', placeholder: 'optional', maxlength: 128, size: 40 });
+  const vehicle = h('select', { id: 'sweep-vehicle' },
+    h('optgroup', { label: 'presets' }, (presets.vehicles || []).map((v) => option(v.name, `${v.name} — ${v.description || ''}`))),
+    ctx.vehicles.length ? h('optgroup', { label: 'team vehicles' }, ctx.vehicles.map((v) => option(v.id, `${v.name} (${v.id})`))) : null);
+  const prices = h('select', { id: 'sweep-prices' },
+    option('', 'the vehicle preset\u2019s prices'),
+    h('optgroup', { label: 'presets' }, (presets.prices || []).map((p) => option(p.name, `${p.name} — ${p.description || ''}`))),
+    ctx.prices.length ? h('optgroup', { label: 'team price sets' }, ctx.prices.map((p) => option(p.id, `${p.name} (${p.id})`))) : null);
+  const srcCycle = h('input', { type: 'radio', name: 'sweep-source', value: 'cycle', id: 'sweep-src-cycle', checked: true });
+  const srcBank = h('input', { type: 'radio', name: 'sweep-source', value: 'bank', id: 'sweep-src-bank' });
+  const cycle = h('select', { id: 'sweep-cycle' },
+    h('optgroup', { label: 'built-in' }, builtinCycles.map((c) => option(c.id || c.name, c.name || c.id))),
+    teamCycles.length ? h('optgroup', { label: 'team cycles' }, teamCycles.map((c) => option(c.id, `${c.name} (${c.id})`))) : null);
+  if (builtinCycles.some((c) => (c.id || c.name) === 'udds-lsv')) cycle.value = 'udds-lsv';
+  const bank = h('select', { id: 'sweep-bank' },
+    h('optgroup', { label: 'presets' }, (presets.banks || []).map((b) => option(b.name, `${b.name} — ${b.count} × ${fmt(b.target_km, 0)} km`))),
+    ctx.banks.length ? h('optgroup', { label: 'team banks' }, ctx.banks.map((b) => option(b.id, `${b.name} (${b.id})`,
+      { disabled: b.status && b.status !== 'done' }))) : null);
+  vehicle.value = (presets.vehicles || []).some((v) => v.name === 'lsv-leadacid') ? 'lsv-leadacid' : vehicle.value;
+
+  const stratBoxes = strategies.filter((s) => s !== 'schedule').map((s) => {
+    const box = h('input', { type: 'checkbox', value: s, id: `sweep-strategy-${s}`, checked: s === 'ddp' });
+    return h('label', { class: 'chip-check' }, box, h('span', { class: 'swatch', style: { background: strategyColor(s) } }),
+      STRATEGY[s] ? STRATEGY[s].label : s);
+  });
+  const stratRow = h('div', { class: 'check-grid', id: 'sweep-strategies' }, stratBoxes);
+
+  const axisInputs = {};
+  const axisCounts = {};
+  const defaultPrices = (presets.prices || []).find((p) => p.name === 'default') || (presets.prices || [])[0];
+  const currency = (defaultPrices && defaultPrices.prices && defaultPrices.prices.currency) || '';
+  const axisFields = AXES.map((a) => {
+    axisInputs[a.key] = h('input', { type: 'text', id: `axis-${a.key}`, size: 24, placeholder: 'not swept', spellcheck: 'false' });
+    axisCounts[a.key] = h('b', { class: 'axis-count' });
+    const unit = a.money ? `${currency}/${a.per}` : a.unit;
+    return field(`${a.label}${unit ? ` (${unit})` : ''}`, `/axes/${a.key}`, axisInputs[a.key], [axisCounts[a.key], a.hint]);
+  });
+  axisInputs.h2.value = '1:10:1';
+  axisInputs.battery.value = '100:1000:100';
+  const cellsNote = h('div', { class: 'hint', id: 'sweep-cells' });
+
+  const horizon = h('select', { id: 'sweep-horizon' }, option('day', 'day: one optimised day per cell'),
+    option('lifetime', 'lifetime: a full run per cell'));
+  const maxDays = num('sweep-max_days', { min: 1, max: 20000, step: 1, placeholder: 'until end of life' });
+  const maxDaysField = field('max days', '/max_days', maxDays, 'lifetime horizon only: 1–20000');
+
+  const soc = num('sweep-dp-soc_points', { min: 3, max: 1001, step: 1, placeholder: '101' });
+  const up = num('sweep-dp-u_points', { min: 2, max: 51, step: 1, placeholder: '11' });
+  const ds = num('sweep-dp-decision_s', { min: 1, max: 3600, step: 1, placeholder: '200' });
+
+  const boundsOn = h('input', { type: 'checkbox', id: 'sweep-bounds' });
+  const ratioLo = num('sweep-ratio_lo', { min: 0, step: 'any', placeholder: '50' });
+  const ratioHi = num('sweep-ratio_hi', { min: 0, step: 'any', placeholder: '5000' });
+  const ratioFields = [
+    field('ratio from', '/bounds/ratio_lo', ratioLo, 'lowest battery:H2 pack-price ratio searched'),
+    field('ratio to', '/bounds/ratio_hi', ratioHi, 'highest ratio searched'),
+  ];
+
+  const formError = h('div', { class: 'form-error', id: 'sweep-form-error', role: 'alert' });
+  const submit = h('button', { class: 'primary', type: 'submit', id: 'sweep-submit' }, 'Launch sweep');
+  const status = h('span', { class: 'muted' });
+  const cycleField = field('cycle', '/cycle', cycle);
+  const bankField = field('bank', '/bank', bank, 'a Markov bank: each day drives one of its cycles');
+
+  const form = h('form', { class: 'run', id: 'sweep-form', novalidate: true },
+    h('fieldset', null, h('legend', null, 'Base run'),
+      field('name', '/name', name),
+      field('vehicle', '/vehicle', vehicle),
+      field('prices', '/prices', prices, 'the prices of every axis not swept'),
+      h('div', { class: 'field' }, h('span', { class: 'label' }, 'drive'),
+        h('div', { class: 'radio-row' }, h('label', null, srcCycle, 'one cycle'), h('label', null, srcBank, 'a cycle bank'))),
+      cycleField, bankField,
+      field('horizon', '/horizon', horizon), maxDaysField),
+    h('fieldset', null, h('legend', null, 'Axes'),
+      h('p', { class: 'hint' }, 'A range ', h('code', null, 'start:stop:step'), ' (stop included) or a list ', h('code', null, '0.10, 0.12'),
+        '; empty keeps the base value. Axes are ordered as listed.'),
+      axisFields, cellsNote),
+    h('div', { class: 'col' },
+      h('fieldset', null, h('legend', null, 'Strategies'),
+        field('strategies', '/strategies', stratRow, 'up to 6; each is solved in every cell'),
+        field('SOC grid points', '/dp/soc_points', soc, 'DP: 3–1001 (default 101)'),
+        field('command levels', '/dp/u_points', up, 'DP: 2–51 (default 11)'),
+        field('decision interval (s)', '/dp/decision_s', ds, 'DP: 1–3600 s (default 200)')),
+      h('fieldset', null, h('legend', null, 'Cost-ratio bounds'),
+        field('bounds', '/bounds', h('label', null, boundsOn, 'search the ratios'),
+          'per grid price, the battery:H2 pack-price ratios where ddp starts using the fuel cell and stops discharging the battery (bisection); pack price = battery price × pack kWh'),
+        ratioFields)),
+    formError,
+    h('div', { class: 'form-actions' }, submit, status));
+
+  function update() {
+    cycleField.hidden = srcBank.checked;
+    bankField.hidden = !srcBank.checked;
+    maxDaysField.hidden = horizon.value !== 'lifetime';
+    for (const f of ratioFields) f.hidden = !boundsOn.checked;
+    let cells = 1;
+    let known = true;
+    for (const a of AXES) {
+      const n = axisCount(parseAxis(axisInputs[a.key].value));
+      axisCounts[a.key].textContent = n ? `${fmt(n, 0)} value${n === 1 ? '' : 's'} · ` : '';
+      if (n === null) known = false; else if (n) cells *= n;
+    }
+    const ns = selectedStrategies().length;
+    cellsNote.textContent = known ? `${fmt(cells, 0)} cells × ${ns} strateg${ns === 1 ? 'y' : 'ies'} = ${fmt(cells * ns, 0)} solves` : '';
+  }
+  function selectedStrategies() {
+    return [...stratRow.querySelectorAll('input[type=checkbox]')].filter((b) => b.checked).map((b) => b.value);
+  }
+  form.addEventListener('input', update);
+  form.addEventListener('change', update);
+  update();
+
+  function body() {
+    const b = {};
+    if (name.value.trim()) b.name = name.value.trim();
+    b.vehicle = vehicle.value;
+    if (prices.value) b.prices = prices.value;
+    if (srcBank.checked) b.bank = bank.value; else b.cycle = cycle.value;
+    b.strategies = selectedStrategies();
+    b.axes = {};
+    for (const a of AXES) {
+      const v = parseAxis(axisInputs[a.key].value);
+      if (v !== null) b.axes[a.key] = v;
+    }
+    b.horizon = horizon.value;
+    if (horizon.value === 'lifetime' && maxDays.value.trim()) b.max_days = numberOf(maxDays);
+    const dp = {};
+    if (soc.value.trim()) dp.soc_points = numberOf(soc);
+    if (up.value.trim()) dp.u_points = numberOf(up);
+    if (ds.value.trim()) dp.decision_s = numberOf(ds);
+    if (Object.keys(dp).length) b.dp = dp;
+    if (boundsOn.checked) {
+      b.bounds = {};
+      if (ratioLo.value.trim()) b.bounds.ratio_lo = numberOf(ratioLo);
+      if (ratioHi.value.trim()) b.bounds.ratio_hi = numberOf(ratioHi);
+    }
+    return b;
+  }
+
+  function clearErrors() {
+    formError.textContent = '';
+    for (const e of form.querySelectorAll('[data-error-for]')) { e.hidden = true; e.textContent = ''; }
+    for (const c of form.querySelectorAll('[aria-invalid]')) c.removeAttribute('aria-invalid');
+  }
+
+  function showProblem(err) {
+    const ptr = err.pointer || (err.parameter ? `/${err.parameter}` : null);
+    let f = null;
+    if (ptr) {
+      const fields = [...form.querySelectorAll('.field[data-pointer]')];
+      for (let p = ptr; p && !f; p = p.slice(0, p.lastIndexOf('/'))) {
+        f = fields.find((x) => x.dataset.pointer === p && !x.hidden) || null;
+      }
+    }
+    const text = `${err.detail || err.title}${err.status ? ` (${err.status}${err.title ? ` ${err.title}` : ''})` : ''}`;
+    if (!f) { formError.textContent = `${ptr ? `${ptr}: ` : ''}${text}`; return; }
+    const e = f.querySelector('[data-error-for]');
+    e.textContent = ptr !== f.dataset.pointer ? `${ptr}: ${text}` : text;
+    e.hidden = false;
+    const c = f.querySelector('input, select, textarea');
+    if (c) { c.setAttribute('aria-invalid', 'true'); c.focus(); }
+    f.scrollIntoView({ block: 'center' });
+  }
+
+  form.addEventListener('submit', async (ev) => {
+    ev.preventDefault();
+    clearErrors();
+    submit.disabled = true;
+    status.textContent = 'queueing…';
+    try {
+      const res = await api('/sweeps', { method: 'POST', body: body() });
+      const s = res && (res.sweep || res);
+      status.textContent = '';
+      location.hash = `#/sweeps/${encodeURIComponent(s.id)}`;
+    } catch (e) {
+      status.textContent = '';
+      if (e instanceof ApiError) showProblem(e); else formError.textContent = e.message;
+    } finally {
+      submit.disabled = false;
+    }
+  });
+  return form;
+}
+
+function numberOf(input) {
+  const v = input.value.trim();
+  const n = Number(v);
+  return v !== '' && Number.isFinite(n) ? n : v;
+}

@@ -1,0 +1,183 @@
+// The Sweeps view in Debian's Chromium against a real `phevlife serve` (fresh database): the
+// launch form and the API's validation errors at their fields, a tiny day sweep launched from the
+// form (lsv-leadacid on nycc, ddp with a coarse grid, 2 x 3 price axes, ratio bounds) followed
+// live to done, every metric's heatmap drawn with the right number of cells and coloured pixels,
+// a clicked cell's figures against GET /sweeps/{id}/cells, and the sweeps table. No console error.
+import { test, before, after, afterEach } from 'node:test';
+import assert from 'node:assert/strict';
+import { startServer, apiClient, openBrowser, screenshot, canvasInk, charts } from './harness.mjs';
+
+let srv;
+let br;
+let page;
+let call;
+let sweepId;
+
+before(async () => {
+  srv = await startServer();
+  call = apiClient(srv.url, srv.token);
+  br = await openBrowser();
+  page = br.page;
+  page.setDefaultTimeout(15000);
+  await page.goto(`${srv.url}/#token=${srv.token}`);
+  await page.waitForSelector('#runs-table');
+});
+
+after(async () => {
+  if (br) await br.stop();
+  if (srv) await srv.stop();
+});
+
+afterEach(() => {
+  const errs = br.errors.splice(0);
+  assert.deepEqual(errs, [], `console errors:\n${errs.join('\n')}`);
+});
+
+function allowStatus(status) {
+  br.allow(new RegExp(`Failed to load resource: the server responded with a status of ${status}`));
+}
+
+async function go(hash, ready) {
+  const url = `${srv.url}/${hash}`;
+  if (page.url() === url) await page.reload();
+  else await page.goto(url);
+  if (ready) await page.waitForSelector(ready);
+}
+
+async function waitSweep(id, timeoutMs = 120000) {
+  const t0 = Date.now();
+  for (;;) {
+    const s = await call('GET', `/sweeps/${id}`);
+    if (s.status !== 'queued' && s.status !== 'running' && (!s.bounds_requested || s.bounds_ready || s.status !== 'done')) return s;
+    if (Date.now() - t0 > timeoutMs) throw new Error(`sweep ${id} still ${s.status} after ${timeoutMs} ms`);
+    await new Promise((r) => setTimeout(r, 200));
+  }
+}
+
+async function fillTinySweep() {
+  await page.fill('#sweep-name', 'tiny lsv sweep');
+  await page.selectOption('#sweep-vehicle', 'lsv-leadacid');
+  await page.selectOption('#sweep-cycle', 'nycc');
+  for (const box of await page.$$('#sweep-strategies input[type=checkbox]')) {
+    if ((await box.getAttribute('value')) === 'ddp') await box.check(); else await box.uncheck();
+  }
+  for (const k of ['h2', 'battery', 'grid', 'fc', 'cells_parallel', 'fc_power_kw']) await page.fill(`#axis-${k}`, '');
+  await page.fill('#axis-h2', '2, 6');
+  await page.fill('#axis-battery', '100:300:100');
+  await page.fill('#sweep-dp-soc_points', '21');
+  await page.fill('#sweep-dp-u_points', '4');
+}
+
+test('the sweep form shows the API\u2019s validation error at the axis its pointer names', async () => {
+  allowStatus(422);
+  await go('#/sweeps/new', '#sweep-form');
+  assert.equal(await page.getAttribute('[data-nav="sweeps"]', 'class'), 'active');
+  await fillTinySweep();
+  assert.match(await page.textContent('#sweep-cells'), /6 cells × 1 strategy/);
+  await page.fill('#axis-h2', '1:1000:0.01'); // 99 901 values: over the 1000-per-axis limit
+  await page.click('#sweep-submit');
+  const err = page.locator('[data-error-for="/axes/h2"]');
+  await err.waitFor({ state: 'visible' });
+  assert.ok((await err.textContent()).length > 5);
+  assert.equal(await page.getAttribute('#axis-h2', 'aria-invalid'), 'true');
+  assert.equal((await page.textContent('#sweep-form-error')).trim(), '', 'no form-level error when a field is named');
+  const list = await call('GET', '/sweeps');
+  assert.equal((list.sweeps || list.items || list).length, 0, 'nothing was queued');
+  await screenshot(page, 'sweep-form-error');
+});
+
+test('a tiny sweep launched from the form is followed to done and drawn as heatmaps', async () => {
+  await go('#/sweeps/new', '#sweep-form');
+  await fillTinySweep();
+  await page.check('#sweep-bounds');
+  await page.fill('#sweep-ratio_lo', '20');
+  await page.fill('#sweep-ratio_hi', '5000');
+  await screenshot(page, 'sweep-form');
+  await page.click('#sweep-submit');
+  await page.waitForFunction(() => /^#\/sweeps\/swp_/.test(location.hash));
+  sweepId = /#\/sweeps\/(swp_[^?]+)/.exec(page.url())[1];
+  const created = await call('GET', `/sweeps/${sweepId}`);
+  assert.equal(created.cells_total, 6);
+  assert.deepEqual(created.strategies, ['ddp']);
+  assert.deepEqual(created.axes.map((a) => [a.name, a.values]), [['h2', [2, 6]], ['battery', [100, 200, 300]]]);
+  assert.equal(created.bounds_requested, true);
+
+  const done = await waitSweep(sweepId);
+  assert.equal(done.status, 'done', `sweep ended ${done.status}: ${done.error || ''}`);
+  await page.waitForSelector('.sweep-view[data-ready]', { timeout: 30000 });
+  await page.waitForFunction(() => window.phevHeatmaps().length > 0 && window.phevHeatmaps().every((m) => m.drawn > 0));
+  const maps = await page.evaluate(() => window.phevHeatmaps());
+  const names = maps.map((m) => m.name);
+  for (const k of ['cost_total', 'h2_kg', 'delta_b', 'life_days']) assert.ok(names.includes(k), `a heatmap of ${k} (${names.join(', ')})`);
+  for (const m of maps) {
+    assert.equal(m.nx, 2, `${m.name}: two H2 prices across`);
+    assert.equal(m.ny, 3, `${m.name}: three battery prices up`);
+  }
+  const cost = maps.find((m) => m.name === 'cost_total');
+  assert.equal(cost.drawn, 6, 'every cell of the total cost is drawn');
+  const ink = await canvasInk(page, '#heatmap-cost_total');
+  assert.ok(ink > 5000, `the cost heatmap has coloured pixels (${ink})`);
+
+  // the API's cells: the heatmap's range is theirs
+  const res = await call('GET', `/sweeps/${sweepId}/cells`);
+  assert.equal(res.cells.length, 6);
+  const totals = res.cells.map((c) => c.cost_total);
+  assert.ok(Math.abs(cost.min - Math.min(...totals)) < 1e-9 && Math.abs(cost.max - Math.max(...totals)) < 1e-9, 'colour range = the cells\u2019 range');
+
+  // a click on the top-right cell (h2 6, battery 300) shows its figures
+  const centre = (i, j) => page.evaluate(([a, b]) => window.phevHeatmapCentre('cost_total', a, b), [i, j]);
+  const top = await centre(1, 2);
+  await page.mouse.click(top.x, top.y);
+  await page.waitForSelector('#sweep-cell-table');
+  const cell = res.cells.find((c) => c.h2 === 6 && c.battery === 300 && c.strategy === 'ddp');
+  const row = await page.$$eval('#sweep-cell-table tbody tr', (trs) => trs.map((tr) => [...tr.children].map((td) => td.textContent)));
+  const totalRow = row.find((r) => r[0].startsWith('total cost'));
+  assert.ok(totalRow, 'the cell table has the total cost');
+  assert.ok(Math.abs(Number(totalRow[1].replace(/,/g, '')) - cell.cost_total) <= 0.005 + 1e-9, `total ${totalRow[1]} vs ${cell.cost_total}`);
+  const sel = (await page.evaluate(() => window.phevHeatmaps())).find((m) => m.name === 'cost_total').selected;
+  assert.deepEqual(sel, [1, 2]);
+
+  // ratio bounds: drawn on the H2 x battery heatmaps when the search found them
+  const bounds = await call('GET', `/sweeps/${sweepId}/bounds`);
+  if ((bounds.bounds || []).some((b) => b.ratio_first_fc > 0 || b.ratio_no_discharge > 0)) {
+    await page.waitForSelector('#sweep-bounds-table tbody tr');
+    assert.ok(maps.find((m) => m.name === 'cost_total').lines > 0, 'the bound lines are drawn');
+  }
+  const hover = await centre(0, 1);
+  await page.mouse.move(hover.x, hover.y);
+  await screenshot(page, 'sweep-heatmap');
+});
+
+test('the sweeps table lists the sweep, done, with its cells', async () => {
+  await go('#/sweeps', `#sweeps-table tr[data-id="${sweepId}"][data-status="done"]`);
+  const text = await page.textContent(`#sweeps-table tr[data-id="${sweepId}"]`);
+  assert.match(text, /tiny lsv sweep/);
+  assert.match(text, /6 \/ 6/);
+  assert.match(text, /h2 × 2/);
+  assert.match(text, /battery × 3/);
+  await screenshot(page, 'sweeps');
+});
+
+test('a replacement study launched from its form draws the cost curves against the threshold', async () => {
+  await go('#/replace', '#rps-form');
+  await page.selectOption('#rps-vehicle', 'lsv-leadacid');
+  await page.selectOption('#rps-source', 'cycle:nycc');
+  await page.selectOption('#rps-strategy', 'cdcs');
+  await page.fill('#rps-thresholds', '0.5, 0.7, 0.9');
+  await page.click('#rps-submit');
+  await page.waitForFunction(() => /id=rps_/.test(location.hash));
+  const id = /id=(rps_[^&]+)/.exec(page.url())[1];
+  await page.waitForSelector('.replace-view[data-ready]', { timeout: 120000 });
+  const study = await call('GET', `/replace-studies/${id}`);
+  assert.equal(study.status, 'done', `study ended ${study.status}: ${study.error || ''}`);
+  assert.equal(study.rows.length, 3);
+  const c = Object.fromEntries((await charts(page)).map((x) => [x.name, x]));
+  assert.equal(c['replace-total'].points, 3);
+  assert.deepEqual(c['replace-total'].series.map((s) => s.nonNull), [3, 3, 3]);
+  assert.ok(await canvasInk(page, '#chart-replace-total') > 300, 'the curves are drawn');
+  const cells = await page.$$eval('#replace-table tbody tr', (trs) => trs.map((tr) => tr.lastChild.textContent));
+  const want = study.rows.slice().sort((a, b) => a.threshold - b.threshold).map((r) => r.total_with_forfeit);
+  cells.forEach((t, i) => assert.ok(Math.abs(Number(t.replace(/,/g, '')) - want[i]) <= 0.5 + 1e-9, `total with forfeit ${t} vs ${want[i]}`));
+  assert.equal(await page.locator(`#replace-list a[data-id="${id}"]`).count(), 1);
+  await screenshot(page, 'replace-study');
+});
