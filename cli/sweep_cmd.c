@@ -10,6 +10,7 @@
 #include "day_json.h"
 #include "options.h"
 #include "sweep.h"
+#include "sweep_json.h"
 
 static const struct {
     const char *option;
@@ -139,38 +140,6 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
     return 0;
 }
 
-static json_t *cell_json(const phev_sweep_spec *s, const phev_sweep_cell *c) {
-    json_t *o = json_object();
-    json_object_set_new(o, "index", json_integer(c->index));
-    json_object_set_new(o, "strategy", json_string(phev_strategy_name(s->strategies[c->strategy])));
-    for (int a = 0; a < s->n_axes; a++)
-        json_object_set_new(o, phev_axis_name(s->axes[a].kind), json_real(c->value[a]));
-    json_object_set_new(o, "days", json_integer(c->days));
-    json_object_set_new(o, "eol_reason", c->eol_reason ? json_string(c->eol_reason) : json_null());
-    const struct {
-        const char *k;
-        double v;
-    } nums[] = {{"cost_total", c->cost_total},
-                {"cost_h2", c->cost_h2},
-                {"cost_battery", c->cost_battery},
-                {"cost_grid", c->cost_grid},
-                {"cost_fc", c->cost_fc},
-                {"h2_kg", c->h2_kg},
-                {"grid_kwh", c->grid_kwh},
-                {"delta_b", c->delta_b},
-                {"delta_fc", c->delta_fc},
-                {"life_days", c->life_days},
-                {"soc_end_drive", c->soc_end_drive},
-                {"soc_min", c->soc_min},
-                {"battery_net_kwh", c->battery_net_kwh},
-                {"fc_hours", c->fc_hours}};
-    for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++)
-        json_object_set_new(o, nums[i].k, phev_json_number(nums[i].v));
-    json_object_set_new(o, "fc_starts", json_integer(c->fc_starts));
-    json_object_set_new(o, "infeasible_s", json_integer(c->infeasible_s));
-    return o;
-}
-
 static void print_csv_row(const phev_sweep_spec *s, const phev_sweep_cell *c) {
     printf("%s", phev_strategy_name(s->strategies[c->strategy]));
     for (int a = 0; a < s->n_axes; a++) printf(",%.17g", c->value[a]);
@@ -206,7 +175,7 @@ static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
             rc = 2;
             break;
         }
-        json_array_append_new(cells, cell_json(s, &c));
+        json_array_append_new(cells, phev_sweep_cell_to_json(s, &c));
         if (a->csv) print_csv_row(s, &c);
     }
     json_t *bounds = json_array();
@@ -223,11 +192,7 @@ static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
                 rc = 2;
                 break;
             }
-            json_t *bj = json_object();
-            json_object_set_new(bj, "grid_per_kwh", json_real(price));
-            json_object_set_new(bj, "ratio_first_fc", phev_json_number(b.ratio_first_fc));
-            json_object_set_new(bj, "ratio_no_discharge", phev_json_number(b.ratio_no_discharge));
-            json_object_set_new(bj, "evaluations", json_integer(b.evaluations));
+            json_t *bj = phev_ratio_bounds_to_json(&b);
             json_array_append_new(bounds, bj);
             if (!a->csv)
                 printf("grid %.3f /kWh: ddp starts wear management at pack:H2 = %.1f:1, stops "
