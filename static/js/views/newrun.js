@@ -1,8 +1,9 @@
 // New run: a form over the presets and the team's vehicles, prices, cycles and banks; posts to
 // POST /runs and shows the API's validation errors next to the field their JSON pointer names.
-import { api, apiList, ApiError } from '../api.js';
+import { api, apiList } from '../api.js';
 import { h, clear, fmt } from '../ui.js';
 import { STRATEGY } from '../charts.js';
+import { numberOf, postForm } from '../form.js';
 
 // Strategy parameters (README "Command line"), each shown for the strategies that read it.
 const STRATEGY_PARAMS = [
@@ -250,59 +251,11 @@ function buildForm(ctx) {
     return b;
   }
 
-  function clearErrors() {
-    formError.textContent = '';
-    for (const e of form.querySelectorAll('[data-error-for]')) { e.hidden = true; e.textContent = ''; }
-    for (const c of form.querySelectorAll('[aria-invalid]')) c.removeAttribute('aria-invalid');
-  }
-
-  /** Puts the problem next to the field its pointer names (or the nearest enclosing one). */
-  function showProblem(err) {
-    const ptr = err.pointer;
-    let f = null;
-    if (ptr) {
-      const fields = [...form.querySelectorAll('.field[data-pointer]')];
-      for (let p = ptr; p && !f; p = p.slice(0, p.lastIndexOf('/'))) {
-        f = fields.find((x) => x.dataset.pointer === p && !x.hidden) || null;
-      }
-    }
-    const text = `${err.detail || err.title}${err.status ? ` (${err.status}${err.title ? ` ${err.title}` : ''})` : ''}`;
-    if (f) {
-      const e = f.querySelector('[data-error-for]');
-      e.textContent = ptr && ptr !== f.dataset.pointer ? `${ptr}: ${text}` : text;
-      e.hidden = false;
-      const c = f.querySelector('input, select, textarea');
-      if (c) { c.setAttribute('aria-invalid', 'true'); c.focus(); }
-      f.scrollIntoView({ block: 'center' });
-    } else {
-      formError.textContent = `${ptr ? `${ptr}: ` : ''}${text}`;
-    }
-  }
-
-  form.addEventListener('submit', async (ev) => {
-    ev.preventDefault();
-    clearErrors();
-    submit.disabled = true;
-    status.textContent = 'queueing…';
-    try {
-      const res = await api('/runs', { method: 'POST', body: body() });
-      const run = res && (res.run || res);
-      status.textContent = '';
-      location.hash = `#/runs/${encodeURIComponent(run.id)}`;
-    } catch (e) {
-      status.textContent = '';
-      if (e instanceof ApiError) showProblem(e); else formError.textContent = e.message;
-    } finally {
-      submit.disabled = false;
-    }
+  postForm(form, {
+    path: '/runs', body, submit, status, formError,
+    onCreated: (res) => { location.hash = `#/runs/${encodeURIComponent((res.run || res).id)}`; },
   });
   return form;
-}
-
-function numberOf(input) {
-  const v = input.value.trim();
-  const n = Number(v);
-  return v !== '' && Number.isFinite(n) ? n : v; // the API names what it cannot read
 }
 
 function cycleLabel(c) {

@@ -2,9 +2,10 @@
 // launches one (POST /sweeps): a base run (vehicle, prices, cycle or bank, DP settings), the
 // strategies, axes over prices and component sizes (ranges start:stop:step or lists), the horizon
 // and optional battery:H2 ratio bounds; the API's validation errors are shown at their fields.
-import { api, apiList, ApiError } from '../api.js';
+import { api, apiList } from '../api.js';
 import { h, clear, fmt, badge, progressBar, when } from '../ui.js';
 import { STRATEGY, strategyColor } from '../charts.js';
+import { numberOf, postForm } from '../form.js';
 
 const POLL_ACTIVE_MS = 1500;
 const POLL_IDLE_MS = 15000;
@@ -370,53 +371,9 @@ function buildForm(ctx) {
     return b;
   }
 
-  function clearErrors() {
-    formError.textContent = '';
-    for (const e of form.querySelectorAll('[data-error-for]')) { e.hidden = true; e.textContent = ''; }
-    for (const c of form.querySelectorAll('[aria-invalid]')) c.removeAttribute('aria-invalid');
-  }
-
-  function showProblem(err) {
-    const ptr = err.pointer || (err.parameter ? `/${err.parameter}` : null);
-    let f = null;
-    if (ptr) {
-      const fields = [...form.querySelectorAll('.field[data-pointer]')];
-      for (let p = ptr; p && !f; p = p.slice(0, p.lastIndexOf('/'))) {
-        f = fields.find((x) => x.dataset.pointer === p && !x.hidden) || null;
-      }
-    }
-    const text = `${err.detail || err.title}${err.status ? ` (${err.status}${err.title ? ` ${err.title}` : ''})` : ''}`;
-    if (!f) { formError.textContent = `${ptr ? `${ptr}: ` : ''}${text}`; return; }
-    const e = f.querySelector('[data-error-for]');
-    e.textContent = ptr !== f.dataset.pointer ? `${ptr}: ${text}` : text;
-    e.hidden = false;
-    const c = f.querySelector('input, select, textarea');
-    if (c) { c.setAttribute('aria-invalid', 'true'); c.focus(); }
-    f.scrollIntoView({ block: 'center' });
-  }
-
-  form.addEventListener('submit', async (ev) => {
-    ev.preventDefault();
-    clearErrors();
-    submit.disabled = true;
-    status.textContent = 'queueing…';
-    try {
-      const res = await api('/sweeps', { method: 'POST', body: body() });
-      const s = res && (res.sweep || res);
-      status.textContent = '';
-      location.hash = `#/sweeps/${encodeURIComponent(s.id)}`;
-    } catch (e) {
-      status.textContent = '';
-      if (e instanceof ApiError) showProblem(e); else formError.textContent = e.message;
-    } finally {
-      submit.disabled = false;
-    }
+  postForm(form, {
+    path: '/sweeps', body, submit, status, formError,
+    onCreated: (res) => { location.hash = `#/sweeps/${encodeURIComponent((res.sweep || res).id)}`; },
   });
   return form;
-}
-
-function numberOf(input) {
-  const v = input.value.trim();
-  const n = Number(v);
-  return v !== '' && Number.isFinite(n) ? n : v;
 }
