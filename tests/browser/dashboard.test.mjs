@@ -6,7 +6,7 @@ import { test, before, after, afterEach } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
-import { startServer, apiClient, waitRun, openBrowser, screenshot, charts, canvasInk } from './harness.mjs';
+import { startServer, apiClient, waitRun, openBrowser, screenshot, charts, canvasInk, allowStatus as harnessAllowStatus, go as harnessGo } from './harness.mjs';
 
 let srv;
 let br;
@@ -33,15 +33,13 @@ afterEach(() => {
 });
 
 /** Chromium logs a fetch answered 4xx as a console error; a test that provokes one allows it. */
+
 function allowStatus(status) {
-  br.allow(new RegExp(`Failed to load resource: the server responded with a status of ${status}`));
+  harnessAllowStatus(br, status);
 }
 
-async function go(hash, ready) {
-  const url = `${srv.url}/${hash}`;
-  if (page.url() === url) await page.reload();
-  else await page.goto(url);
-  if (ready) await page.waitForSelector(ready);
+function go(hash, ready) {
+  return harnessGo(page, srv.url, hash, ready);
 }
 
 /** Numbers as the page prints them ("15,955" -> 15955, "–" -> null). */

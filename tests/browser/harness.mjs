@@ -138,3 +138,16 @@ export function canvasInk(page, selector) {
 export function readJson(p) {
   return JSON.parse(readFileSync(p, 'utf8'));
 }
+
+/** Lets a test provoke an HTTP status on purpose: Chromium logs that load as a console error. */
+export function allowStatus(br, status) {
+  br.allow(new RegExp(`Failed to load resource: the server responded with a status of ${status}`));
+}
+
+/** Opens a dashboard route (reloading when already there) and waits for `ready`. */
+export async function go(page, baseUrl, hash, ready) {
+  const url = `${baseUrl}/${hash}`;
+  if (page.url() === url) await page.reload();
+  else await page.goto(url);
+  if (ready) await page.waitForSelector(ready);
+}

@@ -5,7 +5,7 @@
 // a clicked cell's figures against GET /sweeps/{id}/cells, and the sweeps table. No console error.
 import { test, before, after, afterEach } from 'node:test';
 import assert from 'node:assert/strict';
-import { startServer, apiClient, openBrowser, screenshot, canvasInk, charts } from './harness.mjs';
+import { startServer, apiClient, openBrowser, screenshot, canvasInk, charts, allowStatus as harnessAllowStatus, go as harnessGo } from './harness.mjs';
 
 let srv;
 let br;
@@ -33,15 +33,13 @@ afterEach(() => {
   assert.deepEqual(errs, [], `console errors:\n${errs.join('\n')}`);
 });
 
+
 function allowStatus(status) {
-  br.allow(new RegExp(`Failed to load resource: the server responded with a status of ${status}`));
+  harnessAllowStatus(br, status);
 }
 
-async function go(hash, ready) {
-  const url = `${srv.url}/${hash}`;
-  if (page.url() === url) await page.reload();
-  else await page.goto(url);
-  if (ready) await page.waitForSelector(ready);
+function go(hash, ready) {
+  return harnessGo(page, srv.url, hash, ready);
 }
 
 async function waitSweep(id, timeoutMs = 120000) {
