@@ -1,4 +1,5 @@
 #include "bank_json.h"
+#include "day_json.h"
 #include "json_read.h"
 
 #include <limits.h>
@@ -68,6 +69,14 @@ static json_t *doubles_json(const void *base, const double_field *fields, size_t
     for (size_t i = 0; obj && i < n; i++)
         put(obj, fields[i].name, json_real(get_double(base, &fields[i])), ok);
     return obj;
+}
+
+json_t *phev_cycle_stats_to_json(const phev_cycle_stats *s) {
+    json_t *o = json_object();
+    for (size_t i = 0; o && i < N_STATS; i++)
+        json_object_set_new(o, stat_fields[i].name,
+                            phev_json_number(get_double(s, &stat_fields[i])));
+    return o;
 }
 
 static json_t *cycle_columns_json(const phev_bank *b, int *ok) {

@@ -34,6 +34,8 @@
 
 /* NULL only when out of memory. */
 json_t *phev_bank_to_json(const phev_bank *b);
+/* One trace's figures, as in a bank file's statistics (a figure that is not finite is null). */
+json_t *phev_cycle_stats_to_json(const phev_cycle_stats *s);
 int phev_bank_from_json(const json_t *j, phev_bank *out, phev_error *err);
 
 int phev_bank_save_json(const phev_bank *b, const char *path, phev_error *err);

@@ -301,19 +301,6 @@ static void reply_csv(phev_response *rs, const phev_cycle *c) {
     phev_reply_raw(rs, 200, "text/csv; charset=utf-8", buf, len);
 }
 
-static json_t *figures_json(const phev_cycle_stats *s) {
-    json_t *o = json_object();
-    json_object_set_new(o, "mean_speed_kmh", phev_json_number(s->mean_speed_kmh));
-    json_object_set_new(o, "max_speed_kmh", phev_json_number(s->max_speed_kmh));
-    json_object_set_new(o, "rms_accel_ms2", phev_json_number(s->rms_accel_ms2));
-    json_object_set_new(o, "idle_fraction", phev_json_number(s->idle_fraction));
-    json_object_set_new(o, "pke_ms2", phev_json_number(s->pke_ms2));
-    json_object_set_new(o, "freq_distance", phev_json_number(s->freq_distance));
-    json_object_set_new(o, "distance_km", phev_json_number(s->distance_km));
-    json_object_set_new(o, "duration_s", phev_json_number(s->duration_s));
-    return o;
-}
-
 void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
     char *end;
     long index = strtol(rq->params[1], &end, 10);
@@ -341,7 +328,7 @@ void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
         json_object_set_new(o, "index", json_integer(index));
         json_object_set_new(o, "name", json_string(c.name));
         json_object_set_new(o, "attempt", json_integer(b->attempts[index]));
-        json_object_set_new(o, "stats", figures_json(&b->stats[index]));
+        json_object_set_new(o, "stats", phev_cycle_stats_to_json(&b->stats[index]));
         json_object_set_new(o, "speed_kmh", phev_cycle_speeds_json(&c));
         phev_reply_json(rs, 200, o);
     }
