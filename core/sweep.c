@@ -112,27 +112,57 @@ static int run_summary(const phev_run_spec *spec, phev_summary *sum, phev_day_re
     return rc < 0 ? -1 : 0;
 }
 
-int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *out,
-                        phev_error *err) {
+/* The run of cell `index`: its axis values applied to copies of the base vehicle and prices
+ * (veh, pr), which the returned spec points to. */
+static int cell_spec(const phev_sweep_spec *s, long index, phev_vehicle *veh, phev_prices *pr,
+                     phev_run_spec *spec, phev_sweep_cell *out, phev_error *err) {
     memset(out, 0, sizeof *out);
     if (index < 0 || index >= phev_sweep_count(s))
         return phev_fail(err, "/index", "cell %ld outside 0..%ld", index, phev_sweep_count(s) - 1);
     out->index = index;
-    phev_vehicle veh = *s->base.vehicle;
-    phev_prices pr = *s->base.prices;
+    *veh = *s->base.vehicle;
+    *pr = *s->base.prices;
     long rest = index;
     for (int a = s->n_axes - 1; a >= 0; a--) {
         int i = (int)(rest % s->axes[a].n);
         rest /= s->axes[a].n;
         out->value[a] = s->axes[a].values[i];
-        apply_axis(s->axes[a].kind, out->value[a], &veh, &pr);
+        apply_axis(s->axes[a].kind, out->value[a], veh, pr);
     }
     out->strategy = (int)rest;
-    phev_run_spec spec = s->base;
-    spec.vehicle = &veh;
-    spec.prices = &pr;
-    spec.strategy.kind = s->strategies[out->strategy];
-    if (s->horizon == PHEV_HORIZON_DAY) spec.max_days = 1;
+    *spec = s->base;
+    spec->vehicle = veh;
+    spec->prices = pr;
+    spec->strategy.kind = s->strategies[out->strategy];
+    if (s->horizon == PHEV_HORIZON_DAY) spec->max_days = 1;
+    return 0;
+}
+
+int phev_sweep_cell_day(const phev_sweep_spec *s, long index, phev_day_result *day,
+                        phev_profile *profile, phev_error *err) {
+    phev_vehicle veh;
+    phev_prices pr;
+    phev_run_spec spec;
+    phev_sweep_cell cell;
+    if (cell_spec(s, index, &veh, &pr, &spec, &cell, err)) return -1;
+    spec.max_days = 1;
+    phev_run *run;
+    if (phev_run_create(&spec, &run, err)) return -1;
+    int rc = 0;
+    if (profile && phev_profile_alloc(profile, phev_run_max_steps(run), spec.strategy.decision_s))
+        rc = phev_fail(err, "/profile", "out of memory for the day's profile");
+    if (!rc && phev_run_next(run, day, profile, err) < 0) rc = -1;
+    phev_run_destroy(run);
+    if (rc && profile) phev_profile_free(profile);
+    return rc;
+}
+
+int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *out,
+                        phev_error *err) {
+    phev_vehicle veh;
+    phev_prices pr;
+    phev_run_spec spec;
+    if (cell_spec(s, index, &veh, &pr, &spec, out, err)) return -1;
     phev_summary sum;
     phev_day_result first;
     if (run_summary(&spec, &sum, &first, err)) return -1;

@@ -68,6 +68,11 @@ long phev_sweep_count(const phev_sweep_spec *s);
 /* Computes cell `index` (strategies slowest, the last axis fastest). */
 int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *out,
                         phev_error *err);
+/* The first day of cell `index` (for a day sweep, the cell's own day) with its profile at the
+ * strategy's decision interval, which the caller frees with phev_profile_free. Recomputing is
+ * deterministic, so it equals the day the cell was computed from; nothing per cell is kept. */
+int phev_sweep_cell_day(const phev_sweep_spec *s, long index, phev_day_result *day,
+                        phev_profile *profile, phev_error *err);
 
 /* The battery:H2 price-ratio band of thesis table 3, at one grid price: the ratio r = pack price
  * (a_b * nominal pack kWh) / a_H2 at which ddp first uses more hydrogen than ddp_nodeg (wear

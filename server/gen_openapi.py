@@ -97,15 +97,17 @@ SID = P("id", "path", desc="The sweep id (`swp_1`).")
 RID = P("id", "path", desc="The replacement-study id (`rps_1`).")
 op("/api/v1/sweeps", "post", "Queue a price / size sweep (cells computed on the worker pool)", {"202": resp("Queued", ref("Sweep"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("SweepRequest")), tags=["sweeps"],
    desc="Validated before any work: at most 6 axes, 1000 values per axis, 6 strategies, 100000 cells (day horizon) or 2000 (lifetime); 422 names the member by JSON pointer.")
-op("/api/v1/sweeps", "get", "The team's sweeps, newest first", {"200": resp("Sweeps", {"type": "object", "properties": {"sweeps": {"type": "array", "items": ref("Sweep")}}}), **errs("400", "401")}, params=[LIMIT], tags=["sweeps"])
+op("/api/v1/sweeps", "get", "The team's sweeps, newest first", {"200": resp("Page", ref("SweepPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["sweeps"])
 op("/api/v1/sweeps/{id}", "get", "A sweep: status, cells done, axes, strategies, horizon", {"200": resp("Sweep", ref("Sweep")), **errs("401", "404")}, params=[SID], tags=["sweeps"])
 op("/api/v1/sweeps/{id}", "delete", "Delete a sweep (a queued or running one is cancelled first)", {"204": resp("Deleted"), **errs("401", "404")}, params=[SID], tags=["sweeps"])
 op("/api/v1/sweeps/{id}/cells", "get", "The computed cells, in index order (the cells of `phevlife sweep --out`)", {"200": resp("Cells", {"allOf": [ref("Sweep"), {"type": "object", "properties": {"cells": {"type": "array", "items": ref("SweepCell")}}}]}), **errs("401", "404")}, params=[SID], tags=["sweeps"])
+op("/api/v1/sweeps/{id}/cells/{index}", "get", "One cell and its day with the profile (power split and SOC per decision interval)", {"200": resp("Cell", ref("SweepCellDay")), **errs("401", "404", "503")}, params=[SID, P("index", "path", {"type": "integer", "minimum": 0}, "The cell index, 0 to cells_total - 1 (strategies slowest, the last axis fastest).")], tags=["sweeps"],
+   desc="The day is recomputed from the sweep's frozen inputs (one optimised day, deterministic: the day the cell's numbers came from; for a lifetime sweep, its first day). `cell` is null until the cell is computed. At most 2 cell days are computed at once; beyond, 503 with Retry-After.")
 op("/api/v1/sweeps/{id}/bounds", "get", "The battery:H2 price-ratio bounds, one per grid price (thesis table 3)", {"200": resp("Bounds", {"type": "object", "properties": {"id": string, "status": string, "bounds": {"type": "array", "items": ref("RatioBounds")}}}), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"],
    desc="409 when the sweep was queued without `bounds`, or until they are computed (after the cells).")
 op("/api/v1/sweeps/{id}/cancel", "post", "Cancel a queued or running sweep", {"200": resp("Cancelled", ref("Sweep")), "202": resp("The worker stops at its next commit", ref("Sweep")), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"])
 op("/api/v1/replace-studies", "post", "Queue a preemptive-replacement study (one lifetime per threshold)", {"202": resp("Queued", ref("ReplaceStudy"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("ReplaceStudyRequest")), tags=["sweeps"])
-op("/api/v1/replace-studies", "get", "The team's replacement studies, newest first (without rows)", {"200": resp("Studies", {"type": "object", "properties": {"replace_studies": {"type": "array", "items": ref("ReplaceStudy")}}}), **errs("400", "401")}, params=[LIMIT], tags=["sweeps"])
+op("/api/v1/replace-studies", "get", "The team's replacement studies, newest first (without rows)", {"200": resp("Page", ref("ReplaceStudyPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["sweeps"])
 op("/api/v1/replace-studies/{id}", "get", "A replacement study with its rows so far", {"200": resp("Study", ref("ReplaceStudy")), **errs("401", "404")}, params=[RID], tags=["sweeps"])
 op("/api/v1/replace-studies/{id}", "delete", "Delete a replacement study (cancelled first if active)", {"204": resp("Deleted"), **errs("401", "404")}, params=[RID], tags=["sweeps"])
 op("/api/v1/replace-studies/{id}/cancel", "post", "Cancel a queued or running replacement study", {"200": resp("Cancelled", ref("ReplaceStudy")), "202": resp("The worker stops at its next commit", ref("ReplaceStudy")), **errs("401", "404", "409")}, params=[RID], tags=["sweeps"])
@@ -180,7 +182,13 @@ schemas = {
     "axes": {"type": "object", "description": "Axes in the order given (the last varies fastest).", "additionalProperties": False, "properties": {k: ref("Values") for k in ["h2", "battery", "grid", "fc", "cells_parallel", "fc_power_kw"]}},
     "horizon": {"type": "string", "enum": ["day", "lifetime"], "default": "day"},
     "bounds": {"type": "object", "additionalProperties": False, "description": "Ask for the ratio bounds (pack price : H2 price range searched).", "properties": {"ratio_lo": {"type": "number", "default": 50}, "ratio_hi": {"type": "number", "default": 5000}}}}},
- "Sweep": {"type": "object", "properties": {"id": string, "name": string, "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+ "StudyBase": {"type": "object", "description": "The base run: its parameters and price values as frozen, the vehicle, prices and cycle or bank named as a run's `inputs` (null for studies queued before this was recorded).", "nullable": True, "properties": {
+    "inputs": {"type": "object", "properties": {"vehicle": string, "prices": string, "cycle": string, "bank": string}}, "prices": ref("Prices"), "strategy": ref("Strategy"), "strategy_params": {"type": "object"}, "dp": {"type": "object"},
+    "objective": string, "max_days": integer, "replace_at": num}},
+ "SweepPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Sweep")}, "next": {"type": "string", "nullable": True}}},
+ "ReplaceStudyPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("ReplaceStudy")}, "next": {"type": "string", "nullable": True}}},
+ "SweepCellDay": {"type": "object", "properties": {"sweep": string, "index": integer, "cell": {"allOf": [ref("SweepCell")], "nullable": True}, "day": ref("Day")}},
+ "Sweep": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
     "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
     "strategies": {"type": "array", "items": ref("Strategy")}, "axes": {"type": "array", "items": {"type": "object", "properties": {"name": string, "values": {"type": "array", "items": num}}}},
     "bounds_requested": boolean, "bounds_range": {"type": "object", "properties": {"ratio_lo": num, "ratio_hi": num}}, "bounds_ready": boolean,
@@ -193,7 +201,7 @@ schemas = {
     "thresholds": {"allOf": [ref("Values")], "description": "delta_b thresholds in (0, 1], at most 100 (default 0.5 to 0.95 by 0.05)."},
     "horizon_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: twice the life without replacement."}}},
  "ReplaceRow": {"type": "object", "properties": {"threshold": num, "days": integer, "replacements": integer, **{k: nnum for k in ["cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_forfeit", "total_with_forfeit", "total_without_forfeit"]}}},
- "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+ "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
     "rows_done": integer, "rows_total": integer, "progress": num, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
     "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "rows": {"type": "array", "items": ref("ReplaceRow")}}},
 }

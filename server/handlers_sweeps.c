@@ -1,14 +1,17 @@
 #include "handlers_sweeps.h"
 
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "ids.h"
+#include "listing.h"
 #include "queue.h"
 #include "run_request.h"
 #include "store.h"
 #include "strategy.h"
+#include "study_exec.h"
 #include "sweep_json.h"
 
 typedef struct {
@@ -37,6 +40,8 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
     json_t *o = json_object();
     json_object_set_new(o, "id", json_string(id));
     json_object_set_new(o, "name", text_or_null(r->name));
+    json_t *base = r->base ? json_loads(r->base, 0, NULL) : NULL;
+    json_object_set_new(o, "base", base ? base : json_null());
     json_object_set_new(o, "status", json_string(r->status));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     char done[32], total[32];
@@ -82,13 +87,27 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
 typedef struct {
     const study_type *t;
     json_t *out;
-    char *bounds;
+    char *bounds, *snapshot, *spec; /* snapshot and spec: only when loaded with the snapshot */
 } view_ctx;
+
+static char *dup_or_null(const char *s) {
+    return s ? strdup(s) : NULL;
+}
 
 static void on_study(void *ctx, const store_study_row *r) {
     view_ctx *v = ctx;
     v->out = study_json(v->t, r);
-    v->bounds = r->bounds ? strdup(r->bounds) : NULL;
+    v->bounds = dup_or_null(r->bounds);
+    v->snapshot = dup_or_null(r->snapshot);
+    v->spec = r->snapshot ? dup_or_null(r->spec) : NULL;
+}
+
+static void view_free(view_ctx *v) {
+    json_decref(v->out);
+    free(v->bounds);
+    free(v->snapshot);
+    free(v->spec);
+    memset(v, 0, sizeof *v);
 }
 
 static int parse_id(const study_type *t, phev_response *rs, const char *text, int64_t *id) {
@@ -98,19 +117,18 @@ static int parse_id(const study_type *t, phev_response *rs, const char *text, in
 }
 
 /* The study as a JSON object (v->out), or a reply (404, 503) and -1. */
-static int load(const study_type *t, phev_request *rq, phev_response *rs, int64_t *id,
-                view_ctx *v) {
+static int load(const study_type *t, phev_request *rq, phev_response *rs, int with_snapshot,
+                int64_t *id, view_ctx *v) {
+    memset(v, 0, sizeof *v);
     v->t = t;
-    v->out = NULL;
-    v->bounds = NULL;
     if (parse_id(t, rs, rq->params[0], id)) return -1;
     phev_store *s = phev_store_thread();
-    int rc = s ? store_study_get(s, t->kind, rq->team_id, *id, on_study, v) : STORE_ERROR;
+    int rc =
+        s ? store_study_get(s, t->kind, rq->team_id, *id, with_snapshot, on_study, v) : STORE_ERROR;
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]), -1;
-    if (rc != STORE_OK || !v->out) {
-        json_decref(v->out);
-        free(v->bounds);
+    if (rc != STORE_OK || !v->out || (with_snapshot && !v->snapshot)) {
+        view_free(v);
         return phev_reply_store_error(rs), -1;
     }
     return 0;
@@ -137,7 +155,7 @@ static void reply_study(const study_type *t, phev_request *rq, phev_response *rs
     const char *saved = rq->params[0];
     rq->params[0] = ids;
     int64_t got;
-    int bad = load(t, rq, rs, &got, &v);
+    int bad = load(t, rq, rs, 0, &got, &v);
     rq->params[0] = saved;
     if (bad) return;
     free(v.bounds);
@@ -178,13 +196,47 @@ static int base_run(phev_request *rq, phev_response *rs, phev_store *s, const js
     return phev_reply_invalid(rs, &err), -1;
 }
 
+/* The base run for display: the snapshot's parameters and prices, with the vehicle, the prices
+ * and the cycle or bank named (the run's inputs) rather than copied. A sweep's strategies are
+ * its own member. */
+static char *base_of(const study_type *t, const phev_run_request *r) {
+    json_t *b = json_loads(r->snapshot, 0, NULL);
+    if (!b) return NULL;
+    static const char *const copied[] = {"format", "vehicle", "cycle", "bank", NULL};
+    for (const char *const *k = copied; *k; k++) json_object_del(b, *k);
+    if (t->kind == STORE_SWEEP) json_object_del(b, "strategy");
+    json_t *inputs = json_loads(r->inputs, 0, NULL);
+    json_object_set_new(b, "inputs", inputs ? inputs : json_null());
+    char *text = json_dumps(b, JSON_REAL_PRECISION(17) | JSON_COMPACT);
+    json_decref(b);
+    return text;
+}
+
+/* Without a "name" in the body: "<what> of <strategies> on <cycle or bank>". */
+static void default_name(const json_t *body, const char *what, const char *strategies,
+                         phev_run_request *r) {
+    if (json_object_get(body, "name")) return;
+    json_t *in = json_loads(r->inputs, 0, NULL);
+    const char *on = json_string_value(json_object_get(in, "cycle"));
+    if (!on) on = json_string_value(json_object_get(in, "bank"));
+    char name[PHEV_RUN_NAME_MAX + 1];
+    snprintf(name, sizeof name, "%s of %s on %s", what, strategies, on ? on : "?");
+    json_decref(in);
+    char *copy = strdup(name);
+    if (!copy) return;
+    free(r->name);
+    r->name = copy;
+}
+
 static void create(const study_type *t, phev_request *rq, phev_response *rs, const char *spec,
                    const phev_run_request *r, int total) {
     phev_store *s = phev_store_thread();
     int64_t id = 0;
-    int rc = s ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, spec, total,
-                                    rq->srv->cfg.max_queued, &id)
-               : STORE_ERROR;
+    char *base = base_of(t, r);
+    int rc = s && base ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, base,
+                                            spec, total, rq->srv->cfg.max_queued, &id)
+                       : STORE_ERROR;
+    free(base);
     if (rc == STORE_LIMIT) {
         phev_reply_problem(rs, 429, NULL,
                            "your team already has %d queued %ss (the limit, --max-queued)",
@@ -246,6 +298,13 @@ void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
         }
         json_decref(rb);
     }
+    if (ok) {
+        char names[PHEV_RUN_NAME_MAX + 1] = "";
+        for (int i = 0; i < p.n_strategies; i++)
+            snprintf(names + strlen(names), sizeof names - strlen(names), "%s%s", i ? ", " : "",
+                     phev_strategy_name(p.strategies[i]));
+        default_name(body, "sweep", names, &first);
+    }
     json_decref(body);
     if (ok) {
         json_t *sj = phev_sweep_params_to_json(&p);
@@ -271,10 +330,16 @@ void phev_h_replace_create(phev_request *rq, phev_response *rs) {
         return phev_reply_invalid(rs, &err);
     }
     json_t *rb = run_body(body, phev_replace_params_keys(), NULL);
-    json_decref(body);
     phev_run_request r;
     int bad = base_run(rq, rs, s, rb, &r);
     json_decref(rb);
+    if (!bad) {
+        json_t *snap = json_loads(r.snapshot, 0, NULL);
+        const char *strategy = json_string_value(json_object_get(snap, "strategy"));
+        default_name(body, "replacement study", strategy ? strategy : "?", &r);
+        json_decref(snap);
+    }
+    json_decref(body);
     if (!bad) {
         json_t *spec = phev_replace_params_to_json(&p);
         char *text = json_dumps(spec, JSON_REAL_PRECISION(17));
@@ -291,31 +356,24 @@ void phev_h_replace_create(phev_request *rq, phev_response *rs) {
 
 typedef struct {
     const study_type *t;
-    json_t *list;
+    phev_page page;
 } list_ctx;
 
 static void on_list(void *ctx, const store_study_row *r) {
     list_ctx *l = ctx;
-    json_array_append_new(l->list, study_json(l->t, r));
+    phev_page_add(&l->page, r->id, study_json(l->t, r));
 }
 
-static void list(const study_type *t, const char *key, phev_request *rq, phev_response *rs) {
-    int limit = 100;
-    const char *lim = phev_query(rq, "limit");
-    if (lim) {
-        char *end;
-        long v = strtol(lim, &end, 10);
-        if (*end || end == lim || v < 1 || v > PHEV_STUDY_LIST_MAX)
-            return phev_reply_bad_param(rs, "limit", "must be 1 to %d", PHEV_STUDY_LIST_MAX);
-        limit = (int)v;
-    }
-    list_ctx l = {t, json_array()};
+/* Newest first, a page at a time as every list ({"items", "next"}). */
+static void list(const study_type *t, phev_request *rq, phev_response *rs) {
+    list_ctx l = {t, {0}};
+    if (phev_page_begin(rq, rs, &l.page)) return;
     phev_store *s = phev_store_thread();
-    int rc = s ? store_study_list(s, t->kind, rq->team_id, limit, on_list, &l) : STORE_ERROR;
-    if (rc != STORE_OK) return json_decref(l.list), phev_reply_store_error(rs);
-    json_t *o = json_object();
-    json_object_set_new(o, key, l.list);
-    phev_reply_json(rs, 200, o);
+    int rc = s ? store_study_list(s, t->kind, rq->team_id, l.page.before,
+                                  phev_page_fetch_limit(&l.page), on_list, &l)
+               : STORE_ERROR;
+    if (rc != STORE_OK) return json_decref(phev_page_end(&l.page)), phev_reply_store_error(rs);
+    phev_reply_json(rs, 200, phev_page_end(&l.page));
 }
 
 static void cancel(const study_type *t, phev_request *rq, phev_response *rs) {
@@ -348,7 +406,7 @@ static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
 }
 
 void phev_h_sweep_list(phev_request *rq, phev_response *rs) {
-    list(&sweep_type, "sweeps", rq, rs);
+    list(&sweep_type, rq, rs);
 }
 
 void phev_h_sweep_get(phev_request *rq, phev_response *rs) {
@@ -363,10 +421,64 @@ void phev_h_sweep_cells(phev_request *rq, phev_response *rs) {
     reply_study(&sweep_type, rq, rs, id, 200, 1);
 }
 
+/* Cell days being recomputed now, over all requests: each is one optimised day on an HTTP
+ * thread, so a burst of clicks cannot take every thread. */
+static atomic_int cell_days_running;
+
+static void on_one_item(void *ctx, int idx, const char *body, size_t len) {
+    (void)idx;
+    json_t **out = ctx;
+    json_decref(*out);
+    *out = json_loadb(body, len, 0, NULL);
+}
+
+/* The stored cell (null until computed) and its day with the profile, recomputed. */
+void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
+    int64_t id;
+    view_ctx v;
+    if (load(&sweep_type, rq, rs, 1, &id, &v)) return;
+    long total = (long)json_integer_value(json_object_get(v.out, "cells_total"));
+    char *end;
+    long index = strtol(rq->params[1], &end, 10);
+    if (*end || end == rq->params[1] || index < 0 || index >= total) {
+        phev_reply_problem(rs, 404, NULL, "sweep '%s' has cells 0 to %ld; no cell '%s'",
+                           rq->params[0], total - 1, rq->params[1]);
+        return view_free(&v);
+    }
+    json_t *cell = NULL;
+    phev_store *s = phev_store_thread();
+    int rc = s ? store_study_item(s, STORE_SWEEP, id, (int)index, on_one_item, &cell) : STORE_ERROR;
+    if (rc != STORE_OK && rc != STORE_NOT_FOUND) return view_free(&v), phev_reply_store_error(rs);
+    if (atomic_fetch_add(&cell_days_running, 1) >= PHEV_CELL_DAYS_MAX) {
+        atomic_fetch_sub(&cell_days_running, 1);
+        json_decref(cell);
+        view_free(&v);
+        phev_reply_problem(rs, 503, NULL, "%d cell days are being computed; retry",
+                           PHEV_CELL_DAYS_MAX);
+        return phev_add_header(rs, "Retry-After", "1");
+    }
+    phev_error err = {{0}, {0}};
+    json_t *day = phev_study_cell_day(v.snapshot, v.spec, index, &err);
+    atomic_fetch_sub(&cell_days_running, 1);
+    if (!day) {
+        json_decref(cell);
+        view_free(&v);
+        return phev_reply_problem(rs, 500, NULL, "cannot recompute cell %ld: %s%s%s", index,
+                                  err.field, *err.field ? ": " : "", err.message);
+    }
+    json_t *o = json_object();
+    json_object_set_new(o, "sweep", json_incref(json_object_get(v.out, "id")));
+    json_object_set_new(o, "index", json_integer(index));
+    json_object_set_new(o, "cell", cell ? cell : json_null());
+    json_object_set_new(o, "day", day);
+    view_free(&v);
+    phev_reply_json(rs, 200, o);
+}
+
 void phev_h_sweep_bounds(phev_request *rq, phev_response *rs) {
     int64_t id;
     view_ctx v;
-    if (load(&sweep_type, rq, rs, &id, &v)) return;
+    if (load(&sweep_type, rq, rs, 0, &id, &v)) return;
     json_t *req = json_object_get(v.out, "bounds_requested");
     json_t *b = v.bounds ? json_loads(v.bounds, 0, NULL) : NULL;
     free(v.bounds);
@@ -395,7 +507,7 @@ void phev_h_sweep_delete(phev_request *rq, phev_response *rs) {
 }
 
 void phev_h_replace_list(phev_request *rq, phev_response *rs) {
-    list(&replace_type, "replace_studies", rq, rs);
+    list(&replace_type, rq, rs);
 }
 
 void phev_h_replace_get(phev_request *rq, phev_response *rs) {

@@ -52,6 +52,7 @@ static const phev_route routes[] = {
     {"GET", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_get},
     {"DELETE", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_delete},
     {"GET", V1 "/sweeps/{id}/cells", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cells},
+    {"GET", V1 "/sweeps/{id}/cells/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cell},
     {"GET", V1 "/sweeps/{id}/bounds", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_bounds},
     {"POST", V1 "/sweeps/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cancel},
     {"POST", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_replace_create},

@@ -17,6 +17,31 @@
 /* ------------------------------------------------------------------------------------------ */
 /* Statements                                                                                 */
 
+/* The statements of one study kind, in the order of STUDY_SQL. */
+#define STUDY_Q(kind, op) (Q_STUDY_FIRST + ST_N * (kind) + (op))
+enum {
+    ST_INSERT,
+    ST_GET,
+    ST_LIST,
+    ST_STATUS,
+    ST_CANCEL_QUEUED,
+    ST_CANCEL_RUNNING,
+    ST_DELETE,
+    ST_ITEMS,
+    ST_NEXT,
+    ST_START,
+    ST_CLAIMED,
+    ST_ITEM_INSERT,
+    ST_CHECKPOINT,
+    ST_CANCEL_FLAG,
+    ST_RECOVER_CANCELLED,
+    ST_RECOVER,
+    ST_QUEUED_COUNT,
+    ST_GET_SNAPSHOT,
+    ST_ITEM,
+    ST_N
+};
+
 enum {
     Q_BEGIN,
     Q_COMMIT,
@@ -67,43 +92,23 @@ enum {
     Q_COUNT_TEAMS,
     Q_STUDY_TABLES,
     Q_STUDY_FIRST,
-    Q_N = Q_STUDY_FIRST + 17 * STORE_N_STUDY_KINDS
+    Q_N = Q_STUDY_FIRST + ST_N * STORE_N_STUDY_KINDS
 };
 
 #define OBJ_Q(kind, op) (Q_OBJ_FIRST + 6 * (kind) + (op))
 enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
 
-#define STUDY_Q(kind, op) (Q_STUDY_FIRST + 17 * (kind) + (op))
-enum {
-    ST_INSERT,
-    ST_GET,
-    ST_LIST,
-    ST_STATUS,
-    ST_CANCEL_QUEUED,
-    ST_CANCEL_RUNNING,
-    ST_DELETE,
-    ST_ITEMS,
-    ST_NEXT,
-    ST_START,
-    ST_CLAIMED,
-    ST_ITEM_INSERT,
-    ST_CHECKPOINT,
-    ST_CANCEL_FLAG,
-    ST_RECOVER_CANCELLED,
-    ST_RECOVER,
-    ST_QUEUED_COUNT
-};
-
 #define STUDY_COLUMNS                                                                              \
     "id, team_id, name, status, spec, items_total, items_done, bounds, cancel_requested, error, "  \
-    "compute_s, created_at, started_at, finished_at"
+    "compute_s, created_at, started_at, finished_at, base"
 
 /* A sweep (sweep_cells) or a replacement study (replace_rows), in the order of the ST_ enum. */
 #define STUDY_SQL(table, items, fk)                                                                \
-    "INSERT INTO " table " (team_id, name, status, snapshot, spec, items_total) "                  \
-    "VALUES (?1, ?2, 'queued', ?3, ?4, ?5)",                                                       \
+    "INSERT INTO " table " (team_id, name, status, snapshot, spec, items_total, base) "            \
+    "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6)",                                                   \
         "SELECT " STUDY_COLUMNS " FROM " table " WHERE id = ?1 AND team_id = ?2",                  \
-        "SELECT " STUDY_COLUMNS " FROM " table " WHERE team_id = ?1 ORDER BY id DESC LIMIT ?2",    \
+        "SELECT " STUDY_COLUMNS " FROM " table " WHERE team_id = ?1 AND id < ?3 "                  \
+        "ORDER BY id DESC LIMIT ?2",                                                               \
         "SELECT status FROM " table " WHERE id = ?1 AND team_id = ?2",                             \
         "UPDATE " table " SET status = 'cancelled', finished_at = " NOW                            \
         " WHERE id = ?1 AND status = 'queued'",                                                    \
@@ -126,7 +131,9 @@ enum {
         "UPDATE " table " SET status = 'cancelled', finished_at = " NOW                            \
         " WHERE status = 'running' AND cancel_requested = 1",                                      \
         "UPDATE " table " SET status = 'queued' WHERE status = 'running'",                         \
-        "SELECT COUNT(*) FROM " table " WHERE team_id = ?1 AND status = 'queued'"
+        "SELECT COUNT(*) FROM " table " WHERE team_id = ?1 AND status = 'queued'",                 \
+        "SELECT " STUDY_COLUMNS ", snapshot FROM " table " WHERE id = ?1 AND team_id = ?2",        \
+        "SELECT idx, body FROM " items " WHERE " fk " = ?1 AND idx = ?2"
 
 /* The run column columns read by run_row(); the same in get, get-with-snapshot and list. */
 #define RUN_COLUMNS                                                                                \
@@ -1163,13 +1170,15 @@ static void study_row(sqlite3_stmt *st, void *cb, void *ctx) {
         .created_at = col_text(st, 11),
         .started_at = col_text(st, 12),
         .finished_at = col_text(st, 13),
+        .base = col_text(st, 14),
+        .snapshot = sqlite3_column_count(st) > 15 ? col_text(st, 15) : NULL,
     };
     ((store_study_cb)cb)(ctx, &r);
 }
 
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
-                       const char *snapshot, const char *spec, int items_total, int max_queued,
-                       int64_t *id) {
+                       const char *snapshot, const char *base, const char *spec, int items_total,
+                       int max_queued, int64_t *id) {
     if (begin(s)) return STORE_ERROR;
     int rc = STORE_OK;
     sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_QUEUED_COUNT));
@@ -1191,6 +1200,7 @@ int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const
         bind_text(st, 3, snapshot);
         bind_text(st, 4, spec);
         sqlite3_bind_int(st, 5, items_total);
+        bind_text(st, 6, base);
         rc = exec_stmt(s, st);
     }
     if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
@@ -1200,20 +1210,21 @@ int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const
 }
 
 int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
-                    store_study_cb cb, void *ctx) {
-    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_GET));
+                    int with_snapshot, store_study_cb cb, void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, with_snapshot ? ST_GET_SNAPSHOT : ST_GET));
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, id);
     sqlite3_bind_int64(st, 2, team);
     return each_row(s, st, study_row, (void *)cb, ctx);
 }
 
-int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int limit,
-                     store_study_cb cb, void *ctx) {
+int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int64_t before_id,
+                     int limit, store_study_cb cb, void *ctx) {
     sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_LIST));
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, team);
     sqlite3_bind_int(st, 2, limit);
+    sqlite3_bind_int64(st, 3, before_id);
     return list_rc(each_row(s, st, study_row, (void *)cb, ctx));
 }
 
@@ -1277,6 +1288,15 @@ int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_it
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, id);
     return list_rc(each_row(s, st, item_row, (void *)cb, ctx));
+}
+
+int store_study_item(phev_store *s, store_study_kind kind, int64_t id, int idx, store_item_cb cb,
+                     void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_ITEM));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_int(st, 2, idx);
+    return each_row(s, st, item_row, (void *)cb, ctx);
 }
 
 void store_study_claim_free(store_study_claim *c) {

@@ -132,6 +132,8 @@ typedef enum { STORE_SWEEP, STORE_REPLACE, STORE_N_STUDY_KINDS } store_study_kin
 typedef struct {
     int64_t id, team_id;
     const char *name, *status, *spec, *bounds, *error, *created_at, *started_at, *finished_at;
+    const char *base;     /* the base run for display (migration 004); NULL for older studies */
+    const char *snapshot; /* only when asked for */
     int items_total, items_done, cancel_requested;
     double compute_s;
 } store_study_row;
@@ -141,12 +143,13 @@ typedef void (*store_item_cb)(void *ctx, int idx, const char *body, size_t len);
 
 /* STORE_LIMIT when the team has max_queued (> 0) of this kind queued. */
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
-                       const char *snapshot, const char *spec, int items_total, int max_queued,
-                       int64_t *id);
+                       const char *snapshot, const char *base, const char *spec, int items_total,
+                       int max_queued, int64_t *id);
 int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
-                    store_study_cb cb, void *ctx);
-int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int limit,
-                     store_study_cb cb, void *ctx);
+                    int with_snapshot, store_study_cb cb, void *ctx);
+/* Newest first, ids below before_id. */
+int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int64_t before_id,
+                     int limit, store_study_cb cb, void *ctx);
 /* As store_run_cancel. */
 int store_study_cancel(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
                        const char **status);
@@ -155,6 +158,9 @@ int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64
 /* The items committed so far, in order (the caller has checked the team owns the study). */
 int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_item_cb cb,
                       void *ctx);
+/* One committed item; STORE_NOT_FOUND if not (yet) computed. */
+int store_study_item(phev_store *s, store_study_kind kind, int64_t id, int idx, store_item_cb cb,
+                     void *ctx);
 
 typedef struct {
     store_study_kind kind;

@@ -57,22 +57,37 @@ static void state_free(study_state *x) {
     json_decref(x->snapshot);
 }
 
-static int prepare(study_state *x, const store_study_claim *c, phev_error *err) {
+static int prepare(study_state *x, store_study_kind kind, const char *snapshot, const char *spec,
+                   phev_error *err) {
     json_error_t jerr;
-    x->snapshot = json_loads(c->snapshot, JSON_REJECT_DUPLICATES, &jerr);
+    x->snapshot = json_loads(snapshot, JSON_REJECT_DUPLICATES, &jerr);
     if (!x->snapshot) return phev_fail(err, "/snapshot", "unreadable snapshot: %s", jerr.text);
-    x->spec_json = json_loads(c->spec, JSON_REJECT_DUPLICATES, &jerr);
+    x->spec_json = json_loads(spec, JSON_REJECT_DUPLICATES, &jerr);
     if (!x->spec_json) return phev_fail(err, "/spec", "unreadable spec: %s", jerr.text);
     if (phev_run_inputs_from_json(x->snapshot, &x->in, err)) return -1;
     x->has_inputs = 1;
     if (x->in.bank_json && !(x->bank = phev_bank_cache_get(x->in.bank_json, err))) return -1;
     x->base = phev_run_inputs_spec(&x->in, x->bank);
-    if (c->kind == STORE_REPLACE)
-        return phev_replace_params_from_json(x->spec_json, &x->replace, err);
+    if (kind == STORE_REPLACE) return phev_replace_params_from_json(x->spec_json, &x->replace, err);
     if (phev_sweep_params_from_json(x->spec_json, &x->sweep, err)) return -1;
     x->spec.base = x->base;
     phev_sweep_params_apply(&x->sweep, &x->spec);
     return phev_sweep_check(&x->spec, err);
+}
+
+json_t *phev_study_cell_day(const char *snapshot, const char *spec, long index, phev_error *err) {
+    study_state x;
+    memset(&x, 0, sizeof x);
+    json_t *out = NULL;
+    phev_day_result d;
+    phev_profile p;
+    if (!prepare(&x, STORE_SWEEP, snapshot, spec, err) &&
+        !phev_sweep_cell_day(&x.spec, index, &d, &p, err)) {
+        out = phev_day_to_json(&d, &p);
+        phev_profile_free(&p);
+    }
+    state_free(&x);
+    return out;
 }
 
 /* One item's JSON text. */
@@ -201,7 +216,7 @@ phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
     phev_error err = {{0}, {0}};
     phev_exec_outcome out;
     int cancelled;
-    if (prepare(&x, c, &err))
+    if (prepare(&x, c->kind, c->snapshot, c->spec, &err))
         out = fail(s, c, &b, c->items_done, &err);
     else if (c->cancel_requested)
         out = outcome_of(commit(s, c, &b, c->items_done, NULL, "cancelled", NULL, &cancelled),

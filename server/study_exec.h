@@ -10,6 +10,9 @@
 #ifndef PHEV_STUDY_EXEC_H
 #define PHEV_STUDY_EXEC_H
 
+#include <jansson.h>
+
+#include "error.h"
 #include "run_exec.h"
 #include "store.h"
 
@@ -20,5 +23,10 @@
 
 phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
                                   const phev_exec_control *ctl);
+
+/* The first day of sweep cell `index` with its profile, as a day of `phevlife run --profile`,
+ * recomputed from the sweep's frozen snapshot and spec texts (deterministic: the day the cell
+ * was computed from). NULL with err set on bad input. */
+json_t *phev_study_cell_day(const char *snapshot, const char *spec, long index, phev_error *err);
 
 #endif

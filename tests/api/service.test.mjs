@@ -2,9 +2,9 @@
 // teams, and the generic HTTP errors (404, 405, 413, 415, 400).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { statSync } from 'node:fs';
+import { readFileSync, statSync } from 'node:fs';
 import { join } from 'node:path';
-import { Server, makeRoot, assertProblem } from './helpers.mjs';
+import { Server, makeRoot, assertProblem, ROOT } from './helpers.mjs';
 
 let srv;
 const INDEX = '<!doctype html><title>phevlife</title>';
@@ -50,22 +50,16 @@ test('GET /api/v1/openapi.json is OpenAPI 3 and documents every route', async ()
   const r = await srv.get('/api/v1/openapi.json', { token: null });
   assert.equal(r.status, 200);
   assert.match(r.json.openapi, /^3\./);
-  const routes = {
-    '/healthz': ['get'], '/metrics': ['get'], '/api/v1/openapi.json': ['get'],
-    '/api/v1/presets': ['get'], '/api/v1/teams': ['get', 'post'], '/api/v1/team': ['get'],
-    '/api/v1/vehicles': ['get', 'post'], '/api/v1/vehicles/{id}': ['get', 'delete'],
-    '/api/v1/prices': ['get', 'post'], '/api/v1/prices/{id}': ['get', 'delete'],
-    '/api/v1/cycles': ['get', 'post'], '/api/v1/cycles/{id}': ['get', 'delete'],
-    '/api/v1/banks': ['get', 'post'], '/api/v1/banks/{id}': ['get', 'delete'],
-    '/api/v1/banks/{id}/cycles/{index}': ['get'], '/api/v1/runs': ['get', 'post'],
-    '/api/v1/runs/{id}': ['get', 'patch', 'delete'], '/api/v1/runs/{id}/cancel': ['post'],
-    '/api/v1/runs/{id}/days': ['get'], '/api/v1/runs/{id}/days/{day}': ['get'],
-    '/api/v1/compare': ['get'],
-    '/api/v1/sweeps': ['get', 'post'], '/api/v1/sweeps/{id}': ['get', 'delete'],
-    '/api/v1/sweeps/{id}/cells': ['get'], '/api/v1/sweeps/{id}/bounds': ['get'],
-    '/api/v1/sweeps/{id}/cancel': ['post'], '/api/v1/replace-studies': ['get', 'post'],
-    '/api/v1/replace-studies/{id}': ['get', 'delete'], '/api/v1/replace-studies/{id}/cancel': ['post'],
-  };
+  // the routes the server dispatches, read from its table (server/routes.c)
+  const table = readFileSync(join(ROOT, 'server', 'routes.c'), 'utf8');
+  const routes = {};
+  for (const [, method, v1, path] of table.matchAll(/\{"(GET|POST|PATCH|DELETE)",\s*(V1\s*)?"([^"]+)"/g)) {
+    const full = (v1 ? '/api/v1' : '') + path;
+    (routes[full] = routes[full] || []).push(method.toLowerCase());
+  }
+  assert.ok(Object.keys(routes).length >= 30, 'the route table was read');
+  assert.deepEqual(routes['/api/v1/sweeps/{id}/cells/{index}'], ['get']);
+
   assert.deepEqual(Object.keys(r.json.paths).sort(), Object.keys(routes).sort());
   for (const [p, methods] of Object.entries(routes))
     assert.deepEqual(Object.keys(r.json.paths[p]).sort(), methods.sort(), p);

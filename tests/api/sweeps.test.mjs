@@ -8,7 +8,7 @@ import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
-import { Server, startServer, assertProblem, cli, waitFor, tempDir } from './helpers.mjs';
+import { Server, startServer, assertProblem, cli, cliRun, waitFor, tempDir } from './helpers.mjs';
 
 const dirs = [];
 after(() => { for (const d of dirs) rmSync(d, { recursive: true, force: true }); });
@@ -72,9 +72,71 @@ test('a 2x2 sweep of ddp and cdcs: the API cells equal the CLI cells; bounds pre
       assert.ok(x.ratio_first_fc > 0 && x.ratio_no_discharge > 0, JSON.stringify(x));
       assert.ok(x.ratio_first_fc <= x.ratio_no_discharge, JSON.stringify(x));
     }
-    // listed
-    const list = (await srv.get('/api/v1/sweeps')).json.sweeps;
+    // listed, with what it was run on
+    const list = (await srv.get('/api/v1/sweeps')).json.items;
     assert.ok(list.some((x) => x.id === s.id));
+    assert.deepEqual(done.base.inputs, { vehicle: 'lsv-leadacid', prices: 'paper1', cycle: 'nycc' });
+    assert.equal(done.base.prices.currency, 'CAD');
+    assert.equal(done.base.dp.soc_points, 21);
+    assert.equal(done.base.strategy, undefined, 'a sweep\'s strategies are its own member');
+    assert.equal(done.name, 'sweep of ddp, cdcs on nycc');
+  } finally {
+    await srv.cleanup();
+  }
+});
+
+test('a clicked cell: its day with the profile is recomputed and equals the cell; bad indices 404', { timeout: 120000 }, async () => {
+  const srv = await startServer();
+  try {
+    const s = await postSweep(srv, { strategies: ['ddp', 'cdcs'], axes: { h2: [2, 6], grid: [0.10, 0.12] } });
+    await waitSweep(srv, s.id);
+    const all = await cells(srv, s.id);
+    for (const c of all) {
+      const r = await srv.get(`/api/v1/sweeps/${s.id}/cells/${c.index}`);
+      assert.equal(r.status, 200, r.text);
+      assert.equal(r.json.sweep, s.id);
+      assert.equal(r.json.index, c.index);
+      assert.deepStrictEqual(r.json.cell, c);
+      const d = r.json.day;
+      // the same day, bit for bit, as the cell was computed from
+      for (const [k, v] of [['h2_kg', c.h2_kg], ['cost_total', c.cost_total], ['delta_b', c.delta_b], ['soc_min', c.soc_min], ['soc_end_drive', c.soc_end_drive]])
+        assert.equal(d[k], v, `cell ${c.index} ${k}`);
+      const p = d.profile;
+      assert.equal(p.step_s, 200);
+      assert.ok(p.t_s.length >= 2);
+      for (const k of ['u', 'soc', 'p_batt_w', 'p_fc_w']) assert.equal(p[k].length, p.t_s.length, k);
+      assert.equal(p.soc[p.soc.length - 1], d.soc_end_drive);
+      if (c.strategy === 'cdcs') assert.ok(p.u.every((u) => u >= 0 && u <= 1));
+    }
+    // the CLI's day at the same prices is the same day
+    const ref = (await cliRun([...BASE_CLI, '--strategy', 'ddp', '--days', '1', '--prices', 'paper1', '--prices', 'h2=6,grid=0.12', '--profile'])).days[0];
+    const mine = (await srv.get(`/api/v1/sweeps/${s.id}/cells/3`)).json;
+    assert.equal(mine.cell.h2, 6);
+    assert.equal(mine.cell.grid, 0.12);
+    assert.equal(mine.day.cost_total, ref.cost_total);
+    assert.deepStrictEqual(mine.day.profile, ref.profile);
+    for (const bad of ['8', '-1', 'x', '1.5', '99999999999999999999'])
+      assertProblem(await srv.get(`/api/v1/sweeps/${s.id}/cells/${bad}`), 404);
+    const other = await srv.newTeam('other');
+    assertProblem(await srv.get(`/api/v1/sweeps/${s.id}/cells/0`, { token: other }), 404);
+  } finally {
+    await srv.cleanup();
+  }
+});
+
+test('sweeps and studies are listed a page at a time, newest first', { timeout: 60000 }, async () => {
+  const srv = await startServer({ workers: 1 });
+  try {
+    const ids = [];
+    for (let i = 0; i < 3; i++) ids.push((await postSweep(srv, { name: `s${i}`, strategies: ['cdcs'], axes: { h2: [1 + i] } })).id);
+    const p1 = (await srv.get('/api/v1/sweeps?limit=2')).json;
+    assert.deepEqual(p1.items.map((x) => x.id), [ids[2], ids[1]]);
+    assert.ok(p1.next);
+    const p2 = (await srv.get(`/api/v1/sweeps?limit=2&next=${encodeURIComponent(p1.next)}`)).json;
+    assert.deepEqual(p2.items.map((x) => x.id), [ids[0]]);
+    assert.equal(p2.next, null);
+    assertProblem(await srv.get('/api/v1/sweeps?limit=0'), 400, { parameter: 'limit' });
+    assertProblem(await srv.get('/api/v1/replace-studies?next=zz'), 400, { parameter: 'next' });
   } finally {
     await srv.cleanup();
   }
@@ -160,8 +222,8 @@ test('limits and validation: 422 with the JSON pointer before any work', async (
     assertProblem(await srv.post('/api/v1/replace-studies', { ...BASE, thresholds: [0.5, 1.5] }), 422, { pointer: '/thresholds/1' });
     assertProblem(await srv.post('/api/v1/replace-studies', { ...BASE, horizon_days: -1 }), 422, { pointer: '/horizon_days' });
     // nothing was queued
-    assert.deepEqual((await srv.get('/api/v1/sweeps')).json.sweeps, []);
-    assert.deepEqual((await srv.get('/api/v1/replace-studies')).json.replace_studies, []);
+    assert.deepEqual((await srv.get('/api/v1/sweeps')).json.items, []);
+    assert.deepEqual((await srv.get('/api/v1/replace-studies')).json.items, []);
   } finally {
     await srv.cleanup();
   }
@@ -176,7 +238,7 @@ test('another team sees 404; bounds 409 until asked and computed; cancel and del
       assertProblem(await srv.get(`/api/v1/sweeps/${s.id}${path}`, { token: other }), 404);
     assertProblem(await srv.post(`/api/v1/sweeps/${s.id}/cancel`, undefined, { token: other }), 404);
     assertProblem(await srv.del(`/api/v1/sweeps/${s.id}`, { token: other }), 404);
-    assert.deepEqual((await srv.get('/api/v1/sweeps', { token: other })).json.sweeps, []);
+    assert.deepEqual((await srv.get('/api/v1/sweeps', { token: other })).json.items, []);
     assertProblem(await srv.get('/api/v1/sweeps/swp_999'), 404);
     assertProblem(await srv.get('/api/v1/sweeps/run_1'), 404);
     await waitSweep(srv, s.id);

@@ -58,6 +58,30 @@ static void day_sweep_is_monotone_where_physics_demands(void **state) {
     sweep_free(w);
 }
 
+/* The profile a dashboard shows for a clicked cell is the cell's own day, recomputed. */
+static void a_cells_day_is_the_day_it_was_computed_from(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    phev_error err;
+    for (long i = 3; i < 25; i += 7) {
+        phev_sweep_cell c;
+        assert_int_equal(phev_sweep_run_cell(&w->s, i, &c, &err), 0);
+        phev_day_result d;
+        phev_profile p;
+        assert_int_equal(phev_sweep_cell_day(&w->s, i, &d, &p, &err), 0);
+        assert_true(d.h2_kg == c.h2_kg && d.cost_total == c.cost_total);
+        assert_true(d.d_delta_b == c.delta_b && d.soc_min == c.soc_min);
+        assert_int_equal(p.step_s, w->s.base.strategy.decision_s);
+        assert_true(p.n >= 2);
+        for (int k = 0; k < p.n; k++) assert_true(p.t_s[k] == (double)k * p.step_s);
+        assert_true(fabs(p.soc[p.n - 1] - d.soc_end_drive) < 1e-12);
+        phev_profile_free(&p);
+    }
+    assert_int_equal(phev_sweep_cell_day(&w->s, 25, &(phev_day_result){0}, NULL, &err), -1);
+    assert_string_equal(err.field, "/index");
+    sweep_free(w);
+}
+
 static void ratio_bounds_agree_with_a_dense_grid(void **state) {
     (void)state;
     sweep_fixture *w = sweep_new();
@@ -150,6 +174,7 @@ static void replacement_study_charges_forfeited_life(void **state) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(day_sweep_is_monotone_where_physics_demands),
+        cmocka_unit_test(a_cells_day_is_the_day_it_was_computed_from),
         cmocka_unit_test(ratio_bounds_agree_with_a_dense_grid),
         cmocka_unit_test(sweep_limits_are_enforced),
         cmocka_unit_test(replacement_study_charges_forfeited_life),

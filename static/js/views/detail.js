@@ -4,7 +4,8 @@
 // polled and only the new days are fetched and appended.
 import { api, fetchDays, ApiError } from '../api.js';
 import { h, clear, fmt, money, badge, progressBar, duration, when, routeParams, setRouteParams } from '../ui.js';
-import { chart, emptyChart, COMPONENT, movingAverage, cumulative, stack, strategyColor, stepped, STRATEGY } from '../charts.js';
+import { chart, emptyChart, COMPONENT, movingAverage, cumulative, stack, strategyColor, STRATEGY } from '../charts.js';
+import { drawDayProfile, hasProfile, profileNote as dayNote } from '../profile.js';
 import { isMine, isActive, runProgress, runVehicle, runSource, runTeam, runInputs, currencyOf } from '../model.js';
 
 export const DAY_FIELDS = ['cost_h2', 'cost_battery', 'cost_grid', 'cost_fc', 'cost_replacement', 'cost_total',
@@ -309,43 +310,14 @@ export function detailView(id) {
 
   function drawProfile(d) {
     dropProfile();
-    const p = d && d.profile;
-    if (!p || !p.t_s || !p.t_s.length) {
+    if (!hasProfile(d)) {
       emptyChart(panels.profile.body, `Day ${d ? d.day : state.profileDay} has no stored profile (profiles are kept for the first day, every 100th, the last and the run\u2019s profile_days).`);
       profileNote.textContent = '';
       return;
     }
     clear(panels.profile.body);
-    const n = p.t_s.length;
-    const step = p.step_s || (n > 1 ? p.t_s[1] - p.t_s[0] : 1);
-    // Interval means held over each interval; SOC at the interval ends, from the day's start SOC.
-    const x = [...p.t_s, p.t_s[n - 1] + step];
-    const hold = (a) => [...a, a[n - 1]];
-    const kw = (a) => a.map((v) => (v === null ? null : v / 1000));
-    const soc = [d.soc_start ?? null, ...p.soc];
-    profileNote.textContent = `${d.cycle || ''} · ${fmt(d.distance_km, 1)} km · means over ${step} s intervals · `
-      + `H2 ${fmt(d.h2_kg, 3)} kg · cost ${fmt(d.cost_total, 2)}${state.currency ? ` ${state.currency}` : ''}`;
-    const group = `profile-${id}`;
-    const demand = p.p_batt_w.map((b, i) => (b === null || p.p_fc_w[i] === null ? null : (b + p.p_fc_w[i]) / 1000));
-    profileCharts.push(chart(panels.profile.body, {
-      name: 'profile', group, x: { label: 'time in drive (s)' }, height: 230,
-      y: { label: 'power on the bus (kW)' },
-      series: [
-        { label: 'demand (battery + fuel cell)', color: '#adb5bd', width: 1, paths: stepped(), digits: 2, fill: '#adb5bd22' },
-        { label: 'battery', color: COMPONENT.battery.color, width: 2, paths: stepped(), digits: 2 },
-        { label: 'fuel cell', color: COMPONENT.fc.color, width: 2, paths: stepped(), digits: 2 },
-      ],
-      data: [x, hold(demand), hold(kw(p.p_batt_w)), hold(kw(p.p_fc_w))],
-    }));
-    profileCharts.push(chart(socBody, {
-      name: 'profile-soc', group, x: { label: 'time in drive (s)' }, height: 170,
-      y: { label: 'SOC, u (–)', min: 0, max: 1, digits: 1 },
-      series: [
-        { label: 'SOC', color: '#1c7ed6', width: 2, points: n < 60, digits: 3 },
-        { label: 'fuel-cell command u', color: COMPONENT.fc.color, width: 1, dash: [4, 2], paths: stepped(), digits: 2 },
-      ],
-      data: [x, soc, hold(p.u)],
-    }));
+    profileNote.textContent = dayNote(d, state.currency);
+    profileCharts = drawDayProfile(panels.profile.body, socBody, d, `profile-${id}`);
   }
 
   function showError(e) {

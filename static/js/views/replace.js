@@ -4,7 +4,7 @@
 import { api, apiList, ApiError } from '../api.js';
 import { h, clear, fmt, money, badge, progressBar, when, routeParams, setRouteParams } from '../ui.js';
 import { chart, emptyChart, COMPONENT, STRATEGY } from '../charts.js';
-import { listOf, parseAxis } from './sweeps.js';
+import { parseAxis } from './sweeps.js';
 
 const POLL_MS = 1500;
 
@@ -69,8 +69,13 @@ export function replaceView() {
       clear(compBody);
       return;
     }
-    note.textContent = [s.name || s.id, s.id, s.horizon_days ? `horizon ${fmt(s.horizon_days, 0)} days` : 'horizon: twice the pack life',
+    const base = s.base || {};
+    const inputs = base.inputs || {};
+    note.textContent = [s.name || s.id, s.id, inputs.vehicle ? `vehicle ${inputs.vehicle}` : null,
+      inputs.cycle ? `cycle ${inputs.cycle}` : inputs.bank ? `bank ${inputs.bank}` : null, base.strategy ? `strategy ${base.strategy}` : null,
+      s.horizon_days ? `horizon ${fmt(s.horizon_days, 0)} days` : 'horizon: twice the pack life',
       s.compute_s ? `computed in ${fmt(s.compute_s, 1)} s` : null].filter(Boolean).join(' · ');
+    if (base.prices && base.prices.currency) state.currency = base.prices.currency;
     if (s.status === 'queued' || s.status === 'running') {
       progress.append(progressBar(s.progress || 0), h('span', null, `${s.status}: ${s.rows_done || 0} of ${s.rows_total || 0} thresholds`));
     } else if (s.status === 'failed') progress.append(h('span', { class: 'error-text' }, `failed: ${s.error || 'no message'}`));
@@ -133,7 +138,7 @@ export function replaceView() {
 
   async function loadList() {
     try {
-      state.studies = listOf(await api('/replace-studies'), 'replace_studies');
+      state.studies = await apiList('/replace-studies');
     } catch (e) {
       state.studies = [];
       clear(list, h('div', { class: 'item error-text' }, `Cannot list studies: ${e.message}`));

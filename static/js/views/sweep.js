@@ -1,12 +1,14 @@
 // One sweep: its status and progress, heatmaps of each metric over two chosen axes (the other axes
 // fixed by selectors, one strategy selected), the battery:H2 cost-ratio bounds drawn as lines of
-// constant pack-price ratio on the H2 x battery-price heatmaps, and the figures of a clicked cell
-// for every strategy. While the sweep computes it is polled and the cells fill in.
+// constant pack-price ratio on the H2 x battery-price heatmaps, the figures of a clicked cell for
+// every strategy, and that cell's day (power split and SOC over the drive) for the strategy in
+// view, recomputed by the service. While the sweep computes it is polled and the cells fill in.
 import { api, ApiError } from '../api.js';
 import { h, clear, fmt, badge, progressBar, when, routeParams, setRouteParams } from '../ui.js';
-import { STRATEGY, strategyColor } from '../charts.js';
+import { STRATEGY, strategyColor, emptyChart } from '../charts.js';
+import { drawDayProfile, hasProfile, profileNote } from '../profile.js';
 import { heatmap, tick } from '../heatmap.js';
-import { axisInfo, axisLabel, isActiveSweep, sweepProgress, sweepVehicle, sweepPrices, sweepSource, listOf } from './sweeps.js';
+import { axisInfo, axisLabel, isActiveSweep, sweepProgress, sweepVehicle, sweepPrices, sweepSource } from './sweeps.js';
 
 const POLL_MS = 1500;
 
@@ -34,12 +36,15 @@ export function sweepView(id) {
   const state = {
     sweep: null, cells: [], byIndex: [], presets: null, packKwh: null, nParallel: null, currency: '', bounds: null,
     strategy: params.get('strategy') || '', x: params.get('x') || '', y: params.get('y') || '',
-    fixed: {}, selected: null, cellsDone: -1,
+    fixed: {}, selected: null, cellsDone: -1, cellParam: params.has('cell') ? Number(params.get('cell')) : null,
   };
   for (const [k, v] of params) if (k.startsWith('f.')) state.fixed[k.slice(2)] = Number(v);
   let alive = true;
   let timer = null;
   let maps = [];
+  let dayCharts = [];
+  let dayKey = '';
+  let dayReq = 0;
   const ctrl = new AbortController();
 
   const title = h('h1', null, id);
@@ -54,10 +59,16 @@ export function sweepView(id) {
   const cellBox = h('div', { class: 'panel', id: 'sweep-cell' },
     h('div', { class: 'panel-head' }, h('h2', null, 'Selected cell')),
     h('p', { class: 'muted' }, 'Click a cell of any heatmap to see its figures for every strategy.'));
+  const dayNote = h('span', { class: 'note', id: 'cell-day-note' });
+  const dayTitle = h('h2', null, 'The selected cell\u2019s day');
+  const dayBody = h('div', { class: 'chart', id: 'chart-cell-day' });
+  const daySoc = h('div', { class: 'chart', id: 'chart-cell-day-soc' });
+  const dayBox = h('div', { class: 'panel wide', id: 'sweep-cell-day' },
+    h('div', { class: 'panel-head' }, dayTitle, h('span', { class: 'spacer' }), dayNote), dayBody, daySoc);
   const el = h('section', { class: 'sweep-view' },
     h('div', { class: 'pagehead' }, h('a', { href: '#/sweeps' }, '\u2190 Sweeps'), title, headBadges, h('span', { class: 'spacer' }), actions),
     progress, meta, err, controls,
-    h('div', { class: 'sweep-layout' }, grid, h('div', { class: 'sweep-side' }, cellBox, boundsBox)));
+    h('div', { class: 'sweep-layout' }, grid, h('div', { class: 'sweep-side' }, cellBox, boundsBox)), dayBox);
 
   const axes = () => (state.sweep && state.sweep.axes) || [];
   const axisOf = (name) => axes().find((a) => a.name === name);
@@ -69,6 +80,7 @@ export function sweepView(id) {
     if (state.x) p.set('x', state.x);
     if (state.y) p.set('y', state.y);
     for (const [k, v] of Object.entries(state.fixed)) p.set(`f.${k}`, v);
+    if (state.selected) p.set('cell', axesIndex(state.selected));
     setRouteParams(`/sweeps/${encodeURIComponent(id)}`, p);
   }
 
@@ -159,25 +171,54 @@ export function sweepView(id) {
   }
 
   function changed(rebuildControls = true) {
+    // the selected cell follows the fixed values of the axes not drawn
+    if (state.selected) {
+      const fixed = fixedIndices();
+      for (const a of axes()) if (a.name !== state.x && a.name !== state.y) state.selected[a.name] = fixed[a.name];
+    }
     syncUrl();
     if (rebuildControls) drawControls();
     drawMaps();
     drawCell();
+    loadCellDay();
   }
 
-  /** The cell of a strategy at axis value indices {axis: k}; null when not computed. */
-  function cellAt(strategy, ks) {
-    const s = state.sweep;
+  /** The index of axis value indices {axis: k} within one strategy's block (the last axis fastest). */
+  function axesIndex(ks) {
     const ax = axes();
-    const si = (s.strategies || []).indexOf(strategy);
-    if (si < 0) return null;
     let idx = 0;
     let n = 1;
     for (let a = ax.length - 1; a >= 0; a--) {
       idx += (ks[ax[a].name] ?? 0) * n;
       n *= ax[a].values.length;
     }
-    return state.byIndex[si * n + idx] || null;
+    return idx;
+  }
+
+  /** The inverse of axesIndex, or null outside the grid. */
+  function axesOfIndex(idx) {
+    const ax = axes();
+    const block = ax.reduce((n, a) => n * a.values.length, 1);
+    if (!Number.isInteger(idx) || idx < 0 || idx >= block) return null;
+    const ks = {};
+    for (let a = ax.length - 1; a >= 0; a--) {
+      ks[ax[a].name] = idx % ax[a].values.length;
+      idx = Math.floor(idx / ax[a].values.length);
+    }
+    return ks;
+  }
+
+  /** The sweep's cell index of a strategy at axis value indices; -1 for an unknown strategy. */
+  function cellIndex(strategy, ks) {
+    const si = (state.sweep.strategies || []).indexOf(strategy);
+    if (si < 0) return -1;
+    return si * axes().reduce((n, a) => n * a.values.length, 1) + axesIndex(ks);
+  }
+
+  /** The cell of a strategy at axis value indices {axis: k}; null when not computed. */
+  function cellAt(strategy, ks) {
+    const i = cellIndex(strategy, ks);
+    return i < 0 ? null : state.byIndex[i] || null;
   }
 
   function fixedIndices() {
@@ -290,7 +331,9 @@ export function sweepView(id) {
           state.selected = { ...base, [state.x]: i };
           if (ya) state.selected[state.y] = j;
           for (const mm of maps) mm.redraw({ selected: [i, j] });
+          syncUrl();
           drawCell();
+          loadCellDay();
         },
       }));
     }
@@ -323,8 +366,49 @@ export function sweepView(id) {
       h('tbody', null, rows.map(([label, unit, k, m]) => h('tr', null,
         h('td', null, label, unit ? h('span', { class: 'muted' }, ` (${unit})`) : null),
         cells.map((c) => h('td', { class: 'num' }, c ? cellValue(c[k], m) : '–'))))));
-    clear(cellBox, headEl, h('div', { class: 'cell-where' }, where), h('div', { class: 'table-wrap' }, table),
-      h('p', { class: 'hint' }, 'The service keeps no power-split profile for sweep cells; launch a run at these prices to see the optimal day\u2019s profile.'));
+    clear(cellBox, headEl, h('div', { class: 'cell-where' }, where), h('div', { class: 'table-wrap' }, table));
+  }
+
+  function dropDay() {
+    for (const c of dayCharts) c.phevDestroy();
+    dayCharts = [];
+    clear(daySoc);
+  }
+
+  /** The selected cell's day for the strategy in view, from a new pack (recomputed by the service). */
+  async function loadCellDay() {
+    const sel = state.selected;
+    const index = sel && state.sweep ? cellIndex(state.strategy, sel) : -1;
+    const key = `${state.strategy}:${index}`;
+    if (key === dayKey) return;
+    dayKey = key;
+    const mine = ++dayReq;
+    dropDay();
+    dayTitle.textContent = 'The selected cell\u2019s day';
+    if (index < 0) {
+      dayNote.textContent = '';
+      emptyChart(dayBody, 'Click a cell of any heatmap to see its day: the power split and SOC over the drive.');
+      return;
+    }
+    dayNote.textContent = 'computing…';
+    const where = axes().map((a) => `${axisInfo(a.name).label} ${tick(a.values[sel[a.name]])}`).join(', ');
+    try {
+      const res = await api(`/sweeps/${encodeURIComponent(id)}/cells/${index}`, { signal: ctrl.signal });
+      if (!alive || mine !== dayReq) return;
+      const d = res && res.day;
+      dayTitle.textContent = `${state.strategy} day at ${where}`;
+      if (!hasProfile(d)) { dayNote.textContent = ''; emptyChart(dayBody, 'This day has no drive to show.'); return; }
+      clear(dayBody);
+      dayNote.textContent = `cell ${index} · ${horizonDay() ? '' : 'first day of the lifetime · '}${profileNote(d, state.currency)}`;
+      dayCharts = drawDayProfile(dayBody, daySoc, d, `cell-day-${id}`);
+      dayBox.dataset.index = String(index);
+    } catch (e) {
+      if (!alive || e.name === 'AbortError' || mine !== dayReq) return;
+      dayKey = '';
+      dayNote.textContent = '';
+      emptyChart(dayBody, e instanceof ApiError && e.status === 503 ? 'The service is busy computing other cell days; click again in a moment.'
+        : `Cannot compute cell ${index}'s day: ${e.message}`);
+    }
   }
 
   function cellValue(v, m) {
@@ -370,7 +454,7 @@ export function sweepView(id) {
   async function loadBounds() {
     try {
       const res = await api(`/sweeps/${encodeURIComponent(id)}/bounds`, { signal: ctrl.signal });
-      state.bounds = listOf(res, 'bounds');
+      state.bounds = (res && res.bounds) || [];
     } catch (e) {
       if (e.name === 'AbortError') throw e;
       if (!(e instanceof ApiError && e.status === 409)) showError(e);
@@ -393,10 +477,10 @@ export function sweepView(id) {
       state.packKwh = packEnergyKwh(v.battery);
       state.nParallel = v.battery.n_parallel;
     }
-    // currency: the sweep's price set, else the vehicle preset's
-    const pn = sweepPrices(state.sweep) || (p && p.prices) || 'default';
-    const ps = (state.presets.prices || []).find((x) => x.name === pn);
-    state.currency = (ps && ps.prices && ps.prices.currency) || (state.sweep.currency || '');
+    // currency: the base run's prices (sweeps queued before they were recorded: the price preset's)
+    const base = state.sweep.base && state.sweep.base.prices;
+    const ps = (state.presets.prices || []).find((x) => x.name === (sweepPrices(state.sweep) || (p && p.prices)));
+    state.currency = (base && base.currency) || (ps && ps.prices && ps.prices.currency) || '';
   }
 
   async function poll() {
@@ -441,12 +525,14 @@ export function sweepView(id) {
       if (s.bounds_ready) await loadBounds();
       if (!alive) return;
       settle();
+      if (state.cellParam !== null) state.selected = axesOfIndex(state.cellParam);
       syncUrl();
       drawHead();
       drawControls();
       drawMaps();
       drawCell();
       drawBounds();
+      loadCellDay();
       if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) timer = setTimeout(poll, POLL_MS);
       else el.dataset.ready = '1';
     } catch (e) {
@@ -466,6 +552,7 @@ export function sweepView(id) {
       ctrl.abort();
       clearTimeout(timer);
       destroyMaps();
+      dropDay();
     },
   };
 }

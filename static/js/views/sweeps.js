@@ -106,8 +106,7 @@ export function sweepsView() {
   async function refresh() {
     clearTimeout(timer);
     try {
-      const res = await api('/sweeps');
-      state.sweeps = listOf(res, 'sweeps');
+      state.sweeps = await apiList('/sweeps');
       state.error = null;
     } catch (e) {
       state.error = e.message;
@@ -123,11 +122,6 @@ export function sweepsView() {
   return { el, destroy() { alive = false; clearTimeout(timer); } };
 }
 
-export function listOf(res, key) {
-  if (Array.isArray(res)) return res;
-  return (res && (res[key] || res.items)) || [];
-}
-
 export function isActiveSweep(s) {
   return s.status === 'queued' || s.status === 'running';
 }
@@ -138,24 +132,25 @@ export function sweepProgress(s) {
   return s.cells_total ? (s.cells_done || 0) / s.cells_total : 0;
 }
 
+/** What the base run was named on: {vehicle, prices, cycle | bank} (null for old sweeps). */
 function inputsOf(s) {
-  return s.inputs || s.spec || s.base || s.request || s;
+  return (s.base && s.base.inputs) || {};
 }
 
 const nameOf = (x) => (typeof x === 'string' ? x : (x && (x.name || x.id)) || '');
 
 export function sweepVehicle(s) {
-  return nameOf(inputsOf(s).vehicle ?? s.vehicle);
+  return nameOf(inputsOf(s).vehicle);
 }
 
 export function sweepPrices(s) {
-  return nameOf(inputsOf(s).prices ?? s.prices);
+  return nameOf(inputsOf(s).prices);
 }
 
 export function sweepSource(s) {
   const i = inputsOf(s);
-  const c = i.cycle ?? s.cycle;
-  const b = i.bank ?? s.bank;
+  const c = i.cycle;
+  const b = i.bank;
   if (c) return { kind: 'cycle', name: nameOf(c) };
   if (b) return { kind: 'bank', name: nameOf(b) };
   return { kind: '', name: '' };
