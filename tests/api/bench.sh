@@ -108,6 +108,23 @@ DAYS_S=$(median <"$TMP/days")
 DAYS_N=$(json count <"$TMP/days.json")
 DAYS_MB=$(echo "scale=2; $(wc -c <"$TMP/days.json") / 1048576" | bc)
 
+# a clicked sweep cell: its optimised day recomputed with the profile (lsv-leadacid, udds-lsv,
+# the default optimiser grid, 1 thread), against the same day from the CLI
+SWEEP=$(curl -sf -H "$AUTH" -H 'Content-Type: application/json' -d \
+    '{"vehicle":"lsv-leadacid","cycle":"udds-lsv","strategies":["ddp"],"axes":{"h2":[2.88]}}' \
+    "$URL/api/v1/sweeps" | json id)
+while ! curl -sf -H "$AUTH" "$URL/api/v1/sweeps/$SWEEP" | grep -q '"status":"done"'; do sleep 0.1; done
+: >"$TMP/cell"
+: >"$TMP/cell_cli"
+for _ in $(seq 1 5); do
+    curl -sf -o /dev/null -w '%{time_total}\n' -H "$AUTH" "$URL/api/v1/sweeps/$SWEEP/cells/0" >>"$TMP/cell"
+    t0=$(now_ms)
+    "$BIN" run --vehicle lsv-leadacid --cycle udds-lsv --strategy ddp --days 1 --profile >/dev/null
+    echo "scale=3; ($(now_ms) - $t0) / 1000" | bc >>"$TMP/cell_cli"
+done
+CELL_S=$(median <"$TMP/cell")
+CELL_CLI_S=$(median <"$TMP/cell_cli")
+
 # two workers busy for the whole load test: optimised lifetimes (tens of ms a day, far longer
 # than the test), cancelled afterwards
 BUSY1=$(post_run '{"vehicle":"sedan-lfp","cycle":"commute","strategy":"ddp","max_days":20000}')
@@ -136,6 +153,8 @@ commits), and the overhead = the difference of the latter over the CLI's median 
   sr, 2000 days, commute     wall CLI ${SR_CLI} s, service ${SR_SVC} s; outside the engine CLI ${SR_CE} s, service ${SR_SE} s; overhead ${SR_PCT} %
   ddp 51x6, 300 days, udds   wall CLI ${DDP_CLI} s, service ${DDP_SVC} s; outside the engine CLI ${DDP_CE} s, service ${DDP_SE} s; overhead ${DDP_PCT} %
 GET /runs/{id}/days of the 2000-day run: ${DAYS_S} s for ${DAYS_N} days (${DAYS_MB} MiB), median of 5
+GET /sweeps/{id}/cells/{index}, lsv-leadacid on udds-lsv (ddp day recomputed with its profile):
+  ${CELL_S} s, median of 5 (the same day from the CLI, process included: ${CELL_CLI_S} s)
 under load, ${BUSY} workers computing, wrk 2 threads x 32 connections x ${SECONDS_EACH} s:
   GET /healthz         ${H_RPS} requests/s   p99 ${H_P99}   non-2xx ${H_ERR}
   GET /runs/{id}       ${R_RPS} requests/s   p99 ${R_P99}   non-2xx ${R_ERR}

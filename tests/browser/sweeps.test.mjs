@@ -2,7 +2,8 @@
 // launch form and the API's validation errors at their fields, a tiny day sweep launched from the
 // form (lsv-leadacid on nycc, ddp with a coarse grid, 2 x 3 price axes, ratio bounds) followed
 // live to done, every metric's heatmap drawn with the right number of cells and coloured pixels,
-// a clicked cell's figures against GET /sweeps/{id}/cells, and the sweeps table. No console error.
+// a clicked cell's figures against GET /sweeps/{id}/cells and its day's power split and SOC
+// against GET /sweeps/{id}/cells/{index}, and the sweeps table. No console error.
 import { test, before, after, afterEach } from 'node:test';
 import assert from 'node:assert/strict';
 import { startServer, apiClient, openBrowser, screenshot, canvasInk, charts, allowStatus as harnessAllowStatus, go as harnessGo } from './harness.mjs';
@@ -80,7 +81,7 @@ test('the sweep form shows the API\u2019s validation error at the axis its point
   assert.equal(await page.getAttribute('#axis-h2', 'aria-invalid'), 'true');
   assert.equal((await page.textContent('#sweep-form-error')).trim(), '', 'no form-level error when a field is named');
   const list = await call('GET', '/sweeps');
-  assert.equal((list.sweeps || list.items || list).length, 0, 'nothing was queued');
+  assert.equal(list.items.length, 0, 'nothing was queued');
   await screenshot(page, 'sweep-form-error');
 });
 
@@ -134,6 +135,24 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
   assert.ok(Math.abs(Number(totalRow[1].replace(/,/g, '')) - cell.cost_total) <= 0.005 + 1e-9, `total ${totalRow[1]} vs ${cell.cost_total}`);
   const sel = (await page.evaluate(() => window.phevHeatmaps())).find((m) => m.name === 'cost_total').selected;
   assert.deepEqual(sel, [1, 2]);
+
+  // ... and its day: the power split and SOC the service recomputes for that cell
+  await page.waitForSelector(`#sweep-cell-day[data-index="${cell.index}"]`);
+  const day = (await call('GET', `/sweeps/${sweepId}/cells/${cell.index}`)).day;
+  assert.equal(day.h2_kg, cell.h2_kg);
+  const drawn = Object.fromEntries((await charts(page)).map((c) => [c.name, c]));
+  for (const name of ['profile', 'profile-soc']) {
+    assert.ok(drawn[name], `the cell's ${name} chart is drawn`);
+    assert.equal(drawn[name].points, day.profile.t_s.length + 1, `${name}: one point per interval and the end`);
+    assert.ok(drawn[name].series.every((x) => x.nonNull > 0), `${name}: every series has values`);
+  }
+  assert.match(await page.textContent('#cell-day-note'), new RegExp(`cell ${cell.index} .*nycc`));
+  assert.ok(await canvasInk(page, '#chart-cell-day') > 1000, 'the power split has coloured pixels');
+  assert.match(page.url(), new RegExp(`cell=${cell.index}`), 'the selected cell is in the URL');
+  // the URL brings the same cell and day back
+  await page.reload();
+  await page.waitForSelector(`#sweep-cell-day[data-index="${cell.index}"]`);
+  await page.waitForSelector('#sweep-cell-table');
 
   // ratio bounds: drawn on the H2 x battery heatmaps when the search found them
   const bounds = await call('GET', `/sweeps/${sweepId}/bounds`);

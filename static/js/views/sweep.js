@@ -366,7 +366,9 @@ export function sweepView(id) {
       h('tbody', null, rows.map(([label, unit, k, m]) => h('tr', null,
         h('td', null, label, unit ? h('span', { class: 'muted' }, ` (${unit})`) : null),
         cells.map((c) => h('td', { class: 'num' }, c ? cellValue(c[k], m) : '–'))))));
-    clear(cellBox, headEl, h('div', { class: 'cell-where' }, where), h('div', { class: 'table-wrap' }, table));
+    clear(cellBox, headEl, h('div', { class: 'cell-where' }, where), h('div', { class: 'table-wrap' }, table),
+      h('button', { type: 'button', class: 'link', id: 'to-cell-day', onclick: () => dayBox.scrollIntoView({ behavior: 'smooth', block: 'start' }) },
+        `${state.strategy}\u2019s day at this cell \u2193`));
   }
 
   function dropDay() {
@@ -424,6 +426,7 @@ export function sweepView(id) {
     const kwh = packKwh();
     const cur = state.currency || '';
     const ratio = (r) => (r > 0 ? `${fmt(r, 0)}:1` : '–');
+    const baseH2 = state.sweep.base && state.sweep.base.prices ? state.sweep.base.prices.h2_per_kg : null;
     clear(boundsBox,
       h('div', { class: 'panel-head' }, h('h2', null, 'Cost-ratio bounds'), h('span', { class: 'note' }, 'battery:H2 pack-price ratio, ddp')),
       h('div', { class: 'table-wrap' }, h('table', { class: 'grid compact', id: 'sweep-bounds-table' },
@@ -436,7 +439,9 @@ export function sweepView(id) {
           h('td', { class: 'num', title: b.evaluations ? `${b.evaluations} evaluations` : '' }, ratio(b.ratio_no_discharge))))))),
       h('p', { class: 'hint' }, `ratio = battery price × pack kWh${kwh ? ` (${fmt(kwh, 2)} kWh)` : ''} / H2 price per kg. `
         + 'Below the first ratio ddp never uses the fuel cell to spare the battery; above the second it stops discharging the battery. '
-        + 'Drawn as lines on the H2 × battery-price heatmaps. Thesis, lead-acid LSV: 295:1 to 545:1.'));
+        + `Searched at the base H2 price${baseH2 > 0 ? ` (${tick(baseH2)} ${cur}/kg)` : ''} with the battery price varied; `
+        + 'drawn as lines of constant ratio on the H2 × battery-price heatmaps, exact at that H2 price only: elsewhere the grid price, '
+        + 'unchanged, weighs differently against hydrogen. Thesis, lead-acid LSV: 295:1 to 545:1.'));
   }
 
   function showError(e) {
