@@ -189,7 +189,7 @@ schemas = {
  "ReplaceStudyPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("ReplaceStudy")}, "next": {"type": "string", "nullable": True}}},
  "SweepCellDay": {"type": "object", "properties": {"sweep": string, "index": integer, "cell": {"allOf": [ref("SweepCell")], "nullable": True}, "day": ref("Day")}},
  "Sweep": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
-    "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
+    "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "workers": {"type": "integer", "description": "Workers computing its cells now (idle workers join a running sweep)."}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
     "strategies": {"type": "array", "items": ref("Strategy")}, "axes": {"type": "array", "items": {"type": "object", "properties": {"name": string, "values": {"type": "array", "items": num}}}},
     "bounds_requested": boolean, "bounds_range": {"type": "object", "properties": {"ratio_lo": num, "ratio_hi": num}}, "bounds_ready": boolean,
     "error": {"type": "string", "nullable": True}, "compute_s": num, "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}}},
@@ -202,7 +202,7 @@ schemas = {
     "horizon_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: twice the life without replacement."}}},
  "ReplaceRow": {"type": "object", "properties": {"threshold": num, "days": integer, "replacements": integer, **{k: nnum for k in ["cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_forfeit", "total_with_forfeit", "total_without_forfeit"]}}},
  "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
-    "rows_done": integer, "rows_total": integer, "progress": num, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
+    "rows_done": integer, "rows_total": integer, "progress": num, "workers": integer, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
     "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "rows": {"type": "array", "items": ref("ReplaceRow")}}},
 }
 doc = {"openapi": "3.0.3",

@@ -53,6 +53,7 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
                : r->items_total > 0       ? (double)r->items_done / r->items_total
                                           : 0.0;
     json_object_set_new(o, "progress", json_real(p));
+    json_object_set_new(o, "workers", json_integer(phev_study_workers(t->kind, r->id)));
     if (t->kind == STORE_SWEEP) {
         phev_sweep_params sp;
         phev_error err;

@@ -25,7 +25,8 @@ struct phev_queue {
     pthread_cond_t work;     /* new work, or stopping */
     pthread_cond_t released; /* a worker let go of a run */
     atomic_int stop;
-    int pending; /* notifications not yet taken */
+    atomic_uint posted; /* bumped by every notify: helpers of a study go back to the queue */
+    int pending;        /* notifications not yet taken */
     int n;
     worker w[];
 };
@@ -73,12 +74,25 @@ static const char *outcome_status(phev_exec_outcome o) {
     return o == PHEV_EXEC_DONE ? "done" : o == PHEV_EXEC_FAILED ? "failed" : "cancelled";
 }
 
-/* A sweep or a replacement study (after banks and runs). */
+/* Wakes the idle workers (without posting work) so that they join a study just opened. */
+static void wake_idle(void *arg) {
+    phev_queue *q = arg;
+    pthread_mutex_lock(&q->mu);
+    pthread_cond_broadcast(&q->work);
+    pthread_mutex_unlock(&q->mu);
+}
+
+/* A sweep or a replacement study (after banks and runs), else a hand with one. */
 static int study_once(worker *w, phev_store *s) {
+    phev_exec_control ctl = {&w->cancel, &w->q->stop, &w->q->posted, wake_idle, w->q};
     store_study_claim sc;
-    if (store_study_claim_next(s, &sc) != STORE_OK) return 0;
+    if (store_study_claim_next(s, &sc) != STORE_OK) {
+        set_busy(w, 1);
+        int helped = phev_study_help(s, &ctl);
+        set_busy(w, 0);
+        return helped;
+    }
     set_busy(w, 1);
-    phev_exec_control ctl = {&w->cancel, &w->q->stop};
     phev_exec_outcome o = phev_study_exec(s, &sc, &ctl);
     if (o == PHEV_EXEC_STORE_ERROR)
         fprintf(stderr, "phevlife serve: %s %lld: the store failed; it resumes at restart\n",
@@ -101,7 +115,7 @@ static int work_once(worker *w, phev_store *s) {
     }
     store_claim c;
     if (claim_run(w, s, &c) != STORE_OK) return study_once(w, s);
-    phev_exec_control ctl = {&w->cancel, &w->q->stop};
+    phev_exec_control ctl = {&w->cancel, &w->q->stop, NULL, NULL, NULL};
     phev_exec_outcome o = phev_run_exec(s, &c, &ctl);
     if (o == PHEV_EXEC_DONE || o == PHEV_EXEC_FAILED || o == PHEV_EXEC_CANCELLED)
         phev_metrics_runs_finished(outcome_status(o));
@@ -155,6 +169,7 @@ int phev_queue_start(int workers, phev_queue **out) {
 }
 
 void phev_queue_notify(phev_queue *q) {
+    atomic_fetch_add(&q->posted, 1);
     pthread_mutex_lock(&q->mu);
     if (q->pending < q->n) q->pending++;
     pthread_cond_signal(&q->work);

@@ -24,6 +24,12 @@
 typedef struct {
     atomic_int *cancel; /* set: stop after the current day, the run becomes cancelled */
     atomic_int *stop;   /* set: stop after the current day, the run goes back to queued */
+    /* bumped whenever new work is posted: a worker helping with another's sweep goes back to
+     * the queue when it changes (NULL: never) */
+    const atomic_uint *posted;
+    /* called once a study is open for other workers to join (NULL: nobody to tell) */
+    void (*shared)(void *arg);
+    void *shared_arg;
 } phev_exec_control;
 
 typedef enum {

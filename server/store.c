@@ -39,6 +39,7 @@ enum {
     ST_QUEUED_COUNT,
     ST_GET_SNAPSHOT,
     ST_ITEM,
+    ST_ITEM_INDICES,
     ST_N
 };
 
@@ -121,19 +122,20 @@ enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
         "SELECT snapshot, spec, bounds, items_done, items_total, cancel_requested FROM " table     \
         " WHERE id = ?1",                                                                          \
         "INSERT INTO " items " (" fk ", idx, body) VALUES (?1, ?2, ?3)",                           \
-        "UPDATE " table " SET items_done = ?2, bounds = COALESCE(?3, bounds), "                    \
-        "compute_s = compute_s + ?4, error = ?6, "                                                 \
-        "finished_at = CASE WHEN COALESCE(?5, CASE WHEN cancel_requested = 1 THEN 'cancelled' "    \
+        "UPDATE " table " SET items_done = (SELECT COUNT(*) FROM " items " WHERE " fk " = ?1), "   \
+        "bounds = COALESCE(?2, bounds), compute_s = compute_s + ?3, error = ?5, "                  \
+        "finished_at = CASE WHEN COALESCE(?4, CASE WHEN cancel_requested = 1 THEN 'cancelled' "    \
         "END) IN ('done', 'failed', 'cancelled') THEN " NOW " ELSE finished_at END, "              \
-        "status = CASE WHEN ?5 IS NULL AND cancel_requested = 1 THEN 'cancelled' "                 \
-        "ELSE COALESCE(?5, status) END WHERE id = ?1 AND status = 'running'",                      \
+        "status = CASE WHEN ?4 IS NULL AND cancel_requested = 1 THEN 'cancelled' "                 \
+        "ELSE COALESCE(?4, status) END WHERE id = ?1 AND status = 'running'",                      \
         "SELECT cancel_requested FROM " table " WHERE id = ?1",                                    \
         "UPDATE " table " SET status = 'cancelled', finished_at = " NOW                            \
         " WHERE status = 'running' AND cancel_requested = 1",                                      \
         "UPDATE " table " SET status = 'queued' WHERE status = 'running'",                         \
         "SELECT COUNT(*) FROM " table " WHERE team_id = ?1 AND status = 'queued'",                 \
         "SELECT " STUDY_COLUMNS ", snapshot FROM " table " WHERE id = ?1 AND team_id = ?2",        \
-        "SELECT idx, body FROM " items " WHERE " fk " = ?1 AND idx = ?2"
+        "SELECT idx, body FROM " items " WHERE " fk " = ?1 AND idx = ?2",                          \
+        "SELECT idx, NULL FROM " items " WHERE " fk " = ?1"
 
 /* The run column columns read by run_row(); the same in get, get-with-snapshot and list. */
 #define RUN_COLUMNS                                                                                \
@@ -1299,6 +1301,18 @@ int store_study_item(phev_store *s, store_study_kind kind, int64_t id, int idx, 
     return each_row(s, st, item_row, (void *)cb, ctx);
 }
 
+static void index_row(sqlite3_stmt *st, void *cb, void *ctx) {
+    ((store_index_cb)cb)(ctx, sqlite3_column_int(st, 0));
+}
+
+int store_study_indices(phev_store *s, store_study_kind kind, int64_t id, store_index_cb cb,
+                        void *ctx) {
+    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_ITEM_INDICES));
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    return list_rc(each_row(s, st, index_row, (void *)cb, ctx));
+}
+
 void store_study_claim_free(store_study_claim *c) {
     free(c->snapshot);
     free(c->spec);
@@ -1378,17 +1392,6 @@ int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled
         rc = r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
         done(st);
     }
-    if (rc == STORE_OK && !(st = q(s, STUDY_Q(b->kind, ST_CHECKPOINT)))) rc = STORE_ERROR;
-    if (rc == STORE_OK) {
-        sqlite3_bind_int64(st, 1, b->id);
-        sqlite3_bind_int(st, 2, b->items_done);
-        bind_text(st, 3, b->bounds);
-        sqlite3_bind_double(st, 4, b->compute_s);
-        bind_text(st, 5, b->status);
-        bind_text(st, 6, b->error);
-        rc = exec_stmt(s, st);
-        if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
-    }
     for (int i = 0; rc == STORE_OK && i < b->n; i++) {
         if (!(st = q(s, STUDY_Q(b->kind, ST_ITEM_INSERT)))) {
             rc = STORE_ERROR;
@@ -1398,6 +1401,17 @@ int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled
         sqlite3_bind_int(st, 2, b->idx[i]);
         sqlite3_bind_text(st, 3, b->body[i], -1, SQLITE_STATIC);
         rc = exec_stmt(s, st);
+    }
+    /* after the items: items_done counts what is stored, whichever workers stored it */
+    if (rc == STORE_OK && !(st = q(s, STUDY_Q(b->kind, ST_CHECKPOINT)))) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, b->id);
+        bind_text(st, 2, b->bounds);
+        sqlite3_bind_double(st, 3, b->compute_s);
+        bind_text(st, 4, b->status);
+        bind_text(st, 5, b->error);
+        rc = exec_stmt(s, st);
+        if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
     }
     if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
     if (rc != STORE_OK) rollback(s);

@@ -158,6 +158,10 @@ int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64
 /* The items committed so far, in order (the caller has checked the team owns the study). */
 int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_item_cb cb,
                       void *ctx);
+/* The indices of the committed items, in no order (a resumed study computes the others). */
+typedef void (*store_index_cb)(void *ctx, int idx);
+int store_study_indices(phev_store *s, store_study_kind kind, int64_t id, store_index_cb cb,
+                        void *ctx);
 /* One committed item; STORE_NOT_FOUND if not (yet) computed. */
 int store_study_item(phev_store *s, store_study_kind kind, int64_t id, int idx, store_item_cb cb,
                      void *ctx);
@@ -178,13 +182,13 @@ typedef struct {
     int n;
     const int *idx;
     const char *const *body;
-    int items_done;
     const char *bounds; /* NULL: keep */
     double compute_s;
     const char *status; /* NULL: stays running (or becomes cancelled when asked) */
     const char *error;
 } store_study_batch;
-/* Commits the items and the progress in one transaction; *cancelled tells that a cancel was
+/* Commits the items and the progress (items_done: the items stored) in one transaction;
+ * several workers may commit items of the same study. *cancelled tells that a cancel was
  * requested (the study is then cancelled unless `status` finished it). STORE_NOT_FOUND when the
  * study is gone or no longer running. */
 int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled);

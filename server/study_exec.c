@@ -1,6 +1,7 @@
 #include "study_exec.h"
 
 #include <jansson.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -134,14 +135,13 @@ static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
     return rc == STORE_OK ? ok : rc == STORE_NOT_FOUND ? PHEV_EXEC_GONE : PHEV_EXEC_STORE_ERROR;
 }
 
-static int commit(phev_store *s, const store_study_claim *c, study_batch *b, int done,
-                  const char *bounds, const char *status, const char *error, int *cancelled) {
+static int commit(phev_store *s, const store_study_claim *c, study_batch *b, const char *bounds,
+                  const char *status, const char *error, int *cancelled) {
     store_study_batch sb = {.kind = c->kind,
                             .id = c->id,
                             .n = b->n,
                             .idx = b->idx,
                             .body = (const char *const *)b->body,
-                            .items_done = done,
                             .bounds = bounds,
                             .compute_s = b->compute_s,
                             .status = status,
@@ -157,73 +157,255 @@ static int commit(phev_store *s, const store_study_claim *c, study_batch *b, int
     return rc;
 }
 
-static phev_exec_outcome fail(phev_store *s, const store_study_claim *c, study_batch *b, int done,
-                              const phev_error *err) {
-    char msg[600];
-    int cancelled;
-    snprintf(msg, sizeof msg, "%s%s%s", err->field, *err->field ? ": " : "", err->message);
-    return outcome_of(commit(s, c, b, done, NULL, "failed", msg, &cancelled), PHEV_EXEC_FAILED);
+/* ------------------------------------------------------------------------------------------ */
+/* A study shared by the workers                                                              */
+
+/* Why the workers on a study stop before its last item. */
+typedef enum { HALT_NONE, HALT_FAILED, HALT_CANCELLED, HALT_GONE, HALT_STORE } halt_reason;
+
+/* A claimed study while workers compute it: its owner (the worker that claimed it) and any idle
+ * worker that joins take the next item not yet committed from one counter, compute it alone
+ * from (spec, index) and commit it with their own batches, so a study's items come out the
+ * same with any number of workers; the last worker to leave ends the study. */
+typedef struct study_job {
+    store_study_claim c;    /* own copies of the texts */
+    unsigned char *stored;  /* 1 for each item committed before the claim */
+    atomic_int next;        /* the next index to hand out */
+    atomic_int halt;        /* a halt_reason */
+    int workers;            /* guarded by jobs_mu */
+    char error[600];        /* the first failure; guarded by jobs_mu */
+    struct study_job *link; /* guarded by jobs_mu */
+} study_job;
+
+static pthread_mutex_t jobs_mu = PTHREAD_MUTEX_INITIALIZER;
+static study_job *jobs;
+
+static void on_stored(void *ctx, int idx) {
+    study_job *j = ctx;
+    if (idx >= 0 && idx < j->c.items_total) j->stored[idx] = 1;
 }
 
-static phev_exec_outcome compute(phev_store *s, const store_study_claim *c, study_state *x,
-                                 study_batch *b, const phev_exec_control *ctl) {
-    phev_error err = {{0}, {0}};
-    int cancelled = 0, i = c->items_done;
-    for (; i < c->items_total; i++) {
-        double t0 = now_s();
-        char *body = compute_item(x, c, i, &err);
-        if (!body) return fail(s, c, b, i, &err);
-        b->idx[b->n] = i;
-        b->body[b->n++] = body;
-        b->compute_s += now_s() - t0;
-        if (i + 1 == c->items_total) break;
-        if (atomic_load(ctl->stop))
-            return outcome_of(commit(s, c, b, i + 1, NULL, "queued", NULL, &cancelled),
-                              PHEV_EXEC_REQUEUED);
-        if (b->n == PHEV_STUDY_BATCH_ITEMS || now_s() - b->started >= PHEV_EXEC_BATCH_S) {
-            int rc = commit(s, c, b, i + 1, NULL, NULL, NULL, &cancelled);
-            if (rc != STORE_OK) return outcome_of(rc, PHEV_EXEC_DONE);
-            if (cancelled) return PHEV_EXEC_CANCELLED;
-        }
-    }
-    int done = c->items_total;
-    if (c->kind == STORE_SWEEP && x->sweep.bounds && !c->bounds) {
-        /* the cells first, so that they are readable while the bounds are searched */
-        int rc = commit(s, c, b, done, NULL, NULL, NULL, &cancelled);
-        if (rc != STORE_OK) return outcome_of(rc, PHEV_EXEC_DONE);
-        if (cancelled) return PHEV_EXEC_CANCELLED;
-        double t0 = now_s();
-        char *bounds = compute_bounds(x, ctl, &err);
-        b->compute_s += now_s() - t0;
-        if (!bounds && atomic_load(ctl->stop))
-            return outcome_of(commit(s, c, b, done, NULL, "queued", NULL, &cancelled),
-                              PHEV_EXEC_REQUEUED);
-        if (!bounds) return fail(s, c, b, done, &err);
-        rc = commit(s, c, b, done, bounds, "done", NULL, &cancelled);
-        free(bounds);
-        return outcome_of(rc, PHEV_EXEC_DONE);
-    }
-    return outcome_of(commit(s, c, b, done, NULL, "done", NULL, &cancelled), PHEV_EXEC_DONE);
+static void job_free(study_job *j) {
+    if (!j) return;
+    store_study_claim_free(&j->c);
+    free(j->stored);
+    free(j);
 }
 
-phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
-                                  const phev_exec_control *ctl) {
-    study_state x;
-    memset(&x, 0, sizeof x);
+static char *dup_text(const char *t, int *ok) {
+    char *d = t ? strdup(t) : NULL;
+    if (t && !d) *ok = 0;
+    return d;
+}
+
+/* The job of a claim, with the items already stored; NULL on a store or memory failure. */
+static study_job *job_new(phev_store *s, const store_study_claim *c) {
+    study_job *j = calloc(1, sizeof *j);
+    if (!j) return NULL;
+    int ok = 1;
+    j->c = *c;
+    j->c.snapshot = dup_text(c->snapshot, &ok);
+    j->c.spec = dup_text(c->spec, &ok);
+    j->c.bounds = dup_text(c->bounds, &ok);
+    j->stored = calloc((size_t)(c->items_total > 0 ? c->items_total : 1), 1);
+    if (!ok || !j->stored || store_study_indices(s, c->kind, c->id, on_stored, j) != STORE_OK) {
+        job_free(j);
+        return NULL;
+    }
+    j->workers = 1;
+    return j;
+}
+
+static void job_publish(study_job *j) {
+    pthread_mutex_lock(&jobs_mu);
+    j->link = jobs;
+    jobs = j;
+    pthread_mutex_unlock(&jobs_mu);
+}
+
+/* A published job with items left, now with one more worker; NULL if none. */
+static study_job *job_join(void) {
+    pthread_mutex_lock(&jobs_mu);
+    study_job *j = jobs;
+    while (j && (atomic_load(&j->halt) || atomic_load(&j->next) >= j->c.items_total)) j = j->link;
+    if (j) j->workers++;
+    pthread_mutex_unlock(&jobs_mu);
+    return j;
+}
+
+/* 1 when the caller was the job's last worker: the job is then unpublished, the caller's. */
+static int job_leave(study_job *j) {
+    pthread_mutex_lock(&jobs_mu);
+    int last = --j->workers == 0;
+    if (last)
+        for (study_job **p = &jobs; *p; p = &(*p)->link)
+            if (*p == j) {
+                *p = j->link;
+                break;
+            }
+    pthread_mutex_unlock(&jobs_mu);
+    return last;
+}
+
+static void job_halt(study_job *j, halt_reason why, const phev_error *err) {
+    int none = HALT_NONE;
+    if (!atomic_compare_exchange_strong(&j->halt, &none, (int)why) || !err) return;
+    pthread_mutex_lock(&jobs_mu);
+    snprintf(j->error, sizeof j->error, "%s%s%s", err->field, *err->field ? ": " : "",
+             err->message);
+    pthread_mutex_unlock(&jobs_mu);
+}
+
+/* The next index to compute, or -1 when every item is handed out. */
+static int job_next(study_job *j) {
+    for (;;) {
+        int i = atomic_fetch_add(&j->next, 1);
+        if (i >= j->c.items_total) return -1;
+        if (!j->stored[i]) return i;
+    }
+}
+
+int phev_study_workers(store_study_kind kind, int64_t id) {
+    pthread_mutex_lock(&jobs_mu);
+    int n = 0;
+    for (study_job *j = jobs; j; j = j->link)
+        if (j->c.kind == kind && j->c.id == id) n = j->workers;
+    pthread_mutex_unlock(&jobs_mu);
+    return n;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* One worker's share, and the end                                                            */
+
+/* Commits the batch (also an empty one: it is where a cancel request is seen). */
+static void flush(phev_store *s, study_job *j, study_batch *b) {
+    int cancelled = 0;
+    int rc = commit(s, &j->c, b, NULL, NULL, NULL, &cancelled);
+    if (rc == STORE_NOT_FOUND)
+        job_halt(j, HALT_GONE, NULL);
+    else if (rc != STORE_OK)
+        job_halt(j, HALT_STORE, NULL);
+    else if (cancelled)
+        job_halt(j, HALT_CANCELLED, NULL);
+}
+
+static int yields(const phev_exec_control *ctl, unsigned posted_at_join) {
+    return ctl->posted && atomic_load(ctl->posted) != posted_at_join;
+}
+
+/* Items until none is left, the study halts, the server stops or (a helper) new work is posted.
+ * Every item computed is committed. */
+static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_control *ctl,
+                 int helper, unsigned posted_at_join) {
     study_batch b;
     memset(&b, 0, sizeof b);
     batch_clear(&b);
     phev_error err = {{0}, {0}};
-    phev_exec_outcome out;
-    int cancelled;
-    if (prepare(&x, c->kind, c->snapshot, c->spec, &err))
-        out = fail(s, c, &b, c->items_done, &err);
-    else if (c->cancel_requested)
-        out = outcome_of(commit(s, c, &b, c->items_done, NULL, "cancelled", NULL, &cancelled),
-                         PHEV_EXEC_CANCELLED);
-    else
-        out = compute(s, c, &x, &b, ctl);
+    for (;;) {
+        if (atomic_load(&j->halt) || atomic_load(ctl->stop)) break;
+        if (helper && yields(ctl, posted_at_join)) break;
+        int i = job_next(j);
+        if (i < 0) break;
+        double t0 = now_s();
+        char *body = compute_item(x, &j->c, i, &err);
+        if (!body) {
+            job_halt(j, HALT_FAILED, &err);
+            break;
+        }
+        b.idx[b.n] = i;
+        b.body[b.n++] = body;
+        b.compute_s += now_s() - t0;
+        if (b.n == PHEV_STUDY_BATCH_ITEMS || now_s() - b.started >= PHEV_EXEC_BATCH_S)
+            flush(s, j, &b);
+    }
+    if (b.n) flush(s, j, &b);
     batch_clear(&b);
+}
+
+/* The last worker out: the study failed, is cancelled or gone, goes back to the queue (the
+ * server stops, or items were left), or is done (after its ratio bounds, when asked for). */
+static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
+                                const phev_exec_control *ctl) {
+    study_batch b;
+    memset(&b, 0, sizeof b);
+    batch_clear(&b);
+    int cancelled;
+    switch ((halt_reason)atomic_load(&j->halt)) {
+    case HALT_FAILED:
+        return outcome_of(commit(s, &j->c, &b, NULL, "failed", j->error, &cancelled),
+                          PHEV_EXEC_FAILED);
+    case HALT_CANCELLED:
+        return PHEV_EXEC_CANCELLED; /* the commit that saw the request cancelled it */
+    case HALT_GONE:
+        return PHEV_EXEC_GONE;
+    case HALT_STORE:
+        return PHEV_EXEC_STORE_ERROR; /* still running in the store: resumes at restart */
+    case HALT_NONE:
+        break;
+    }
+    if (atomic_load(ctl->stop) || atomic_load(&j->next) < j->c.items_total)
+        return outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled),
+                          PHEV_EXEC_REQUEUED);
+    if (j->c.kind != STORE_SWEEP || !x->sweep.bounds || j->c.bounds)
+        return outcome_of(commit(s, &j->c, &b, NULL, "done", NULL, &cancelled), PHEV_EXEC_DONE);
+    phev_error err = {{0}, {0}};
+    double t0 = now_s();
+    char *bounds = compute_bounds(x, ctl, &err);
+    b.compute_s = now_s() - t0;
+    phev_exec_outcome o;
+    if (bounds)
+        o = outcome_of(commit(s, &j->c, &b, bounds, "done", NULL, &cancelled), PHEV_EXEC_DONE);
+    else if (atomic_load(ctl->stop))
+        o = outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled), PHEV_EXEC_REQUEUED);
+    else {
+        char msg[600];
+        snprintf(msg, sizeof msg, "%s%s%s", err.field, *err.field ? ": " : "", err.message);
+        o = outcome_of(commit(s, &j->c, &b, NULL, "failed", msg, &cancelled), PHEV_EXEC_FAILED);
+    }
+    free(bounds);
+    return o;
+}
+
+/* Works on j with a state of its own, leaves it and, when last, ends it. */
+static phev_exec_outcome take_part(phev_store *s, study_job *j, const phev_exec_control *ctl,
+                                   int helper, unsigned posted_at_join) {
+    study_state x;
+    memset(&x, 0, sizeof x);
+    phev_error err = {{0}, {0}};
+    if (prepare(&x, j->c.kind, j->c.snapshot, j->c.spec, &err))
+        job_halt(j, HALT_FAILED, &err);
+    else
+        work(s, j, &x, ctl, helper, posted_at_join);
+    phev_exec_outcome o = PHEV_EXEC_DONE;
+    if (job_leave(j)) {
+        o = finish(s, j, &x, ctl);
+        job_free(j);
+    }
     state_free(&x);
-    return out;
+    return o;
+}
+
+phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
+                                  const phev_exec_control *ctl) {
+    if (c->cancel_requested) {
+        study_batch b;
+        memset(&b, 0, sizeof b);
+        batch_clear(&b);
+        int cancelled;
+        return outcome_of(commit(s, c, &b, NULL, "cancelled", NULL, &cancelled),
+                          PHEV_EXEC_CANCELLED);
+    }
+    study_job *j = job_new(s, c);
+    if (!j) return PHEV_EXEC_STORE_ERROR;
+    job_publish(j);
+    if (ctl->shared) ctl->shared(ctl->shared_arg);
+    return take_part(s, j, ctl, 0, 0);
+}
+
+int phev_study_help(phev_store *s, const phev_exec_control *ctl) {
+    unsigned posted = ctl->posted ? atomic_load(ctl->posted) : 0;
+    study_job *j = job_join();
+    if (!j) return 0;
+    take_part(s, j, ctl, 1, posted);
+    return 1;
 }

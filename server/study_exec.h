@@ -1,12 +1,14 @@
-/* Computing one claimed sweep or replacement study on a worker thread (issue 7): decode its
- * frozen run snapshot and its spec, then compute its items in order from the first not yet
- * committed (a sweep's cells by index with phev_sweep_run_cell, a study's thresholds one
- * phev_replace_study each), committing them in batches together with the count done
- * (store_study_commit): a restart resumes after the last committed item, and since every item
- * is computed from (spec, index) alone, a resumed sweep's cells equal an uninterrupted one's. A
- * batch closes every PHEV_STUDY_BATCH_ITEMS items or PHEV_EXEC_BATCH_S seconds; a cancel request
- * is seen at each commit, a server stop after the current item. A sweep's ratio bounds, when
- * asked for, are computed after its cells and committed with the end. */
+/* Computing claimed sweeps and replacement studies on the worker threads (issue 7). The worker
+ * that claims a study decodes its frozen run snapshot and its spec and computes its items (a
+ * sweep's cells by index with phev_sweep_run_cell, a study's thresholds one phev_replace_study
+ * each); any worker that finds no queued work joins it (phev_study_help), each worker taking
+ * the next item not yet stored from a shared counter and committing its items in batches
+ * (store_study_commit). Every item is computed from (spec, index) alone, so the items are the
+ * same with any number of workers, and a restart resumes with the items not yet stored. A batch
+ * closes every PHEV_STUDY_BATCH_ITEMS items or PHEV_EXEC_BATCH_S seconds; a cancel request is
+ * seen at each commit, a server stop after the current item, and a helper goes back to the
+ * queue when new work is posted. The last worker to leave ends the study: a sweep's ratio
+ * bounds, when asked for, are computed then, after its cells. */
 #ifndef PHEV_STUDY_EXEC_H
 #define PHEV_STUDY_EXEC_H
 
@@ -23,6 +25,10 @@
 
 phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
                                   const phev_exec_control *ctl);
+/* Joins a study other workers compute, if one has items left: 1 if it helped, 0 if none. */
+int phev_study_help(phev_store *s, const phev_exec_control *ctl);
+/* Workers computing the study now (0 when none). */
+int phev_study_workers(store_study_kind kind, int64_t id);
 
 /* The first day of sweep cell `index` with its profile, as a day of `phevlife run --profile`,
  * recomputed from the sweep's frozen snapshot and spec texts (deterministic: the day the cell

@@ -1,7 +1,8 @@
 // Sweeps and preemptive-replacement studies over the API (issue 7): the API's cells equal the
 // CLI's `phevlife sweep --out` cells, identical cells give identical results, ddp's hydrogen use
 // is monotone in the H2 and battery prices, the ratio bounds, a sweep interrupted by kill -9
-// resumes to the cells of an uninterrupted one, the size limits (422 with the pointer), team
+// resumes to the cells of an uninterrupted one (also when two workers shared it), two workers
+// sharing a sweep and leaving it for a posted run, the size limits (422 with the pointer), team
 // isolation (404), and a replacement study's rows. Tiny problems: lsv-leadacid on nycc with a
 // coarse optimiser grid.
 import { test, after } from 'node:test';
@@ -191,6 +192,74 @@ test('a sweep killed with kill -9 resumes from its last committed cell to the un
     assert.deepStrictEqual(got, (await expected).cells);
   } finally {
     await srv.stop();
+  }
+});
+
+test('a sweep two workers share, killed with kill -9, resumes with the cells not yet stored', { timeout: 180000 }, async () => {
+  const dir = tempDir();
+  dirs.push(dir);
+  let srv = await new Server({ dir, workers: 2 }).start();
+  const s = await postSweep(srv, { strategies: ['ddp'], axes: { h2: { start: 1, stop: 40, step: 1 }, battery: { start: 100, stop: 1000, step: 100 } } });
+  const expected = cliSweep(['--strategies', 'ddp', '--h2', '1:40:1', '--battery', '100:1000:100']);
+  await waitFor('two workers and some committed cells', async () => {
+    const r = (await srv.get(`/api/v1/sweeps/${s.id}`)).json;
+    if (r.status === 'done') throw new Error('the sweep finished before the kill');
+    return r.workers === 2 && r.cells_done >= 20;
+  }, 60000, 5);
+  await srv.kill9();
+  srv = await new Server({ dir, workers: 2 }).start();
+  try {
+    await waitSweep(srv, s.id, 120000);
+    const got = await cells(srv, s.id);
+    assert.deepEqual(got.map((x) => x.index), Array.from({ length: 400 }, (_, i) => i), 'every cell once');
+    assert.deepStrictEqual(got, (await expected).cells);
+  } finally {
+    await srv.stop();
+  }
+});
+
+test('two workers share one sweep: each takes the next cell; the cells equal the CLI\'s', { timeout: 180000 }, async () => {
+  const srv = await startServer({ workers: 2 });
+  try {
+    // long enough (a few seconds) for the second worker to join even after a missed wake-up (it
+    // polls every second)
+    const s = await postSweep(srv, { strategies: ['ddp', 'cdcs'], axes: { h2: { start: 1, stop: 60, step: 1 }, battery: [100, 400, 1600] } });
+    assert.equal(s.cells_total, 360);
+    let most = 0;
+    const done = await waitFor('the shared sweep', async () => {
+      const x = (await srv.get(`/api/v1/sweeps/${s.id}`)).json;
+      if (x.status === 'failed') throw new Error(x.error);
+      most = Math.max(most, x.workers);
+      return x.status === 'done' && x;
+    }, 150000, 20);
+    assert.equal(most, 2, 'both workers computed cells of the one sweep');
+    assert.equal(done.workers, 0);
+    assert.equal(done.cells_done, 360);
+    const ref = await cliSweep(['--strategies', 'ddp,cdcs', '--h2', '1:60:1', '--battery', '100,400,1600']);
+    assert.deepStrictEqual(await cells(srv, s.id), ref.cells);
+  } finally {
+    await srv.cleanup();
+  }
+});
+
+test('a run posted while two workers share a sweep is taken by the helper at once', { timeout: 180000 }, async () => {
+  const srv = await startServer({ workers: 2 });
+  try {
+    const s = await postSweep(srv, { strategies: ['ddp'], axes: { h2: { start: 1, stop: 200, step: 1 } } });
+    await waitFor('two workers on the sweep', async () => (await srv.get(`/api/v1/sweeps/${s.id}`)).json.workers === 2, 60000, 10);
+    const r = await srv.post('/api/v1/runs', { vehicle: 'lsv-leadacid', cycle: 'nycc', strategy: 'cdcs', max_days: 20 });
+    assert.equal(r.status, 202, r.text);
+    const run = await waitFor('the run', async () => {
+      const x = (await srv.get(`/api/v1/runs/${r.json.id}`)).json;
+      return x.status === 'done' && x;
+    }, 60000, 20);
+    const sweep = (await srv.get(`/api/v1/sweeps/${s.id}`)).json;
+    assert.equal(sweep.status, 'running', 'the run finished while the sweep still computed');
+    assert.equal(run.days_done, 20);
+    assert.equal((await srv.post(`/api/v1/sweeps/${s.id}/cancel`)).status, 202);
+    await waitFor('cancelled', async () => (await srv.get(`/api/v1/sweeps/${s.id}`)).json.status === 'cancelled');
+  } finally {
+    await srv.cleanup();
   }
 });
 

@@ -77,7 +77,8 @@ export function replaceView() {
       s.compute_s ? `computed in ${fmt(s.compute_s, 1)} s` : null].filter(Boolean).join(' · ');
     if (base.prices && base.prices.currency) state.currency = base.prices.currency;
     if (s.status === 'queued' || s.status === 'running') {
-      progress.append(progressBar(s.progress || 0), h('span', null, `${s.status}: ${s.rows_done || 0} of ${s.rows_total || 0} thresholds`));
+      progress.append(progressBar(s.progress || 0), h('span', null, `${s.status}: ${s.rows_done || 0} of ${s.rows_total || 0} thresholds`
+        + (s.workers > 0 ? ` by ${s.workers} worker${s.workers > 1 ? 's' : ''}` : '')));
     } else if (s.status === 'failed') progress.append(h('span', { class: 'error-text' }, `failed: ${s.error || 'no message'}`));
     const rows = (s.rows || []).slice().sort((a, b) => a.threshold - b.threshold);
     if (!rows.length) { emptyChart(chartBody, 'No threshold computed yet.'); clear(compBody); return; }

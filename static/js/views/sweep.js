@@ -106,7 +106,8 @@ export function sweepView(id) {
     clear(progress);
     if (isActiveSweep(s)) {
       progress.append(progressBar(sweepProgress(s)),
-        h('span', null, `${s.status}: ${fmt(s.cells_done || 0, 0)} of ${fmt(s.cells_total || 0, 0)} cells computed`));
+        h('span', null, `${s.status}: ${fmt(s.cells_done || 0, 0)} of ${fmt(s.cells_total || 0, 0)} cells computed`
+          + (s.workers > 0 ? ` by ${s.workers} worker${s.workers > 1 ? 's' : ''}` : '')));
     } else if (s.status === 'failed') {
       progress.append(h('span', { class: 'error-text' }, `failed: ${s.error || 'no message'}`));
     } else {
