@@ -119,7 +119,7 @@ while ! curl -sf -H "$AUTH" "$URL/api/v1/sweeps/$SWEEP" | grep -q '"status":"don
 for _ in $(seq 1 5); do
     curl -sf -o /dev/null -w '%{time_total}\n' -H "$AUTH" "$URL/api/v1/sweeps/$SWEEP/cells/0" >>"$TMP/cell"
     t0=$(now_ms)
-    "$BIN" run --vehicle lsv-leadacid --cycle udds-lsv --strategy ddp --days 1 --profile >/dev/null
+    "$BIN" run --vehicle lsv-leadacid --cycle udds-lsv --strategy ddp --days 1 --profile --threads 1 >/dev/null
     echo "scale=3; ($(now_ms) - $t0) / 1000" | bc >>"$TMP/cell_cli"
 done
 CELL_S=$(median <"$TMP/cell")
@@ -154,7 +154,7 @@ commits), and the overhead = the difference of the latter over the CLI's median 
   ddp 51x6, 300 days, udds   wall CLI ${DDP_CLI} s, service ${DDP_SVC} s; outside the engine CLI ${DDP_CE} s, service ${DDP_SE} s; overhead ${DDP_PCT} %
 GET /runs/{id}/days of the 2000-day run: ${DAYS_S} s for ${DAYS_N} days (${DAYS_MB} MiB), median of 5
 GET /sweeps/{id}/cells/{index}, lsv-leadacid on udds-lsv (ddp day recomputed with its profile):
-  ${CELL_S} s, median of 5 (the same day from the CLI, process included: ${CELL_CLI_S} s)
+  ${CELL_S} s, median of 5 (the same day from the CLI, 1 thread, process included: ${CELL_CLI_S} s)
 under load, ${BUSY} workers computing, wrk 2 threads x 32 connections x ${SECONDS_EACH} s:
   GET /healthz         ${H_RPS} requests/s   p99 ${H_P99}   non-2xx ${H_ERR}
   GET /runs/{id}       ${R_RPS} requests/s   p99 ${R_P99}   non-2xx ${R_ERR}
