@@ -23,8 +23,9 @@ static void usage(FILE *f) {
         "  sweep    --vehicle V --cycle C|--bank B [--strategies ddp,cdcs] [--h2 1:10:0.5]\n"
         "           [--battery 500:3000:100] [--grid 0.10,0.12] [--fc L] [--cells-parallel L]\n"
         "           [--fc-power-kw L] [--horizon day|lifetime] [--bounds LO:HI] [--out F] [--csv]\n"
+        "           [--jobs N]\n"
         "  replace-study --vehicle V --cycle C|--bank B --strategy S\n"
-        "           [--thresholds 0.5:0.95:0.05] [--horizon-days N]\n"
+        "           [--thresholds 0.5:0.95:0.05] [--horizon-days N] [--jobs N]\n"
         "See README.md for every option.\n",
         f);
 }

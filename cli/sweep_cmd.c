@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "day_json.h"
 #include "options.h"
+#include "parallel.h"
 #include "sweep.h"
 #include "sweep_json.h"
 
@@ -31,10 +32,21 @@ typedef struct {
     const char *out;
     int csv;
     int bounds;
+    int jobs;
     double ratio_lo, ratio_hi;
     char **rest;
     int n_rest;
 } sweep_args;
+
+/* --jobs N: threads computing cells (or thresholds) side by side. */
+static int parse_jobs(const char *val, int *jobs, phev_error *err) {
+    char *end;
+    long v = val ? strtol(val, &end, 10) : 0;
+    if (!val || *end || end == val || v < 1 || v > PHEV_CLI_MAX_JOBS)
+        return phev_fail(err, "--jobs", "must be 1 to %d", PHEV_CLI_MAX_JOBS);
+    *jobs = (int)v;
+    return 0;
+}
 
 static int strict_number(const char *s, double *v) {
     char *end;
@@ -95,6 +107,7 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
     a->rest = calloc((size_t)argc + 1, sizeof *a->rest);
     a->ratio_lo = 50;
     a->ratio_hi = 5000;
+    a->jobs = 1;
     for (int i = 0; i < argc; i++) {
         const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         int axis = -1;
@@ -102,6 +115,11 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
             if (!strcmp(opt, axis_options[k].option)) axis = k;
         if (!strcmp(opt, "--csv")) {
             a->csv = 1;
+            continue;
+        }
+        if (!strcmp(opt, "--jobs")) {
+            if (parse_jobs(val, &a->jobs, err)) return -1;
+            i++;
             continue;
         }
         if (axis < 0 && strcmp(opt, "--horizon") && strcmp(opt, "--out") &&
@@ -154,6 +172,16 @@ static int write_json_file(json_t *j, const char *path, phev_error *err) {
     return 0;
 }
 
+typedef struct {
+    const phev_sweep_spec *spec;
+    phev_sweep_cell *cells;
+} cell_loop;
+
+static int compute_cell(void *ctx, long i, phev_error *err) {
+    cell_loop *l = ctx;
+    return phev_sweep_run_cell(l->spec, i, &l->cells[i], err);
+}
+
 static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
     phev_sweep_spec *s = &a->spec;
     s->base = phev_cli_spec(o, o->strategies[0]);
@@ -168,16 +196,17 @@ static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
         printf(",days,cost_total,cost_h2,cost_battery,cost_grid,cost_fc,h2_kg,grid_kwh,delta_b,"
                "life_days\n");
     }
-    int rc = 0;
-    for (long i = 0; i < n && !rc; i++) {
-        phev_sweep_cell c;
-        if (phev_sweep_run_cell(s, i, &c, err)) {
-            rc = 2;
-            break;
-        }
-        json_array_append_new(cells, phev_sweep_cell_to_json(s, &c));
-        if (a->csv) print_csv_row(s, &c);
+    cell_loop loop = {s, calloc((size_t)n, sizeof(phev_sweep_cell))};
+    if (!loop.cells) {
+        json_decref(cells);
+        return phev_fail(err, "/axes", "no memory for %ld cells", n), 2;
     }
+    int rc = phev_parallel_for(n, a->jobs, compute_cell, &loop, err) ? 2 : 0;
+    for (long i = 0; i < n && !rc; i++) {
+        json_array_append_new(cells, phev_sweep_cell_to_json(s, &loop.cells[i]));
+        if (a->csv) print_csv_row(s, &loop.cells[i]);
+    }
+    free(loop.cells);
     json_t *bounds = json_array();
     if (!rc && a->bounds) {
         const phev_axis *grid = NULL;
@@ -240,10 +269,32 @@ int phev_cmd_sweep(int argc, char **argv) {
     return rc;
 }
 
+typedef struct {
+    const phev_run_spec *base;
+    const double *thresholds;
+    int horizon;
+    phev_replace_row *rows;
+} threshold_loop;
+
+static int compute_threshold(void *ctx, long i, phev_error *err) {
+    threshold_loop *l = ctx;
+    return phev_replace_study(l->base, &l->thresholds[i], 1, l->horizon, &l->rows[i], err);
+}
+
+static int parse_horizon_days(const char *val, int *out, phev_error *err) {
+    char *end;
+    long v = strtol(val, &end, 10);
+    if (*end || end == val || v < 0 || v > PHEV_MAX_DAYS)
+        return phev_fail(err, "/horizon_days", "--horizon-days must be 0 (twice the life) to %d",
+                         PHEV_MAX_DAYS);
+    *out = (int)v;
+    return 0;
+}
+
 int phev_cmd_replace_study(int argc, char **argv) {
     phev_error err = {{0}, {0}};
     double *thr = NULL;
-    int n = 0, horizon = 0, n_rest = 0, rc = 2;
+    int n = 0, horizon = 0, n_rest = 0, rc = 2, jobs = 1;
     char **rest = calloc((size_t)argc + 1, sizeof *rest);
     phev_cli_options o;
     memset(&o, 0, sizeof o);
@@ -252,16 +303,28 @@ int phev_cmd_replace_study(int argc, char **argv) {
             free(thr);
             if (parse_values(argv[++i], "/thresholds", &thr, &n, &err)) goto out;
         } else if (!strcmp(argv[i], "--horizon-days") && i + 1 < argc) {
-            horizon = atoi(argv[++i]);
+            if (parse_horizon_days(argv[++i], &horizon, &err)) goto out;
+        } else if (!strcmp(argv[i], "--jobs")) {
+            if (parse_jobs(i + 1 < argc ? argv[i + 1] : NULL, &jobs, &err)) goto out;
+            i++;
         } else {
             rest[n_rest++] = argv[i];
         }
     }
     if (!thr && parse_values("0.5:1:0.05", "/thresholds", &thr, &n, &err)) goto out;
+    for (int i = 0; i < n; i++)
+        if (!(thr[i] > 0.0 && thr[i] <= 1.0)) {
+            phev_fail(&err, "/thresholds", "threshold %d (%g) must be in (0, 1]", i, thr[i]);
+            goto out;
+        }
     if (phev_cli_parse(n_rest, rest, 0, &o, &err)) goto out;
     phev_run_spec base = phev_cli_spec(&o, o.strategy.kind);
     phev_replace_row *rows = calloc((size_t)n, sizeof *rows);
-    if (phev_replace_study(&base, thr, n, horizon, rows, &err)) {
+    threshold_loop loop = {&base, thr, 0, rows};
+    /* the horizon once (a whole lifetime when it is twice the life), then each threshold */
+    if (!rows || phev_replace_horizon(&base, horizon, &loop.horizon, &err) ||
+        phev_parallel_for(n, jobs, compute_threshold, &loop, &err)) {
+        if (!rows) phev_fail(&err, "/thresholds", "no memory for %d rows", n);
         free(rows);
         goto out;
     }

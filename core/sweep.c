@@ -266,18 +266,24 @@ int phev_ratio_bounds_find(const phev_run_spec *base, double grid_per_kwh, doubl
     return 0;
 }
 
-int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
-                       phev_replace_row *rows, phev_error *err) {
+int phev_replace_horizon(const phev_run_spec *base, int horizon_days, int *out, phev_error *err) {
     if (horizon_days < 0 || horizon_days > PHEV_MAX_DAYS)
         return phev_fail(err, "/horizon_days", "must be 0 (twice the life) to %d", PHEV_MAX_DAYS);
-    if (horizon_days == 0) { /* twice the life without replacement: every threshold replaces */
-        phev_run_spec plain = *base;
-        plain.replace_at = 0.0;
-        plain.max_days = 0;
-        phev_summary sum;
-        if (run_summary(&plain, &sum, NULL, err)) return -1;
-        horizon_days = 2 * sum.days > PHEV_MAX_DAYS ? PHEV_MAX_DAYS : 2 * sum.days;
-    }
+    *out = horizon_days;
+    if (horizon_days > 0) return 0;
+    /* twice the life without replacement: every threshold replaces at least once */
+    phev_run_spec plain = *base;
+    plain.replace_at = 0.0;
+    plain.max_days = 0;
+    phev_summary sum;
+    if (run_summary(&plain, &sum, NULL, err)) return -1;
+    *out = 2 * sum.days > PHEV_MAX_DAYS ? PHEV_MAX_DAYS : 2 * sum.days;
+    return 0;
+}
+
+int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
+                       phev_replace_row *rows, phev_error *err) {
+    if (phev_replace_horizon(base, horizon_days, &horizon_days, err)) return -1;
     for (int i = 0; i < n; i++) {
         if (!(thresholds[i] > 0.0 && thresholds[i] <= 1.0))
             return phev_fail(err, "/thresholds", "threshold %d (%g) must be in (0, 1]", i,

@@ -109,5 +109,9 @@ typedef struct {
 
 int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
                        phev_replace_row *rows, phev_error *err);
+/* The horizon a study of horizon_days runs over: horizon_days itself, or for 0 twice the life
+ * without replacement (one lifetime run; at most PHEV_MAX_DAYS). Computed once, it lets the
+ * thresholds be studied one call each with the same horizon. */
+int phev_replace_horizon(const phev_run_spec *base, int horizon_days, int *out, phev_error *err);
 
 #endif

@@ -91,20 +91,6 @@ json_t *phev_study_cell_day(const char *snapshot, const char *spec, long index, 
     return out;
 }
 
-/* One item's JSON text. */
-static char *compute_item(study_state *x, const store_study_claim *c, int i, phev_error *err) {
-    if (c->kind == STORE_SWEEP) {
-        phev_sweep_cell cell;
-        if (phev_sweep_run_cell(&x->spec, i, &cell, err)) return NULL;
-        return dump(phev_sweep_cell_to_json(&x->spec, &cell));
-    }
-    phev_replace_row row;
-    if (phev_replace_study(&x->base, &x->replace.thresholds[i], 1, x->replace.horizon_days, &row,
-                           err))
-        return NULL;
-    return dump(phev_replace_row_to_json(&row));
-}
-
 /* The bounds, one per grid price (the grid axis, else the base price), as a JSON text. */
 static char *compute_bounds(study_state *x, const phev_exec_control *ctl, phev_error *err) {
     const phev_axis *grid = NULL;
@@ -175,6 +161,8 @@ typedef struct study_job {
     int workers;            /* guarded by jobs_mu */
     char error[600];        /* the first failure; guarded by jobs_mu */
     struct study_job *link; /* guarded by jobs_mu */
+    pthread_mutex_t horizon_mu;
+    int horizon; /* a replacement study's, once resolved; guarded by horizon_mu */
 } study_job;
 
 static pthread_mutex_t jobs_mu = PTHREAD_MUTEX_INITIALIZER;
@@ -187,6 +175,7 @@ static void on_stored(void *ctx, int idx) {
 
 static void job_free(study_job *j) {
     if (!j) return;
+    pthread_mutex_destroy(&j->horizon_mu);
     store_study_claim_free(&j->c);
     free(j->stored);
     free(j);
@@ -202,6 +191,7 @@ static char *dup_text(const char *t, int *ok) {
 static study_job *job_new(phev_store *s, const store_study_claim *c) {
     study_job *j = calloc(1, sizeof *j);
     if (!j) return NULL;
+    pthread_mutex_init(&j->horizon_mu, NULL);
     int ok = 1;
     j->c = *c;
     j->c.snapshot = dup_text(c->snapshot, &ok);
@@ -274,6 +264,32 @@ int phev_study_workers(store_study_kind kind, int64_t id) {
     return n;
 }
 
+/* The horizon of a replacement study's job, resolved once (a whole lifetime when it is "twice
+ * the life"), by whichever worker needs it first. */
+static int job_horizon(study_job *j, const study_state *x, int *out, phev_error *err) {
+    pthread_mutex_lock(&j->horizon_mu);
+    int rc =
+        j->horizon ? 0 : phev_replace_horizon(&x->base, x->replace.horizon_days, &j->horizon, err);
+    *out = j->horizon;
+    pthread_mutex_unlock(&j->horizon_mu);
+    return rc;
+}
+
+/* One item's JSON text. */
+static char *compute_item(study_state *x, study_job *j, int i, phev_error *err) {
+    if (j->c.kind == STORE_SWEEP) {
+        phev_sweep_cell cell;
+        if (phev_sweep_run_cell(&x->spec, i, &cell, err)) return NULL;
+        return dump(phev_sweep_cell_to_json(&x->spec, &cell));
+    }
+    phev_replace_row row;
+    int horizon;
+    if (job_horizon(j, x, &horizon, err) ||
+        phev_replace_study(&x->base, &x->replace.thresholds[i], 1, horizon, &row, err))
+        return NULL;
+    return dump(phev_replace_row_to_json(&row));
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* One worker's share, and the end                                                            */
 
@@ -307,7 +323,7 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
         int i = job_next(j);
         if (i < 0) break;
         double t0 = now_s();
-        char *body = compute_item(x, &j->c, i, &err);
+        char *body = compute_item(x, j, i, &err);
         if (!body) {
             job_halt(j, HALT_FAILED, &err);
             break;

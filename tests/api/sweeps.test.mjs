@@ -357,6 +357,27 @@ test('a replacement study: forfeit cost falls as the threshold rises; with - wit
       assert.ok(done.rows[i].cost_forfeit <= done.rows[i - 1].cost_forfeit + 1e-9, 'forfeit non-increasing');
     }
     assert.equal(done.rows[2].cost_forfeit, 0);
+
+    // horizon 0 is twice the life without replacement, resolved once for all the thresholds
+    // (and both workers): the rows of an explicit horizon of twice that life
+    const run = await srv.post('/api/v1/runs', { vehicle: 'lsv-leadacid', cycle: 'nycc', strategy: 'cdcs' });
+    assert.equal(run.status, 202, run.text);
+    const life = (await waitFor('the lifetime', async () => {
+      const x = (await srv.get(`/api/v1/runs/${run.json.id}`)).json;
+      return x.status === 'done' && x;
+    }, 100000, 50)).days_done;
+    const study = async (horizon) => {
+      const q = await srv.post('/api/v1/replace-studies', { vehicle: 'lsv-leadacid', cycle: 'nycc', strategy: 'cdcs', thresholds: [0.5, 0.8, 1.0], horizon_days: horizon });
+      assert.equal(q.status, 202, q.text);
+      return waitFor('the study', async () => {
+        const x = (await srv.get(`/api/v1/replace-studies/${q.json.id}`)).json;
+        if (x.status === 'failed') throw new Error(x.error);
+        return x.status === 'done' && x;
+      }, 100000, 50);
+    };
+    const twice = await study(0);
+    assert.ok(twice.rows.every((row) => row.days === 2 * life), `every row over ${2 * life} days`);
+    assert.deepStrictEqual(twice.rows, (await study(2 * life)).rows);
   } finally {
     await srv.cleanup();
   }

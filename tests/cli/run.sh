@@ -143,6 +143,19 @@ assert all(abs(float(r["cost_total"])-c["cost_total"])==0 for r,c in zip(rows,ce
 ' "$TMP/sw.json" "$TMP/sw.csv"; then ok "sweep writes every cell, CSV and JSON agree, H2 use monotone"; else fail "sweep output" "$TMP/sw.csv"; fi
 "$BIN" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.8,1 --horizon-days 40 >"$TMP/rs.txt" 2>"$TMP/err" \
     && [ "$(wc -l <"$TMP/rs.txt")" -eq 3 ] && ok "replace-study prints a row per threshold" || fail "replace-study" "$TMP/rs.txt"
+# --jobs: cells and thresholds side by side, the same output bit for bit
+"$BIN" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp,cdcs --h2 2:10:8 --battery 200,800 \
+    --dp soc_points=41,u_points=6 --out "$TMP/sw3.json" --csv --jobs 3 >"$TMP/sw3.csv" 2>"$TMP/err" || fail "sweep --jobs" "$TMP/err"
+cmp -s "$TMP/sw.json" "$TMP/sw3.json" && cmp -s "$TMP/sw.csv" "$TMP/sw3.csv" \
+    && ok "sweep --jobs 3 writes the same cells as one job" || fail "sweep --jobs" "$TMP/sw3.csv"
+"$BIN" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.6,0.8,1 --horizon-days 40 >"$TMP/rs1.txt" 2>"$TMP/err" || fail "replace-study" "$TMP/err"
+"$BIN" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.6,0.8,1 --horizon-days 40 --jobs 2 >"$TMP/rs2.txt" 2>"$TMP/err" || fail "replace-study --jobs" "$TMP/err"
+cmp -s "$TMP/rs1.txt" "$TMP/rs2.txt" && [ "$(wc -l <"$TMP/rs2.txt")" -eq 4 ] \
+    && ok "replace-study --jobs 2 prints the same rows" || fail "replace-study --jobs" "$TMP/rs2.txt"
+expect_error "sweep bad jobs" "--jobs" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1 --jobs 0
+expect_error "replace-study bad jobs" "--jobs" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --jobs 65
+expect_error "replace-study bad horizon" "/horizon_days" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --horizon-days 2x
+expect_error "replace-study threshold index" "threshold 1 (2)" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.5,2
 expect_error "sweep bad range" "/axes/h2" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 5:1:1
 expect_error "sweep too many cells" "/axes" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1:1000:1 --battery 1:1000:1
 expect_error "sweep bad horizon" "/horizon" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1 --horizon week
