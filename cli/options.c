@@ -256,9 +256,11 @@ int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev
                          "--cycle NAME|FILE.csv or --bank NAME|FILE.json is required");
     if (o->has_cycle && o->has_bank)
         return phev_fail(err, "/bank", "give either --cycle or --bank, not both");
+    /* the vehicle's own price set, which key=value pairs change (a preset or a file replaces
+     * it), as a run body's prices do */
     o->prices = phev_prices_default();
-    const char *price_set = prices ? prices : phev_vehicle_preset_prices(vehicle);
-    if (phev_prices_load(price_set, &o->prices, err)) return -1;
+    if (phev_prices_load(phev_vehicle_preset_prices(vehicle), &o->prices, err)) return -1;
+    if (prices && phev_prices_load(prices, &o->prices, err)) return -1;
     if (o->profile && o->days != 1) return phev_fail(err, "--profile", "--profile needs --days 1");
     if (o->has_cycle) return phev_dp_check(&o->dp, o->cycle.n - 1, err);
     return phev_dp_check(&o->dp, 1, err);

@@ -110,7 +110,7 @@ test('a clicked cell: its day with the profile is recomputed and equals the cell
       if (c.strategy === 'cdcs') assert.ok(p.u.every((u) => u >= 0 && u <= 1));
     }
     // the CLI's day at the same prices is the same day
-    const ref = (await cliRun([...BASE_CLI, '--strategy', 'ddp', '--days', '1', '--prices', 'paper1', '--prices', 'h2=6,grid=0.12', '--profile'])).days[0];
+    const ref = (await cliRun([...BASE_CLI, '--strategy', 'ddp', '--days', '1', '--prices', 'h2=6,grid=0.12', '--profile'])).days[0];
     const mine = (await srv.get(`/api/v1/sweeps/${s.id}/cells/3`)).json;
     assert.equal(mine.cell.h2, 6);
     assert.equal(mine.cell.grid, 0.12);
@@ -118,6 +118,16 @@ test('a clicked cell: its day with the profile is recomputed and equals the cell
     assert.deepStrictEqual(mine.day.profile, ref.profile);
     for (const bad of ['8', '-1', 'x', '1.5', '99999999999999999999'])
       assertProblem(await srv.get(`/api/v1/sweeps/${s.id}/cells/${bad}`), 404);
+    // a lifetime sweep's cell: the lifetime's first day
+    const life = await postSweep(srv, { strategies: ['cdcs'], horizon: 'lifetime', max_days: 30, axes: { h2: [2] } });
+    const early = (await srv.get(`/api/v1/sweeps/${life.id}/cells/0`)).json;
+    assert.equal(early.day.day, 1);
+    assert.ok(early.day.profile.t_s.length >= 2);
+    await waitSweep(srv, life.id);
+    const lc = (await srv.get(`/api/v1/sweeps/${life.id}/cells/0`)).json;
+    assert.equal(lc.cell.days, 30);
+    const first = (await cliRun([...BASE_CLI, '--strategy', 'cdcs', '--days', '1', '--prices', 'h2=2'])).days[0];
+    assert.equal(lc.day.cost_total, first.cost_total);
     const other = await srv.newTeam('other');
     assertProblem(await srv.get(`/api/v1/sweeps/${s.id}/cells/0`, { token: other }), 404);
   } finally {

@@ -71,6 +71,9 @@ json_check "profile holds the schedule per interval" "$TMP/p.jsonl" \
 "$BIN" run --vehicle sedan-lfp --cycle udds --strategy unmanaged --days 1 --prices h2=3,battery=0,grid=0.2 >"$TMP/pr.jsonl" 2>"$TMP/err" || fail "price spec" "$TMP/err"
 json_check "price spec applies" "$TMP/pr.jsonl" \
     'lines[0]["cost_battery"] == 0 and abs(lines[0]["cost_grid"] - 0.2 * lines[0]["grid_kwh"]) < 1e-12'
+"$BIN" run --vehicle lsv-leadacid --cycle nycc --strategy cdcs --days 1 --prices h2=2 >"$TMP/pr2.jsonl" 2>"$TMP/err" || fail "price spec on the vehicle's set" "$TMP/err"
+json_check "a price spec changes the vehicle's own set (paper1: grid 0.10)" "$TMP/pr2.jsonl" \
+    'lines[0]["grid_kwh"] > 0 and abs(lines[0]["cost_grid"] - 0.10 * lines[0]["grid_kwh"]) < 1e-12'
 python3 -c 'import math
 print("time_s,speed_kmh")
 for t in range(601): print("%d,%.3f" % (t, 50 * math.sin(math.pi * t / 600) ** 2))' >"$TMP/c.csv"
