@@ -49,17 +49,25 @@ function routes() {
   return [null, () => ({ el: h('div', { class: 'empty-state' }, `No such page: ${path}`) })];
 }
 
+// Renders started: one still waiting for the team when the hash changes again must not add
+// its view beside the newer one's.
+let renders = 0;
+
 async function render() {
+  const mine = ++renders;
   if (current && current.destroy) current.destroy();
   current = null;
   clear(view);
   if (!getToken()) { tokenForm(); return; }
   if (!session.team) {
     try {
-      session.team = await api('/team');
+      const team = await api('/team');
+      if (mine !== renders) return;
+      session.team = team;
       teamEl.textContent = `team ${session.team.name}`;
       signout.hidden = false;
     } catch (e) {
+      if (mine !== renders) return;
       if (e instanceof ApiError && e.status === 401) { tokenForm(e); return; }
       showBanner(`Cannot reach the service: ${e.message}`);
       return;

@@ -71,6 +71,27 @@ test('the token comes from the #token= fragment, is kept, and leaves the address
   assert.equal(await page.textContent('#team'), 'team default');
 });
 
+test('a page changed while the team is still loading shows one view, the newer one', async () => {
+  // the team answer held back, then the hash changed twice: each render waits for it
+  let release;
+  const held = new Promise((r) => { release = r; });
+  await page.route('**/api/v1/team', async (route) => { await held; await route.continue(); });
+  try {
+    await page.goto(`${srv.url}/#token=${srv.token}`);
+    await page.evaluate(() => { location.hash = '#/compare'; });
+    await page.evaluate(() => { location.hash = '#/sweeps'; });
+    await page.waitForTimeout(100);
+    release();
+    await page.waitForSelector('#sweeps-table');
+    await page.waitForTimeout(300);
+    assert.equal(await page.locator('#view > *').count(), 1, 'exactly one view');
+    assert.equal(await page.locator('#sweeps-table').count(), 1);
+  } finally {
+    release();
+    await page.unroute('**/api/v1/team');
+  }
+});
+
 test('a refused token gives a clear 401 message and a way to paste another', async () => {
   allowStatus(401);
   await go('#token=phv_000000000000_000000000000000000000000000000000000000000000000', '#token-error');
