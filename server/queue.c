@@ -87,6 +87,7 @@ static int study_once(worker *w, phev_store *s) {
     phev_exec_control ctl = {&w->cancel, &w->q->stop, &w->q->posted, wake_idle, w->q};
     store_study_claim sc;
     if (store_study_claim_next(s, &sc) != STORE_OK) {
+        if (!phev_study_open()) return 0; /* an idle worker is not counted busy */
         set_busy(w, 1);
         int helped = phev_study_help(s, &ctl);
         set_busy(w, 0);

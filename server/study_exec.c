@@ -213,11 +213,24 @@ static void job_publish(study_job *j) {
     pthread_mutex_unlock(&jobs_mu);
 }
 
+/* A published job with items left to hand out; NULL if none (the caller holds jobs_mu). */
+static study_job *open_job(void) {
+    study_job *j = jobs;
+    while (j && (atomic_load(&j->halt) || atomic_load(&j->next) >= j->c.items_total)) j = j->link;
+    return j;
+}
+
+int phev_study_open(void) {
+    pthread_mutex_lock(&jobs_mu);
+    int open = open_job() != NULL;
+    pthread_mutex_unlock(&jobs_mu);
+    return open;
+}
+
 /* A published job with items left, now with one more worker; NULL if none. */
 static study_job *job_join(void) {
     pthread_mutex_lock(&jobs_mu);
-    study_job *j = jobs;
-    while (j && (atomic_load(&j->halt) || atomic_load(&j->next) >= j->c.items_total)) j = j->link;
+    study_job *j = open_job();
     if (j) j->workers++;
     pthread_mutex_unlock(&jobs_mu);
     return j;

@@ -25,6 +25,8 @@
 
 phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
                                   const phev_exec_control *ctl);
+/* Whether a study other workers compute has items left to hand out. */
+int phev_study_open(void);
 /* Joins a study other workers compute, if one has items left: 1 if it helped, 0 if none. */
 int phev_study_help(phev_store *s, const phev_exec_control *ctl);
 /* Workers computing the study now (0 when none). */
