@@ -256,13 +256,12 @@ int phev_replace_params_from_json(const json_t *body, phev_replace_params *p, ph
         json_decref(def);
         if (rc) return -1;
     }
-    for (int i = 0; i < p->n; i++)
-        if (!(p->thresholds[i] > 0.0) || p->thresholds[i] > 1.0) {
-            char ptr[PHEV_POINTER_MAX];
-            phev_pointer_index(ptr, "/thresholds", (size_t)i);
-            return phev_fail(err, json_is_array(t) ? ptr : "/thresholds",
-                             "threshold %d (%g) must be in (0, 1]", i, p->thresholds[i]);
-        }
+    int bad;
+    if (phev_replace_check(p->thresholds, p->n, &bad, err)) {
+        /* a listed value is named by its own pointer */
+        if (json_is_array(t)) phev_pointer_index(err->field, "/thresholds", (size_t)bad);
+        return -1;
+    }
     const json_t *h = json_object_get(body, "horizon_days");
     if (h) {
         long long v;

@@ -312,11 +312,10 @@ int phev_cmd_replace_study(int argc, char **argv) {
         }
     }
     if (!thr && parse_values("0.5:1:0.05", "/thresholds", &thr, &n, &err)) goto out;
-    for (int i = 0; i < n; i++)
-        if (!(thr[i] > 0.0 && thr[i] <= 1.0)) {
-            phev_fail(&err, "/thresholds", "threshold %d (%g) must be in (0, 1]", i, thr[i]);
-            goto out;
-        }
+    int bad;
+    /* up front: before the horizon's lifetime, and with each threshold's own index (the
+     * study below runs one threshold per call) */
+    if (phev_replace_check(thr, n, &bad, &err)) goto out;
     if (phev_cli_parse(n_rest, rest, 0, &o, &err)) goto out;
     phev_run_spec base = phev_cli_spec(&o, o.strategy.kind);
     phev_replace_row *rows = calloc((size_t)n, sizeof *rows);

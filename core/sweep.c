@@ -281,13 +281,23 @@ int phev_replace_horizon(const phev_run_spec *base, int horizon_days, int *out, 
     return 0;
 }
 
-int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
-                       phev_replace_row *rows, phev_error *err) {
-    if (phev_replace_horizon(base, horizon_days, &horizon_days, err)) return -1;
-    for (int i = 0; i < n; i++) {
-        if (!(thresholds[i] > 0.0 && thresholds[i] <= 1.0))
+int phev_replace_check(const double *thresholds, int n, int *bad, phev_error *err) {
+    for (int i = 0; i < n; i++)
+        if (!(thresholds[i] > 0.0 && thresholds[i] <= 1.0)) {
+            *bad = i;
             return phev_fail(err, "/thresholds", "threshold %d (%g) must be in (0, 1]", i,
                              thresholds[i]);
+        }
+    return 0;
+}
+
+int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
+                       phev_replace_row *rows, phev_error *err) {
+    int bad;
+    if (phev_replace_check(thresholds, n, &bad, err) ||
+        phev_replace_horizon(base, horizon_days, &horizon_days, err))
+        return -1;
+    for (int i = 0; i < n; i++) {
         phev_run_spec spec = *base;
         spec.replace_at = thresholds[i];
         spec.max_days = horizon_days;

@@ -109,6 +109,8 @@ typedef struct {
 
 int phev_replace_study(const phev_run_spec *base, const double *thresholds, int n, int horizon_days,
                        phev_replace_row *rows, phev_error *err);
+/* Fails (field "/thresholds") on the first threshold outside (0, 1], its index in *bad. */
+int phev_replace_check(const double *thresholds, int n, int *bad, phev_error *err);
 /* The horizon a study of horizon_days runs over: horizon_days itself, or for 0 twice the life
  * without replacement (one lifetime run; at most PHEV_MAX_DAYS). Computed once, it lets the
  * thresholds be studied one call each with the same horizon. */
