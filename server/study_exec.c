@@ -43,6 +43,12 @@ static void batch_clear(study_batch *b) {
     b->started = now_s();
 }
 
+/* An empty batch, its clock started. */
+static void batch_init(study_batch *b) {
+    memset(b, 0, sizeof *b);
+    batch_clear(b);
+}
+
 static char *dump(json_t *j) {
     char *s = j ? json_dumps(j, PHEV_JSON_FLAGS) : NULL;
     json_decref(j);
@@ -306,7 +312,7 @@ static char *compute_item(study_state *x, study_job *j, int i, phev_error *err) 
 /* ------------------------------------------------------------------------------------------ */
 /* One worker's share, and the end                                                            */
 
-/* Commits the batch (also an empty one: it is where a cancel request is seen). */
+/* Commits the batch; a cancel request, a deleted study or a store failure halts the job. */
 static void flush(phev_store *s, study_job *j, study_batch *b) {
     int cancelled = 0;
     int rc = commit(s, &j->c, b, NULL, NULL, NULL, &cancelled);
@@ -327,8 +333,7 @@ static int yields(const phev_exec_control *ctl, unsigned posted_at_join) {
 static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_control *ctl,
                  int helper, unsigned posted_at_join) {
     study_batch b;
-    memset(&b, 0, sizeof b);
-    batch_clear(&b);
+    batch_init(&b);
     phev_error err = {{0}, {0}};
     for (;;) {
         if (atomic_load(&j->halt) || atomic_load(ctl->stop)) break;
@@ -347,8 +352,7 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
         if (b.n == PHEV_STUDY_BATCH_ITEMS || now_s() - b.started >= PHEV_EXEC_BATCH_S)
             flush(s, j, &b);
     }
-    if (b.n) flush(s, j, &b);
-    batch_clear(&b);
+    if (b.n) flush(s, j, &b); /* flush empties the batch */
 }
 
 /* The last worker out: the study failed, is cancelled or gone, goes back to the queue (the
@@ -356,8 +360,7 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
 static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
                                 const phev_exec_control *ctl) {
     study_batch b;
-    memset(&b, 0, sizeof b);
-    batch_clear(&b);
+    batch_init(&b);
     int cancelled;
     switch ((halt_reason)atomic_load(&j->halt)) {
     case HALT_FAILED:
@@ -418,8 +421,7 @@ phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
                                   const phev_exec_control *ctl) {
     if (c->cancel_requested) {
         study_batch b;
-        memset(&b, 0, sizeof b);
-        batch_clear(&b);
+        batch_init(&b);
         int cancelled;
         return outcome_of(commit(s, c, &b, NULL, "cancelled", NULL, &cancelled),
                           PHEV_EXEC_CANCELLED);
