@@ -5,6 +5,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+json_t *phev_json_parsed(const char *text) {
+    json_t *j = text ? json_loads(text, 0, NULL) : NULL;
+    return j ? j : json_null();
+}
+
+json_t *phev_json_string_or_null(const char *s) {
+    return s ? json_string(s) : json_null();
+}
+
 void phev_pointer_join(char out[PHEV_POINTER_MAX], const char *base, const char *key) {
     size_t n = (size_t)snprintf(out, PHEV_POINTER_MAX, "%s/", base);
     if (n >= PHEV_POINTER_MAX) n = PHEV_POINTER_MAX - 1;

@@ -17,6 +17,12 @@
 void phev_pointer_join(char out[PHEV_POINTER_MAX], const char *base, const char *key);
 void phev_pointer_index(char out[PHEV_POINTER_MAX], const char *base, size_t index);
 
+/* A stored JSON text (a database column) as a member: the parsed value, or null when the text
+ * is NULL or unreadable. */
+json_t *phev_json_parsed(const char *text);
+/* A string member, or null for NULL. */
+json_t *phev_json_string_or_null(const char *s);
+
 /* "a string", "an array", ...: for messages. */
 const char *phev_json_type_name(const json_t *j);
 

@@ -135,10 +135,9 @@ static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles) 
     json_object_del(p, "seed_cycle");
     json_object_del(p, "name");
     json_object_set_new(o, "params", p);
-    json_object_set_new(o, "error", r->error ? json_string(r->error) : json_null());
+    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
     json_object_set_new(o, "created_at", json_string(r->created_at));
-    json_object_set_new(o, "finished_at",
-                        r->finished_at ? json_string(r->finished_at) : json_null());
+    json_object_set_new(o, "finished_at", phev_json_string_or_null(r->finished_at));
     if (with_stats && r->body) {
         json_t *b = json_loads(r->body, 0, NULL);
         json_object_set_new(o, "stats", stats_of(b, cycles));

@@ -20,15 +20,6 @@
 /* ------------------------------------------------------------------------------------------ */
 /* The run object                                                                             */
 
-static json_t *parsed(const char *text) {
-    json_t *j = text ? json_loads(text, 0, NULL) : NULL;
-    return j ? j : json_null();
-}
-
-static json_t *text_or_null(const char *s) {
-    return s ? json_string(s) : json_null();
-}
-
 static void add_progress(json_t *o, const store_run_row *r) {
     double db = r->carry ? r->carry[1] : 0.0, dfc = r->carry ? r->carry[2] : 0.0;
     double p =
@@ -51,22 +42,22 @@ static json_t *run_json(const store_run_row *r, int64_t viewer) {
     json_object_set_new(o, "team_name", json_string(r->team_name));
     json_object_set_new(o, "mine", json_boolean(r->team_id == viewer));
     json_object_set_new(o, "shared", json_boolean(r->shared));
-    json_object_set_new(o, "tags", parsed(r->tags));
+    json_object_set_new(o, "tags", phev_json_parsed(r->tags));
     json_object_set_new(o, "status", json_string(r->status));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     json_object_set_new(o, "strategy", json_string(r->strategy));
-    json_object_set_new(o, "inputs", parsed(r->inputs));
+    json_object_set_new(o, "inputs", phev_json_parsed(r->inputs));
     json_object_set_new(o, "max_days", json_integer(r->max_days));
     json_object_set_new(o, "days_done", json_integer(r->days_done));
     add_progress(o, r);
-    json_object_set_new(o, "eol_reason", text_or_null(r->eol_reason));
-    json_object_set_new(o, "summary", parsed(r->summary));
-    json_object_set_new(o, "error", text_or_null(r->error));
+    json_object_set_new(o, "eol_reason", phev_json_string_or_null(r->eol_reason));
+    json_object_set_new(o, "summary", phev_json_parsed(r->summary));
+    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
     json_object_set_new(o, "compute_s", json_real(r->compute_s));
-    json_object_set_new(o, "created_at", text_or_null(r->created_at));
-    json_object_set_new(o, "started_at", text_or_null(r->started_at));
-    json_object_set_new(o, "finished_at", text_or_null(r->finished_at));
-    if (r->snapshot) json_object_set_new(o, "snapshot", parsed(r->snapshot));
+    json_object_set_new(o, "created_at", phev_json_string_or_null(r->created_at));
+    json_object_set_new(o, "started_at", phev_json_string_or_null(r->started_at));
+    json_object_set_new(o, "finished_at", phev_json_string_or_null(r->finished_at));
+    if (r->snapshot) json_object_set_new(o, "snapshot", phev_json_parsed(r->snapshot));
     return o;
 }
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "ids.h"
+#include "json_read.h"
 #include "listing.h"
 #include "queue.h"
 #include "run_request.h"
@@ -25,10 +26,6 @@ static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP, "sweep", "/api
 static const study_type replace_type = {STORE_REPLACE, PHEV_ID_REPLACE, "replace study",
                                         "/api/v1/replace-studies/", "rows"};
 
-static json_t *text_or_null(const char *s) {
-    return s ? json_string(s) : json_null();
-}
-
 /* ------------------------------------------------------------------------------------------ */
 /* The objects                                                                                */
 
@@ -39,9 +36,8 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
     if (!spec) spec = json_object();
     json_t *o = json_object();
     json_object_set_new(o, "id", json_string(id));
-    json_object_set_new(o, "name", text_or_null(r->name));
-    json_t *base = r->base ? json_loads(r->base, 0, NULL) : NULL;
-    json_object_set_new(o, "base", base ? base : json_null());
+    json_object_set_new(o, "name", phev_json_string_or_null(r->name));
+    json_object_set_new(o, "base", phev_json_parsed(r->base));
     json_object_set_new(o, "status", json_string(r->status));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     char done[32], total[32];
@@ -76,11 +72,11 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
         json_object_set_new(o, "thresholds", json_incref(json_object_get(spec, "thresholds")));
         json_object_set_new(o, "horizon_days", json_incref(json_object_get(spec, "horizon_days")));
     }
-    json_object_set_new(o, "error", text_or_null(r->error));
+    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
     json_object_set_new(o, "compute_s", json_real(r->compute_s));
-    json_object_set_new(o, "created_at", text_or_null(r->created_at));
-    json_object_set_new(o, "started_at", text_or_null(r->started_at));
-    json_object_set_new(o, "finished_at", text_or_null(r->finished_at));
+    json_object_set_new(o, "created_at", phev_json_string_or_null(r->created_at));
+    json_object_set_new(o, "started_at", phev_json_string_or_null(r->started_at));
+    json_object_set_new(o, "finished_at", phev_json_string_or_null(r->finished_at));
     json_decref(spec);
     return o;
 }
@@ -206,8 +202,7 @@ static char *base_of(const study_type *t, const phev_run_request *r) {
     static const char *const copied[] = {"format", "vehicle", "cycle", "bank", NULL};
     for (const char *const *k = copied; *k; k++) json_object_del(b, *k);
     if (t->kind == STORE_SWEEP) json_object_del(b, "strategy");
-    json_t *inputs = json_loads(r->inputs, 0, NULL);
-    json_object_set_new(b, "inputs", inputs ? inputs : json_null());
+    json_object_set_new(b, "inputs", phev_json_parsed(r->inputs));
     char *text = json_dumps(b, JSON_REAL_PRECISION(17) | JSON_COMPACT);
     json_decref(b);
     return text;
