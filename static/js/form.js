@@ -1,5 +1,26 @@
 // Forms that post to the API and show its problem documents next to the fields they name.
-import { api, ApiError } from './api.js';
+import { api, apiList, ApiError } from './api.js';
+import { h } from './ui.js';
+
+/** One labelled field; `pointer` is the JSON pointer the API names in its errors. */
+export function field(label, pointer, control, hint) {
+  return h('div', { class: 'field', 'data-pointer': pointer },
+    h('label', { class: 'label', for: control.id || undefined }, label),
+    control, hint ? h('div', { class: 'hint' }, hint) : null,
+    h('div', { class: 'error', 'data-error-for': pointer, hidden: true }));
+}
+
+/** What a run or sweep form offers: the presets and the team's vehicles, prices, cycles and banks. */
+export async function formInputs() {
+  const [presets, vehicles, prices, cycles, banks] = await Promise.all([
+    api('/presets'),
+    apiList('/vehicles').catch(() => []),
+    apiList('/prices').catch(() => []),
+    apiList('/cycles').catch(() => []),
+    apiList('/banks').catch(() => []),
+  ]);
+  return { presets, vehicles, prices, cycles, banks };
+}
 
 /** A number when the input reads as one, else the raw text: the API names what it cannot read. */
 export function numberOf(input) {

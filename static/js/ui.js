@@ -95,6 +95,28 @@ export function progressBar(frac) {
   h('span', { style: { width: `${(100 * p).toFixed(1)}%` } }));
 }
 
+/**
+ * A table row's action button: awaits `act()`, then calls `done()`; a failure goes to
+ * `onError(e)`. With `confirmFirst` (a delete) the first click only arms it, for 3 s.
+ */
+export function actionButton(label, act, { confirmFirst = false, onError, done }) {
+  const b = h('button', { class: `small${confirmFirst ? ' danger' : ''}`, type: 'button' }, label);
+  let armed = false;
+  b.addEventListener('click', async () => {
+    if (confirmFirst && !armed) {
+      armed = true;
+      b.textContent = `${label}?`;
+      b.title = 'click again to confirm';
+      setTimeout(() => { armed = false; b.textContent = label; }, 3000);
+      return;
+    }
+    b.disabled = true;
+    try { await act(); } catch (e) { onError(e); }
+    done();
+  });
+  return b;
+}
+
 /** The hash route's query parameters. */
 export function routeParams() {
   const i = location.hash.indexOf('?');

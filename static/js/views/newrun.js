@@ -1,9 +1,8 @@
 // New run: a form over the presets and the team's vehicles, prices, cycles and banks; posts to
 // POST /runs and shows the API's validation errors next to the field their JSON pointer names.
-import { api, apiList } from '../api.js';
 import { h, clear, fmt } from '../ui.js';
 import { STRATEGY } from '../charts.js';
-import { numberOf, postForm } from '../form.js';
+import { field, formInputs, numberOf, postForm } from '../form.js';
 
 // Strategy parameters (README "Command line"), each shown for the strategies that read it.
 const STRATEGY_PARAMS = [
@@ -35,16 +34,10 @@ export function newRunView() {
   el.append(body);
   let alive = true;
 
-  Promise.all([
-    api('/presets'),
-    apiList('/vehicles').catch(() => []),
-    apiList('/prices').catch(() => []),
-    apiList('/cycles').catch(() => []),
-    apiList('/banks').catch(() => []),
-  ]).then(([presets, vehicles, prices, cycles, banks]) => {
+  formInputs().then((inputs) => {
     if (!alive) return;
     clear(body);
-    body.append(buildForm({ presets, vehicles, prices, cycles, banks }));
+    body.append(buildForm(inputs));
   }).catch((e) => {
     if (!alive) return;
     clear(body);
@@ -52,15 +45,6 @@ export function newRunView() {
   });
 
   return { el, destroy() { alive = false; } };
-}
-
-/** One labelled field; `pointer` is the JSON pointer the API names in its errors. */
-function field(label, pointer, control, hint) {
-  const err = h('div', { class: 'error', 'data-error-for': pointer, hidden: true });
-  const f = h('div', { class: 'field', 'data-pointer': pointer },
-    h('label', { class: 'label', for: control.id || undefined }, label),
-    control, hint ? h('div', { class: 'hint' }, hint) : null, err);
-  return f;
 }
 
 function num(id, opts = {}) {

@@ -1,6 +1,6 @@
 // Runs: the team's runs and other teams' shared runs, filterable, with live progress.
 import { api, apiList } from '../api.js';
-import { h, clear, fmt, money, badge, progressBar, duration, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, money, badge, progressBar, duration, routeParams, setRouteParams, actionButton as uiActionButton } from '../ui.js';
 import { strategyColor, STRATEGY } from '../charts.js';
 import { runTeam, isMine, runVehicle, runSource, isActive, runProgress, lifeDays, totalCost } from '../model.js';
 
@@ -125,22 +125,8 @@ export function runsView() {
       actions);
   }
 
-  function actionButton(label, fn, confirmFirst) {
-    const b = h('button', { class: `small${confirmFirst ? ' danger' : ''}`, type: 'button' }, label);
-    let armed = false;
-    b.addEventListener('click', async () => {
-      if (confirmFirst && !armed) {
-        armed = true;
-        b.textContent = `${label}?`;
-        b.title = 'click again to confirm';
-        setTimeout(() => { armed = false; b.textContent = label; }, 3000);
-        return;
-      }
-      b.disabled = true;
-      try { await fn(); } catch (e) { state.error = e.message; }
-      refresh();
-    });
-    return b;
+  function actionButton(label, act, confirmFirst) {
+    return uiActionButton(label, act, { confirmFirst, onError: (e) => { state.error = e.message; }, done: refresh });
   }
 
   async function refresh() {

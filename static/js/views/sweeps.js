@@ -3,9 +3,9 @@
 // strategies, axes over prices and component sizes (ranges start:stop:step or lists), the horizon
 // and optional battery:H2 ratio bounds; the API's validation errors are shown at their fields.
 import { api, apiList } from '../api.js';
-import { h, clear, fmt, badge, progressBar, when } from '../ui.js';
+import { h, clear, fmt, badge, progressBar, when, actionButton as uiActionButton } from '../ui.js';
 import { STRATEGY, strategyColor } from '../charts.js';
-import { numberOf, postForm } from '../form.js';
+import { field, formInputs, numberOf, postForm } from '../form.js';
 
 const POLL_ACTIVE_MS = 1500;
 const POLL_IDLE_MS = 15000;
@@ -86,21 +86,8 @@ export function sweepsView() {
       actions);
   }
 
-  function actionButton(label, fn, confirmFirst) {
-    const b = h('button', { class: `small${confirmFirst ? ' danger' : ''}`, type: 'button' }, label);
-    let armed = false;
-    b.addEventListener('click', async () => {
-      if (confirmFirst && !armed) {
-        armed = true;
-        b.textContent = `${label}?`;
-        setTimeout(() => { armed = false; b.textContent = label; }, 3000);
-        return;
-      }
-      b.disabled = true;
-      try { await fn(); } catch (e) { state.error = e.message; }
-      refresh();
-    });
-    return b;
+  function actionButton(label, act, confirmFirst) {
+    return uiActionButton(label, act, { confirmFirst, onError: (e) => { state.error = e.message; }, done: refresh });
   }
 
   async function refresh() {
@@ -166,27 +153,14 @@ export function newSweepView() {
   const body = h('div', null, h('p', { class: 'muted' }, 'Loading presets and the team\u2019s inputs…'));
   el.append(body);
   let alive = true;
-  Promise.all([
-    api('/presets'),
-    apiList('/vehicles').catch(() => []),
-    apiList('/prices').catch(() => []),
-    apiList('/cycles').catch(() => []),
-    apiList('/banks').catch(() => []),
-  ]).then(([presets, vehicles, prices, cycles, banks]) => {
+  formInputs().then((inputs) => {
     if (!alive) return;
-    clear(body, buildForm({ presets, vehicles, prices, cycles, banks }));
+    clear(body, buildForm(inputs));
   }).catch((e) => {
     if (!alive) return;
     clear(body, h('p', { class: 'error-text' }, `Cannot load the inputs: ${e.message}`));
   });
   return { el, destroy() { alive = false; } };
-}
-
-function field(label, pointer, control, hint) {
-  return h('div', { class: 'field', 'data-pointer': pointer },
-    h('label', { class: 'label', for: control.id || undefined }, label),
-    control, hint ? h('div', { class: 'hint' }, hint) : null,
-    h('div', { class: 'error', 'data-error-for': pointer, hidden: true }));
 }
 
 function num(id, opts = {}) {
