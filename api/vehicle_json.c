@@ -1,5 +1,6 @@
 #include "vehicle_json.h"
 #include "json_read.h"
+#include "wear_curves.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -166,6 +167,8 @@ static json_t *param_to_json(const phev_vehicle *v, const phev_param *p) {
         return table_to_json(at);
     case PHEV_PARAM_MAP:
         return map_to_json(at);
+    case PHEV_PARAM_ENUM:
+        return json_string(p->choices[*(const int *)at]);
     }
     return NULL;
 }
@@ -292,6 +295,38 @@ static int read_map(const json_t *j, const char *ptr, phev_map *out, phev_error 
 /* ------------------------------------------------------------------------------------------ */
 /* Decoding a vehicle                                                                         */
 
+/* One of the names of an enum parameter, stored as its index. */
+static int read_choice(const json_t *j, const char *ptr, const phev_param *p, int *out,
+                       phev_error *err) {
+    char name[64], known[256] = "";
+    if (read_string(j, ptr, name, sizeof name, err)) return -1;
+    size_t used = 0;
+    for (int i = 0; p->choices[i]; i++) {
+        if (!strcmp(name, p->choices[i])) {
+            *out = i;
+            return 0;
+        }
+        used += (size_t)snprintf(known + used, sizeof known - used, "%s\"%s\"", i ? ", " : "",
+                                 p->choices[i]);
+        if (used >= sizeof known) used = sizeof known - 1;
+    }
+    return phev_fail(err, ptr, "unknown value '%s' (known: %s)", name, known);
+}
+
+static bool has_named_curves(const char *field) {
+    for (const phev_wear_curve_info *c = phev_wear_curves(); c->name; c++)
+        if (!strcmp(c->field, field)) return true;
+    return false;
+}
+
+/* A table given as the name of a sourced curve (wear_curves.h) instead of its points. */
+static int read_named_table(const json_t *j, const char *ptr, const phev_param *p, phev_table *out,
+                            phev_error *err) {
+    char name[64];
+    if (read_string(j, ptr, name, sizeof name, err)) return -1;
+    return phev_wear_curve(p->name, name, ptr, out, err);
+}
+
 static int read_param(const json_t *j, const phev_param *p, phev_vehicle *v, phev_error *err) {
     char ptr[POINTER_MAX];
     snprintf(ptr, sizeof ptr, "/%s/%s", p->group, p->name);
@@ -302,9 +337,12 @@ static int read_param(const json_t *j, const phev_param *p, phev_vehicle *v, phe
     case PHEV_PARAM_INT:
         return read_int(j, ptr, at, err);
     case PHEV_PARAM_TABLE:
-        return read_table(j, ptr, at, err);
+        return json_is_string(j) && has_named_curves(p->name) ? read_named_table(j, ptr, p, at, err)
+                                                              : read_table(j, ptr, at, err);
     case PHEV_PARAM_MAP:
         return read_map(j, ptr, at, err);
+    case PHEV_PARAM_ENUM:
+        return read_choice(j, ptr, p, at, err);
     }
     return phev_fail(err, ptr, "parameter of an unknown kind");
 }
@@ -339,7 +377,8 @@ static int read_group(const json_t *root, const char *group, bool have_base, phe
         if (strcmp(p->group, group)) continue;
         const json_t *value = json_object_get(g, p->name);
         if (!value) {
-            if (have_base) continue;
+            /* an enum left out takes its first value (files written before it existed) */
+            if (have_base || p->kind == PHEV_PARAM_ENUM) continue;
             return fail_missing(err, ptr, p->name);
         }
         if (read_param(value, p, v, err)) return -1;
@@ -644,8 +683,26 @@ static const char *kind_name(phev_param_kind kind) {
         return "table";
     case PHEV_PARAM_MAP:
         return "map";
+    case PHEV_PARAM_ENUM:
+        return "enum";
     }
     return "unknown";
+}
+
+/* The enum's names, or the names of the curves a table may be given as; NULL if none. */
+static json_t *param_names(const phev_param *p) {
+    json_t *a = json_array();
+    if (p->kind == PHEV_PARAM_ENUM)
+        for (int i = 0; a && p->choices[i]; i++)
+            json_array_append_new(a, json_string(p->choices[i]));
+    if (p->kind == PHEV_PARAM_TABLE)
+        for (const phev_wear_curve_info *c = phev_wear_curves(); a && c->name; c++)
+            if (!strcmp(c->field, p->name)) json_array_append_new(a, json_string(c->name));
+    if (a && json_array_size(a) == 0) {
+        json_decref(a);
+        return NULL;
+    }
+    return a;
 }
 
 static json_t *param_schema(const phev_param *p) {
@@ -657,6 +714,12 @@ static json_t *param_schema(const phev_param *p) {
                      : p->kind == PHEV_PARAM_MAP ? PHEV_MAP_MAX
                                                  : 0;
     if (o && max_points && json_object_set_new(o, "max_points", json_integer(max_points))) {
+        json_decref(o);
+        return NULL;
+    }
+    json_t *names = param_names(p);
+    if (o && names &&
+        json_object_set_new(o, p->kind == PHEV_PARAM_ENUM ? "values" : "names", names)) {
         json_decref(o);
         return NULL;
     }

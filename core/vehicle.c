@@ -1,5 +1,7 @@
 #include "vehicle.h"
 
+#include "wear_curves.h"
+
 #include <stdio.h>
 #include <string.h>
 
@@ -150,18 +152,17 @@ static void sedan_lfp(phev_vehicle *v) {
     b->soc_full = 0.95;
     b->soc_initial = 0.95;
     b->temp_c = 20;
-    { /* SAM LFP/Graphite cycling matrix, cycles to 80 % (reference-data.md 1b-i, B), rows at
-         40 % DOD and above as that table advises; below 40 % DOD the 40 % count is held, so
-         K = C DOD n falls linearly to 0 (close to SAM's own 10-20 % first crossings). */
-        static const double dod[] = {0.0, 0.4, 0.8, 1.0};
-        static const double n[] = {14700, 14700, 9640, 7290};
-        b->wear.cycle_life = TABLE(dod, n);
-    }
+    /* Naumann et al. 2020 LFP/graphite cycle-aging model at 1C, DOD 0.2-1 (reference-data.md
+       1b-ii, B); lifetime throughput falls with depth. SAM's matrix and Wang 2011's no-DOD
+       reading are the named alternatives "sam-lfp" and "wang2011-a123". */
+    phev_wear_curve("cycle_life", "naumann2020-lfp", "/battery/cycle_life", &b->wear.cycle_life,
+                    NULL);
     b->wear.eol_capacity = 0.80;
     b->wear.activation_energy_j_mol = 47.0e3; /* BLAST-Lite LFP-Gr 250 Ah at SOC 0.5 (4a) */
     b->wear.temp_ref_c = 20.0;
-    b->wear.float_life_years = 8.0; /* model.md 6.2 default */
-    b->wear.storage_soc_stress = flat(1.0);
+    b->wear.float_life_years = 8.0;         /* thesis paper 2 (lambda_b = 8 years), model.md 6.2 */
+    b->wear.storage_soc_stress = flat(1.0); /* paper 2: no storage-SOC term */
+    b->wear.calendar_model = PHEV_CALENDAR_THESIS; /* eq. 20/21 */
 
     phev_fuelcell *fc = &v->fuelcell;
     fc->power_max_w = 62e3; /* thesis paper 2 */
@@ -234,17 +235,15 @@ static void lsv_leadacid(phev_vehicle *v) {
     b->soc_full = 0.95;
     b->soc_initial = 0.95;
     b->temp_c = 20;
-    { /* NREL SAM lead-acid cycling matrix, cycles to 80 % (reference-data.md 1a-i, B); below
-         30 % DOD the 30 % count is held (the grade-C extrapolation rows are not used) */
-        static const double dod[] = {0.0, 0.3, 0.5, 0.6, 1.0};
-        static const double n[] = {1353, 1353, 854, 714, 267};
-        b->wear.cycle_life = TABLE(dod, n);
-    }
+    /* NREL SAM lead-acid cycling matrix, cycles to 80 % (reference-data.md 1a-i, B); below 30 %
+       DOD its throughput is held (the grade-C extrapolation rows are not used) */
+    phev_wear_curve("cycle_life", "sam-leadacid", "/battery/cycle_life", &b->wear.cycle_life, NULL);
     b->wear.eol_capacity = 0.80;
-    b->wear.activation_energy_j_mol = 50.0e3; /* model.md 6.2, lead-acid */
+    b->wear.activation_energy_j_mol = 50.0e3; /* thesis paper 1, lead-acid */
     b->wear.temp_ref_c = 20.0;
-    b->wear.float_life_years = 8.0;
+    b->wear.float_life_years = 8.0; /* thesis paper 1: manufacturer's float life, ~8 years */
     b->wear.storage_soc_stress = flat(1.0);
+    b->wear.calendar_model = PHEV_CALENDAR_THESIS;
 
     phev_fuelcell *fc = &v->fuelcell;
     fc->power_max_w = 3e3; /* ~ not stated in the thesis: "a few kW" */
@@ -278,11 +277,11 @@ int phev_vehicle_check(const phev_vehicle *v, phev_error *err) {
 }
 
 #define P(grp, member, field, kind, unit, doc)                                                     \
-    { #grp, #field, kind, offsetof(phev_vehicle, member.field), unit, doc }
+    { #grp, #field, kind, offsetof(phev_vehicle, member.field), unit, doc, NULL }
 #define PN(grp, field, unit, doc) P(grp, grp, field, PHEV_PARAM_NUMBER, unit, doc)
 #define PT(grp, field, unit, doc) P(grp, grp, field, PHEV_PARAM_TABLE, unit, doc)
 #define PW(field, kind, unit, doc)                                                                 \
-    { "battery", #field, kind, offsetof(phev_vehicle, battery.wear.field), unit, doc }
+    { "battery", #field, kind, offsetof(phev_vehicle, battery.wear.field), unit, doc, NULL }
 
 static const phev_param params[] = {
     PN(drivetrain, mass_kg, "kg", "curb mass including the battery"),
@@ -328,6 +327,10 @@ static const phev_param params[] = {
     PW(temp_ref_c, PHEV_PARAM_NUMBER, "degC", "calendar reference temperature"),
     PW(float_life_years, PHEV_PARAM_NUMBER, "years", "calendar float life lambda_float"),
     PW(storage_soc_stress, PHEV_PARAM_TABLE, "", "storage SOC stress phi_soc over SOC"),
+    {"battery", "calendar_model", PHEV_PARAM_ENUM,
+     offsetof(phev_vehicle, battery.wear.calendar_model), "",
+     "calendar stress: thesis (phi_dod * phi_soc, eq. 20/21) or storage_soc (phi_soc alone)",
+     phev_calendar_model_names},
     PN(fuelcell, power_max_w, "W", "rated net power P_fc_max"),
     PT(fuelcell, efficiency, "", "system efficiency (HHV) over command u"),
     PT(fuelcell, converter_efficiency, "", "DC/DC efficiency over command u"),
@@ -345,7 +348,7 @@ static const phev_param params[] = {
     PT(charger, efficiency, "", "efficiency over wall power / power_max_w"),
     PN(charger, v_cell_cv, "V", "constant-voltage set point per cell"),
     PN(charger, cutoff_c_rate, "1/h", "cut-off current as a fraction of C_nom"),
-    {NULL, NULL, PHEV_PARAM_NUMBER, 0, NULL, NULL},
+    {NULL, NULL, PHEV_PARAM_NUMBER, 0, NULL, NULL, NULL},
 };
 
 const phev_param *phev_vehicle_params(void) {

@@ -35,6 +35,7 @@ typedef enum {
     PHEV_PARAM_INT,
     PHEV_PARAM_TABLE,
     PHEV_PARAM_MAP,
+    PHEV_PARAM_ENUM, /* an int holding the index of one of `choices`; JSON: the name */
 } phev_param_kind;
 
 typedef struct {
@@ -44,6 +45,7 @@ typedef struct {
     size_t offset; /* from the start of phev_vehicle */
     const char *unit;
     const char *doc;
+    const char *const *choices; /* PHEV_PARAM_ENUM: the names, NULL-terminated; else NULL */
 } phev_param;
 
 /* The vehicle schema, terminated by an entry whose name is NULL. */

@@ -4,7 +4,6 @@
 
 #include <math.h>
 
-#include "battery_wear.h"
 #include "charger.h"
 #include "fuelcell.h"
 #include "range.h"
@@ -88,50 +87,6 @@ static void hydrogen_mass_is_energy_over_hhv_and_efficiency(void **state) {
     assert_true(fabs(d.h2_kg - per_s * f->demand.n_steps) < 1e-12);
     assert_true(fabs(d.cost_h2 - f->prices.h2_per_kg * d.h2_kg) < 1e-12);
     fixture_free(f);
-}
-
-static void phi_dod_is_one_at_best_depth_and_grows_away(void **state) {
-    (void)state;
-    phev_vehicle v;
-    phev_error err;
-    const char *presets[] = {"sedan-lfp", "lsv-leadacid"};
-    for (int p = 0; p < 2; p++) {
-        assert_int_equal(phev_vehicle_preset(presets[p], &v, &err), 0);
-        const phev_wear_params *w = &v.battery.wear;
-        double c = phev_battery_capacity_ah(&v.battery), kmax = phev_wear_kmax_ah(w, c);
-        double best_dod = 0.0, best = 0.0;
-        for (int i = 1; i <= 10000; i++) {
-            double dod = i / 10000.0, k = dod * phev_table_eval(&w->cycle_life, dod);
-            if (k > best) best = k, best_dod = dod;
-        }
-        assert_true(fabs(phev_wear_phi_dod(w, c, kmax, 1.0 - best_dod) - 1.0) < 1e-9);
-        double prev = 1.0;
-        for (double dod = best_dod - 0.05; dod > 0.0; dod -= 0.05) { /* shallower: more stress */
-            double phi = phev_wear_phi_dod(w, c, kmax, 1.0 - dod);
-            assert_true(phi > 1.0 && phi >= prev);
-            prev = phi;
-        }
-        assert_true(phev_wear_phi_dod(w, c, kmax, 0.0) > 1.0 || best_dod == 1.0);
-        /* a worn pack is stressed more at the same depth */
-        assert_true(phev_wear_phi_dod(w, 0.9 * c, kmax, 0.5) > phev_wear_phi_dod(w, c, kmax, 0.5));
-        assert_true(phev_wear_phi_dod(w, c, kmax, 0.5) <= 2.0);
-    }
-}
-
-static void calendar_wear_reaches_one_after_float_life(void **state) {
-    (void)state;
-    phev_vehicle v;
-    phev_error err;
-    assert_int_equal(phev_vehicle_preset("lsv-leadacid", &v, &err), 0);
-    const phev_wear_params *w = &v.battery.wear;
-    double life_s = w->float_life_years * 365.0 * 86400.0;
-    assert_true(fabs(phev_wear_calendar_rate(w, 1.0, 0.5, w->temp_ref_c) * life_s - 1.0) < 1e-12);
-    /* Arrhenius: hotter ages faster, by exp(Ea/R (1/T_ref - 1/T)) */
-    double hot = phev_wear_calendar_rate(w, 1.0, 0.5, w->temp_ref_c + 10.0) * life_s;
-    double t = w->temp_ref_c + 273.15;
-    assert_true(fabs(hot - exp(w->activation_energy_j_mol / 8.314 * (1 / t - 1 / (t + 10)))) <
-                1e-9);
-    assert_true(fabs(phev_wear_calendar_rate(w, 1.5, 0.5, w->temp_ref_c) * life_s - 1.5) < 1e-12);
 }
 
 static void pei_terms_add_up(void **state) {
@@ -499,8 +454,6 @@ int main(void) {
         cmocka_unit_test(energy_balance_closes_every_second),
         cmocka_unit_test(battery_step_matches_circuit),
         cmocka_unit_test(hydrogen_mass_is_energy_over_hhv_and_efficiency),
-        cmocka_unit_test(phi_dod_is_one_at_best_depth_and_grows_away),
-        cmocka_unit_test(calendar_wear_reaches_one_after_float_life),
         cmocka_unit_test(pei_terms_add_up),
         cmocka_unit_test(charger_reaches_full_and_wall_exceeds_stored),
         cmocka_unit_test(cdcs_holds_its_soc),

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "vehicle_json.h"
+#include "wear_curves.h"
 
 /* ------------------------------------------------------------------------------------------ */
 /* Helpers                                                                                    */
@@ -78,6 +79,7 @@ static void assert_same_vehicle(const phev_vehicle *a, const phev_vehicle *b) {
             assert_same_bits((const double *)pa, (const double *)pb, 1, p->name);
             break;
         case PHEV_PARAM_INT:
+        case PHEV_PARAM_ENUM:
             assert_int_equal(*(const int *)pa, *(const int *)pb);
             break;
         case PHEV_PARAM_TABLE: {
@@ -344,6 +346,44 @@ static void test_missing_fields(void **state) {
     expect_vehicle_error("{\"base\":\"sedan-lfp\",\"drivetrain\":{\"motor_efficiency\":"
                          "{\"x\":[0,1],\"y\":[0,1]}}}",
                          "/drivetrain/motor_efficiency/z");
+}
+
+/* A wear curve may be named instead of listed, and the calendar model is chosen by name; the
+ * encoder writes the points and the name back, so the vehicle round-trips. A complete vehicle
+ * written before calendar_model existed reads as the thesis model. */
+static void test_named_curves_and_calendar_model(void **state) {
+    (void)state;
+    phev_vehicle v, back;
+    phev_error err = {"", ""};
+    const char *text = "{\"base\":\"sedan-lfp\",\"battery\":{\"cycle_life\":\"sam-lfp\","
+                       "\"storage_soc_stress\":\"naumann2018-lfp\",\"calendar_model\":"
+                       "\"storage_soc\"}}";
+    if (vehicle_from_text(text, &v, &err)) fail_msg("%s: %s", err.field, err.message);
+    phev_table sam, stress;
+    assert_int_equal(phev_wear_curve("cycle_life", "sam-lfp", "/p", &sam, &err), 0);
+    assert_int_equal(phev_wear_curve("storage_soc_stress", "naumann2018-lfp", "/p", &stress, &err),
+                     0);
+    assert_memory_equal(&v.battery.wear.cycle_life, &sam, sizeof sam);
+    assert_memory_equal(&v.battery.wear.storage_soc_stress, &stress, sizeof stress);
+    assert_int_equal(v.battery.wear.calendar_model, PHEV_CALENDAR_STORAGE_SOC);
+    char *out = round_trip(&v, 0, &back);
+    assert_non_null(strstr(out, "\"calendar_model\":\"storage_soc\""));
+    free(out);
+
+    json_t *j = preset_json("sedan-lfp");
+    assert_int_equal(json_object_del(json_object_get(j, "battery"), "calendar_model"), 0);
+    assert_int_equal(phev_vehicle_from_json(j, &v, &err), 0);
+    assert_int_equal(v.battery.wear.calendar_model, PHEV_CALENDAR_THESIS);
+    json_decref(j);
+
+    expect_vehicle_error("{\"base\":\"sedan-lfp\",\"battery\":{\"calendar_model\":\"x\"}}",
+                         "/battery/calendar_model");
+    expect_vehicle_error("{\"base\":\"sedan-lfp\",\"battery\":{\"calendar_model\":1}}",
+                         "/battery/calendar_model");
+    expect_vehicle_error("{\"base\":\"sedan-lfp\",\"battery\":{\"cycle_life\":\"flat\"}}",
+                         "/battery/cycle_life");
+    expect_vehicle_error("{\"base\":\"sedan-lfp\",\"battery\":{\"ocv_v\":\"sam-lfp\"}}",
+                         "/battery/ocv_v");
 }
 
 static void test_out_of_range_values(void **state) {
@@ -649,6 +689,7 @@ int main(void) {
         cmocka_unit_test(test_wrong_types),
         cmocka_unit_test(test_name_of_63_characters_fits),
         cmocka_unit_test(test_missing_fields),
+        cmocka_unit_test(test_named_curves_and_calendar_model),
         cmocka_unit_test(test_out_of_range_values),
         cmocka_unit_test(test_bad_tables),
         cmocka_unit_test(test_bad_maps),
