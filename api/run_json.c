@@ -18,8 +18,6 @@ const char *const *phev_run_params_keys(void) {
     return param_keys;
 }
 
-static const char *const strategy_param_keys[] = {"soc_cs",  "u_min_cs", "cs_band",     "soc_on",
-                                                  "soc_off", "u_sr",     "fallback_cs", NULL};
 static const char *const dp_keys[] = {"decision_s",   "soc_points",   "u_points",
                                       "soc_grid_min", "soc_grid_max", "threads",
                                       "soft_weight",  "soft_width",   NULL};
@@ -42,26 +40,49 @@ void phev_run_params_free(phev_run_params *p) {
     p->strategy.n_schedule = 0;
 }
 
-/* Ranges here are the types' sanity bounds; the engine's own checks (strategy_check,
- * dp_check) then apply the model's rules and name the same pointers. */
+/* The keys of strategy_params: "setting" and the names of the shared parameter table. */
+static int strategy_param_keys(const char **keys, int cap) {
+    int n = 0;
+    keys[n++] = "setting";
+    for (const phev_strategy_param *p = phev_strategy_params(); p->name && n < cap - 1; p++)
+        keys[n++] = p->name;
+    keys[n] = NULL;
+    return n;
+}
+
+/* A flag reads as a boolean or as 0/1 (the CLI's fallback_cs=1). */
+static int read_flag(const json_t *v, const char *ptr, int *out, phev_error *err) {
+    if (!json_is_number(v)) return phev_jread_bool(v, ptr, out, err);
+    long long x;
+    if (phev_jread_int(v, ptr, 0, 1, &x, err)) return -1;
+    *out = (int)x;
+    return 0;
+}
+
+/* The named setting first, then the values given over it. Ranges here are the table's sanity
+ * bounds; the engine's own checks (strategy_check, dp_check) then apply the model's rules and
+ * name the same pointers. */
 static int read_strategy_params(const json_t *j, phev_strategy *s, phev_error *err) {
+    const char *keys[32];
+    strategy_param_keys(keys, 32);
     if (phev_jread_object(j, "/strategy_params", err) ||
-        phev_jread_known_keys(j, "/strategy_params", strategy_param_keys, err))
+        phev_jread_known_keys(j, "/strategy_params", keys, err))
         return -1;
-    const phev_strategy_param *reals = phev_strategy_params();
-    for (size_t i = 0; reals[i].name; i++) {
-        const json_t *v = json_object_get(j, reals[i].name);
-        char ptr[PHEV_POINTER_MAX];
-        phev_pointer_join(ptr, "/strategy_params", reals[i].name);
-        if (v && phev_jread_number(v, ptr, 0.0, 2.0, real_at(s, &reals[i]), err)) return -1;
+    const json_t *setting = json_object_get(j, "setting");
+    if (setting) {
+        char name[32];
+        if (phev_jread_string(setting, "/strategy_params/setting", 1, sizeof name - 1, name, err) ||
+            phev_strategy_apply_setting(name, s, err))
+            return -1;
     }
-    const json_t *fb = json_object_get(j, "fallback_cs");
-    if (fb && json_is_number(fb)) { /* the CLI's fallback_cs=1 */
-        long long x;
-        if (phev_jread_int(fb, "/strategy_params/fallback_cs", 0, 1, &x, err)) return -1;
-        s->fallback_cs = (int)x;
-    } else if (fb && phev_jread_bool(fb, "/strategy_params/fallback_cs", &s->fallback_cs, err)) {
-        return -1;
+    for (const phev_strategy_param *p = phev_strategy_params(); p->name; p++) {
+        const json_t *v = json_object_get(j, p->name);
+        char ptr[PHEV_POINTER_MAX];
+        phev_pointer_join(ptr, "/strategy_params", p->name);
+        if (!v) continue;
+        if (p->is_flag ? read_flag(v, ptr, (int *)((char *)s + p->offset), err)
+                       : phev_jread_number(v, ptr, p->min, p->max, real_at(s, p), err))
+            return -1;
     }
     return 0;
 }
@@ -188,10 +209,10 @@ json_t *phev_run_params_to_json(const phev_run_params *p) {
     }
     json_object_set_new(o, "strategy", json_string(phev_strategy_name(p->strategy.kind)));
     phev_strategy s = p->strategy;
-    const phev_strategy_param *reals = phev_strategy_params();
-    for (size_t i = 0; reals[i].name; i++)
-        json_object_set_new(sp, reals[i].name, phev_json_number(*real_at(&s, &reals[i])));
-    json_object_set_new(sp, "fallback_cs", json_boolean(p->strategy.fallback_cs));
+    for (const phev_strategy_param *f = phev_strategy_params(); f->name; f++)
+        json_object_set_new(sp, f->name,
+                            f->is_flag ? json_boolean(*(int *)((char *)&s + f->offset))
+                                       : phev_json_number(*real_at(&s, f)));
     json_object_set_new(o, "strategy_params", sp);
     if (p->schedule)
         json_object_set_new(o, "schedule", reals_json(p->schedule, p->strategy.n_schedule));

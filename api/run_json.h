@@ -2,8 +2,9 @@
  * 9 to 11). The members and their meaning follow `phevlife run`'s options:
  *
  *   "strategy"         "unmanaged" | "cdcs" (default) | "sr" | "schedule" | "ddp" | "ddp_nodeg"
- *   "strategy_params"  {"soc_cs", "u_min_cs", "cs_band", "soc_on", "soc_off", "u_sr",
- *                       "fallback_cs"}
+ *   "strategy_params"  {"setting", and the names of phev_strategy_params(): "soc_cs",
+ *                       "u_min_cs", "cs_tau_s", "cs_band", "soc_on", "soc_off", "u_sr",
+ *                       "fallback_cs"}; the setting applies first, the values over it
  *   "schedule"         [u1, u2, ...] one command in [0, 1] per decision interval (schedule only)
  *   "dp"               {"decision_s", "soc_points", "u_points", "soc_grid_min", "soc_grid_max",
  *                       "threads", "soft_weight", "soft_width"}; the grid bounds may be null

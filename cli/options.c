@@ -120,23 +120,34 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     return 0;
 }
 
+/* key=value over the shared parameter table; "setting" names a preset of values and must come
+ * first, so that explicit values after it win (as in the API, where a setting applies first). */
 static int set_strategy_param(phev_cli_options *o, const char *k, const char *v, phev_error *err) {
     char field[96];
     snprintf(field, sizeof field, "/strategy_params/%s", k);
+    if (!strcmp(k, "setting")) {
+        if (o->n_strategy_params > 0)
+            return phev_fail(err, field, "setting must come first in --strategy-params");
+        o->n_strategy_params++;
+        return phev_strategy_apply_setting(v, &o->strategy, err);
+    }
     double dv;
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
-    if (!strcmp(k, "fallback_cs")) {
-        o->strategy.fallback_cs = dv != 0.0;
+    for (const phev_strategy_param *p = phev_strategy_params(); p->name; p++) {
+        if (strcmp(k, p->name)) continue;
+        if (dv < p->min || dv > p->max)
+            return phev_fail(err, field, "must be in [%g, %g], got %g", p->min, p->max, dv);
+        if (p->is_flag)
+            *(int *)((char *)&o->strategy + p->offset) = dv != 0.0;
+        else
+            *(double *)((char *)&o->strategy + p->offset) = dv;
+        o->n_strategy_params++;
         return 0;
     }
+    char names[256] = "setting";
     for (const phev_strategy_param *p = phev_strategy_params(); p->name; p++)
-        if (!strcmp(k, p->name)) {
-            *(double *)((char *)&o->strategy + p->offset) = dv;
-            return 0;
-        }
-    return phev_fail(err, field,
-                     "unknown strategy parameter (soc_cs, u_min_cs, cs_band, soc_on, soc_off, "
-                     "u_sr, fallback_cs)");
+        snprintf(names + strlen(names), sizeof names - strlen(names), ", %s", p->name);
+    return phev_fail(err, field, "unknown strategy parameter (%s)", names);
 }
 
 static int parse_schedule(const char *list, phev_cli_options *o, phev_error *err) {

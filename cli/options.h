@@ -4,9 +4,10 @@
 #define PHEV_CLI_OPTIONS_H
 
 #include "bank.h"
+#include "compare.h"
 #include "lifetime.h"
 
-#define PHEV_CLI_MAX_STRATEGIES 8
+#define PHEV_CLI_MAX_STRATEGIES PHEV_COMPARE_MAX_RUNS
 
 typedef struct {
     phev_vehicle vehicle;
@@ -16,6 +17,7 @@ typedef struct {
     phev_bank bank;
     int has_bank;
     phev_strategy strategy;
+    int n_strategy_params; /* key=value pairs read so far */
     double *schedule;
     phev_objective objective;
     phev_dp_params dp;

@@ -7,8 +7,10 @@
 #include "commands.h"
 #include "cycle.h"
 #include "range.h"
+#include "strategy.h"
 #include "vehicle.h"
 #include "vehicle_json.h"
+#include "wear_curves.h"
 
 static const char *const price_sets[] = {"default", "paper1", NULL};
 
@@ -34,6 +36,35 @@ static void list_all(void) {
     printf("banks:\n");
     for (const char *const *n = phev_bank_preset_names(); *n; n++)
         printf("  %-14s Markov bank (see `phevlife bank --show %s`)\n", *n, *n);
+    printf("wear curves (battery.cycle_life / battery.storage_soc_stress by name):\n");
+    for (const phev_wear_curve_info *c = phev_wear_curves(); c->name; c++)
+        printf("  %-18s %-18s %s\n", c->name, c->field, c->source);
+    printf("strategy settings (--strategy-params setting=NAME):\n");
+    for (const phev_strategy_setting_info *s = phev_strategy_settings(); s->name; s++)
+        printf("  %-14s %s\n", s->name, s->doc);
+}
+
+/* The strategy parameters and settings as JSON (server/gen_openapi.py reads it). */
+static int show_strategy_params(void) {
+    phev_strategy d = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    json_t *params = json_array(), *settings = json_array();
+    for (const phev_strategy_param *p = phev_strategy_params(); p->name; p++) {
+        const char *at = (const char *)&d + p->offset;
+        json_array_append_new(
+            params,
+            json_pack("{s:s, s:s, s:f, s:f, s:o, s:s}", "name", p->name, "type",
+                      p->is_flag ? "flag" : "number", "min", p->min, "max", p->max, "default",
+                      p->is_flag ? json_boolean(*(const int *)at) : json_real(*(const double *)at),
+                      "doc", p->doc));
+    }
+    for (const phev_strategy_setting_info *s = phev_strategy_settings(); s->name; s++)
+        json_array_append_new(settings, json_pack("{s:s, s:s}", "name", s->name, "doc", s->doc));
+    json_t *j = json_pack("{s:o, s:o}", "params", params, "settings", settings);
+    char *text = json_dumps(j, JSON_REAL_PRECISION(17) | JSON_COMPACT);
+    puts(text);
+    free(text);
+    json_decref(j);
+    return 0;
 }
 
 static int in_list(const char *const *list, const char *name) {
@@ -70,7 +101,8 @@ int phev_cmd_presets(int argc, char **argv) {
         return 0;
     }
     if (argc == 2 && !strcmp(argv[0], "--show")) return show(argv[1]);
-    return phev_cli_bad_input(argv[0], "usage: phevlife presets [--show NAME]");
+    if (argc == 1 && !strcmp(argv[0], "--strategy-params")) return show_strategy_params();
+    return phev_cli_bad_input(argv[0], "usage: phevlife presets [--show NAME | --strategy-params]");
 }
 
 /* `phevlife range --vehicle V [--cycle C] [--soc-stop S]`: all-electric range on the repeated

@@ -77,14 +77,17 @@ static double interval_square(const phev_day_env *env, const phev_objective *obj
 }
 
 static double command_at(const phev_strategy *s, phev_rule_state *rs, int k, double soc,
-                         double bus_w, const phev_vehicle *v) {
+                         double bus_w, const phev_vehicle *v, const phev_pack_day *pack) {
     if (s->kind == PHEV_STRATEGY_SCHEDULE || s->kind == PHEV_STRATEGY_DDP ||
         s->kind == PHEV_STRATEGY_DDP_NODEG) {
         int i = k / s->decision_s;
         if (i >= s->n_schedule) i = s->n_schedule - 1;
         return i >= 0 ? s->schedule[i] : 0.0;
     }
-    return phev_rule_command(s, rs, soc, bus_w, v->battery.soc_hard_min, &v->fuelcell);
+    phev_rule_input in = {soc, bus_w, 0.0, v->battery.soc_min};
+    double p_min;
+    phev_pack_limits(pack, soc, &in.p_batt_max_w, &p_min);
+    return phev_rule_command(s, rs, &in, &v->fuelcell);
 }
 
 static void profile_add(phev_profile *p, int k, double u, double soc_after, double p_batt,
@@ -149,9 +152,10 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
             sum->wear_cal += w;
             sum->iv.wear_b += w;
             u_prev = 0.0; /* parked: the stack is off */
+            phev_rule_park(&rs);
         }
         double bus = d->bus_w[k];
-        double u = command_at(s, &rs, k, soc, bus, v);
+        double u = command_at(s, &rs, k, soc, bus, v, pack);
         if (sum->h2_kg + phev_fc_h2_kg_s(fc, u, carry->delta_fc) > fc->h2_tank_kg) {
             u = 0.0;
             out->curtailed_s++;

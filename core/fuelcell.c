@@ -59,7 +59,7 @@ double phev_fc_command_for_bus_w(const phev_fuelcell *fc, double p_bus_w) {
         else
             hi = mid;
     }
-    return 0.5 * (lo + hi);
+    return hi; /* delivers at least p_bus_w (a shortfall of 1e-11 W would still count) */
 }
 
 double phev_fc_time_uv_per_s(const phev_fuelcell *fc, double u) {

@@ -31,7 +31,8 @@ double phev_fc_output_w(const phev_fuelcell *fc, double u); /* P_fc = u * P_fc_m
 double phev_fc_bus_w(const phev_fuelcell *fc, double u);    /* P_fc * eta_conv(u) */
 /* Hydrogen mass flow in kg/s: P_fc / (eta_fc(u) (1 - L_v)) / HHV. */
 double phev_fc_h2_kg_s(const phev_fuelcell *fc, double u, double delta_fc);
-/* The command whose bus power is p_bus_w, clipped to [0, 1] (cdcs load following). */
+/* The command whose bus power is p_bus_w (to 1e-15 of P_fc_max, never below it), clipped to
+ * [0, 1] (cdcs load following, power assist). */
 double phev_fc_command_for_bus_w(const phev_fuelcell *fc, double p_bus_w);
 /* Degradation per second of operation at command u, in microvolts (idle / high terms, k_fc
  * included); 0 when off or in the neutral band. */

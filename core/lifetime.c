@@ -189,3 +189,31 @@ void phev_summary_add(phev_summary *s, const phev_day_result *d) {
     s->delta_fc = d->delta_fc;
     s->compute_ms += d->compute_ms;
 }
+
+int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_day, void *ctx,
+                    phev_summary *sum, phev_error *err) {
+    phev_run *run;
+    memset(sum, 0, sizeof *sum);
+    if (phev_run_create(spec, &run, err)) return -1;
+    phev_profile prof, *pp = NULL;
+    if (want_profile) {
+        if (phev_profile_alloc(&prof, phev_run_max_steps(run), spec->strategy.decision_s)) {
+            phev_run_destroy(run);
+            phev_fail(err, "/profile", "out of memory");
+            return -2;
+        }
+        pp = &prof;
+    }
+    int rc;
+    phev_day_result d;
+    do {
+        rc = phev_run_next(run, &d, pp, err);
+        if (rc < 0) break;
+        phev_summary_add(sum, &d);
+        if (on_day) on_day(ctx, &d, pp);
+        if (rc == 1) sum->eol_reason = phev_run_end_reason(spec, &d, d.day);
+    } while (rc == 0);
+    if (pp) phev_profile_free(pp);
+    phev_run_destroy(run);
+    return rc < 0 ? -2 : 0;
+}

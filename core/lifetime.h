@@ -67,6 +67,15 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
 int phev_run_max_steps(const phev_run *r);
 
 void phev_summary_add(phev_summary *s, const phev_day_result *d);
+
+/* Called after each day of phev_run_to_end with its profile (NULL unless asked for). */
+typedef void (*phev_day_fn)(void *ctx, const phev_day_result *d, const phev_profile *p);
+
+/* Runs a spec to its end, summing its days into *sum (eol_reason set) and handing each to
+ * on_day (may be NULL). Returns 0; -1 if the spec is refused (bad input, err names the field);
+ * -2 if a day fails. */
+int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_day, void *ctx,
+                    phev_summary *sum, phev_error *err);
 /* The end-of-life reason after a day, or NULL if the run goes on. */
 const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d, int day_count);
 

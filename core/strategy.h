@@ -22,43 +22,73 @@ typedef enum {
 
 typedef struct {
     phev_strategy_kind kind;
-    double soc_cs;   /* cdcs: SOC held once reached (0.25) */
-    double u_min_cs; /* cdcs: lowest command while holding (0: the stack stops on braking) */
-    double cs_band;  /* cdcs: SOC above soc_cs that ends the sustaining mode (0) */
+    double soc_cs;   /* cdcs: SOC at which charge sustaining starts (0.25) */
+    double u_min_cs; /* cdcs: idle floor of the stack while sustaining (0.1; 0: it stops) */
+    double cs_tau_s; /* cdcs: time constant of the demand filter while sustaining (30 s; 0: raw) */
+    double cs_band;  /* cdcs: sustaining also ends above soc_cs + cs_band (1: never, the stack
+                        runs until the vehicle parks; 0: model.md's stateless rule) */
     double soc_on;   /* sr: switch-on SOC (0.25) */
     double soc_off;  /* sr: switch-off SOC (0.75; >= 1 never stops) */
     double u_sr;     /* sr: constant command while on (0.30) */
-    int fallback_cs; /* unmanaged: sustain soc_hard_min with the fuel cell instead of failing */
+    int fallback_cs; /* unmanaged: sustain the soft floor soc_min as cdcs sustains soc_cs */
     int decision_s;  /* schedule / ddp: length of a decision interval */
     int n_schedule;  /* schedule: commands given */
     const double *schedule; /* schedule: one command per decision interval (not owned) */
 } phev_strategy;
 
-/* Defaults for a kind (paper 3's SR setting u_sr = 0.30; decision interval 200 s). */
+/* Defaults for a kind (paper 3's SR setting u_sr = 0.30; cdcs with the idle floor and the
+ * filtered demand of vehicles; decision interval 200 s). */
 phev_strategy phev_strategy_default(phev_strategy_kind kind);
 /* "unmanaged", "cdcs", "sr", "schedule", "ddp", "ddp_nodeg" */
 int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *err);
 const char *phev_strategy_name(phev_strategy_kind kind);
 int phev_strategy_check(const phev_strategy *s, phev_error *err);
 
-/* The rule-based strategies' real parameters by the name the CLI and the API use (fallback_cs,
- * the one flag, is separate). Terminated by an entry whose name is NULL. */
+/* The rule-based strategies' parameters by the name the CLI and the API use: one table for
+ * both readers and for the documentation. Terminated by an entry whose name is NULL. */
 typedef struct {
     const char *name;
-    size_t offset; /* of the double in phev_strategy */
+    size_t offset;   /* of the double (or, for a flag, the int) in phev_strategy */
+    int is_flag;     /* fallback_cs: 0 or 1 */
+    double min, max; /* what a reader accepts; phev_strategy_check states the model's rules */
+    const char *doc;
 } phev_strategy_param;
 const phev_strategy_param *phev_strategy_params(void);
 
-/* Per-second memory of a rule-based strategy: sr's hysteresis latch, and cdcs's sustaining
- * mode, entered at SOC <= soc_cs and left above soc_cs + cs_band (band 0: the stateless rule of
- * model.md). */
+/* Named settings: the parameter values a thesis paper or model.md gives a rule strategy
+ * ("sr-paper2", "sr-paper3", "cdcs-literal"), applied over *s. Terminated by a NULL name. */
+typedef struct {
+    const char *name;
+    const char *doc;
+} phev_strategy_setting_info;
+const phev_strategy_setting_info *phev_strategy_settings(void);
+int phev_strategy_apply_setting(const char *name, phev_strategy *s, phev_error *err);
+
+/* Per-second memory of a rule-based strategy: sr's hysteresis latch; cdcs's sustaining mode
+ * (entered at SOC <= soc_cs, held until the vehicle parks or SOC exceeds soc_cs + cs_band, the
+ * stack at the larger of its idle floor and the filtered demand) and its low-pass filtered bus
+ * demand. Every rule but plain unmanaged also lets the stack cover at once the part of the
+ * demand the pack cannot deliver (power assist), so that the trace is followed. */
 typedef struct {
     int sr_on;
     int cs_mode;
+    double bus_filtered_w;
 } phev_rule_state;
 
-/* The command of a rule-based strategy this second, given the bus demand `bus_w`. */
-double phev_rule_command(const phev_strategy *s, phev_rule_state *st, double soc, double bus_w,
-                         double soc_hard_min, const phev_fuelcell *fc);
+/* What a rule sees each second. */
+typedef struct {
+    double soc;
+    double bus_w;        /* bus demand */
+    double p_batt_max_w; /* what the pack can deliver at this SOC */
+    double soc_floor;    /* the battery's soft floor soc_min, which unmanaged's fallback holds */
+} phev_rule_input;
+
+/* The command of a rule-based strategy this second. Call it every driving second: the demand
+ * filter runs whether or not the stack does. */
+double phev_rule_command(const phev_strategy *s, phev_rule_state *st, const phev_rule_input *in,
+                         const phev_fuelcell *fc);
+
+/* The vehicle parks: a sustaining stack stops and the demand filter is at rest. */
+void phev_rule_park(phev_rule_state *st);
 
 #endif

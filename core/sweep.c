@@ -93,23 +93,16 @@ static void apply_axis(phev_axis_kind k, double v, phev_vehicle *veh, phev_price
     }
 }
 
+static void keep_first_day(void *ctx, const phev_day_result *d, const phev_profile *p) {
+    (void)p;
+    phev_day_result *first = ctx;
+    if (first && d->day == 1) *first = *d;
+}
+
 /* Runs a spec to its end (or one day) and sums it. */
 static int run_summary(const phev_run_spec *spec, phev_summary *sum, phev_day_result *first,
                        phev_error *err) {
-    phev_run *run;
-    if (phev_run_create(spec, &run, err)) return -1;
-    memset(sum, 0, sizeof *sum);
-    phev_day_result d;
-    int rc;
-    do {
-        rc = phev_run_next(run, &d, NULL, err);
-        if (rc < 0) break;
-        if (d.day == 1 && first) *first = d;
-        phev_summary_add(sum, &d);
-        if (rc == 1) sum->eol_reason = phev_run_end_reason(spec, &d, d.day);
-    } while (rc == 0);
-    phev_run_destroy(run);
-    return rc < 0 ? -1 : 0;
+    return phev_run_to_end(spec, 0, keep_first_day, first, sum, err) ? -1 : 0;
 }
 
 /* The run of cell `index`: its axis values applied to copies of the base vehicle and prices

@@ -117,6 +117,13 @@ import subprocess
 _day = json.loads(subprocess.run([BIN, "run", "--vehicle", "sedan-lfp", "--cycle", "udds", "--strategy", "cdcs", "--days", "1"],
                                  capture_output=True, text=True, check=True).stdout.splitlines()[0])
 day_fields = list(_day.keys())
+# the strategy parameters and settings, from the table the CLI and the API share
+_sp = json.loads(subprocess.run([BIN, "presets", "--strategy-params"], capture_output=True, text=True, check=True).stdout)
+strategy_params = {"setting": {"type": "string", "enum": [x["name"] for x in _sp["settings"]],
+                               "description": "Named values applied first (" + "; ".join(x["name"] + ": " + x["doc"] for x in _sp["settings"]) + ")."}}
+for x in _sp["params"]:
+    strategy_params[x["name"]] = ({"type": "boolean", "description": x["doc"]} if x["type"] == "flag" else
+                                  {"type": "number", "minimum": x["min"], "maximum": x["max"], "default": x["default"], "description": x["doc"]})
 def typ(f):
     v = _day[f]
     if isinstance(v, bool): return boolean
@@ -154,7 +161,7 @@ schemas = {
     "cycle": {"description": "A built-in name, an upload id or an inline {name, speed_kmh}.", "oneOf": [string, ref("CycleUpload")]},
     "bank": {"type": "string", "description": "A preset bank or a done bank id; day d drives cycle index_for_day(d)."},
     "strategy": ref("Strategy"),
-    "strategy_params": {"type": "object", "additionalProperties": False, "properties": {"soc_cs": num, "u_min_cs": num, "cs_band": num, "soc_on": num, "soc_off": num, "u_sr": num, "fallback_cs": boolean}},
+    "strategy_params": {"type": "object", "additionalProperties": False, "properties": strategy_params},
     "schedule": {"type": "array", "maxItems": 86400, "items": {"type": "number", "minimum": 0, "maximum": 1}, "description": "The `schedule` strategy: one command per decision interval."},
     "dp": {"type": "object", "additionalProperties": False, "description": "Limits: stages x u_points x soc_points <= 4,000,000 and driving seconds x u_points x soc_points <= 5e8 per day.", "properties": {
         "decision_s": {"type": "integer", "minimum": 1, "maximum": 3600, "default": 200}, "soc_points": {"type": "integer", "minimum": 3, "maximum": 1001, "default": 101}, "u_points": {"type": "integer", "minimum": 2, "maximum": 51, "default": 11},

@@ -15,12 +15,13 @@ before(async () => {
 after(async () => srv && srv.cleanup());
 
 test('a full lifetime through the API equals `phevlife run` day by day', { timeout: 60000 }, async () => {
-  const run = await srv.run({ name: 'cdcs commute', vehicle: 'sedan-lfp', cycle: 'commute', strategy: 'cdcs' });
+  // model.md's literal cdcs restarts the stack at every brake: a fuel-cell end of life in ~100 days
+  const run = await srv.run({ name: 'cdcs commute', vehicle: 'sedan-lfp', cycle: 'commute', strategy: 'cdcs', strategy_params: { setting: 'cdcs-literal' } });
   assert.ok(['queued', 'running'].includes(run.status), run.status); // a worker may have it already
   assert.ok(run.days_done >= 0 && run.progress >= 0 && run.progress <= 1);
   assert.deepEqual(run.inputs, { vehicle: 'sedan-lfp', prices: 'default', cycle: 'commute' });
   const done = await srv.waitRun(run.id);
-  const ref = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'commute', '--strategy', 'cdcs']);
+  const ref = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'commute', '--strategy', 'cdcs', '--strategy-params', 'setting=cdcs-literal']);
   assert.equal(ref.summary.eol_reason, 'fuelcell');
   assert.equal(done.days_done, ref.days.length);
   assert.equal(done.eol_reason, ref.summary.eol_reason);
@@ -33,10 +34,11 @@ test('a full lifetime through the API equals `phevlife run` day by day', { timeo
   const some = await srv.get(`/api/v1/runs/${run.id}/days?from=10&to=12&fields=cost_total,delta_fc`);
   assert.deepEqual(some.json.days, ref.days.slice(9, 12).map((d) => ({ day: d.day, cost_total: d.cost_total, delta_fc: d.delta_fc })));
   assert.equal(some.json.count, 3);
-  const tail = await srv.get(`/api/v1/runs/${run.id}/days?from=95&to=5000`);
-  assert.deepEqual(tail.json.days.map((d) => d.day), [95, 96, 97, 98]);
+  const n = ref.days.length;
+  const tail = await srv.get(`/api/v1/runs/${run.id}/days?from=${n - 3}&to=5000`);
+  assert.deepEqual(tail.json.days.map((d) => d.day), [n - 3, n - 2, n - 1, n]);
   // polling past the last committed day: no days yet, not an error
-  const ahead = await srv.get(`/api/v1/runs/${run.id}/days?from=99`);
+  const ahead = await srv.get(`/api/v1/runs/${run.id}/days?from=${n + 1}`);
   assert.equal(ahead.status, 200);
   assert.deepEqual(ahead.json.days, []);
   assert.equal(ahead.json.count, 0);
@@ -46,15 +48,15 @@ test('a full lifetime through the API equals `phevlife run` day by day', { timeo
   // one day: the profile is kept for the first and the last day only here
   const d1 = (await srv.get(`/api/v1/runs/${run.id}/days/1`)).json;
   assert.ok(d1.profile && d1.profile.u.length > 0);
-  const last = (await srv.get(`/api/v1/runs/${run.id}/days/98`)).json;
+  const last = (await srv.get(`/api/v1/runs/${run.id}/days/${n}`)).json;
   assert.ok(last.profile);
   const mid = (await srv.get(`/api/v1/runs/${run.id}/days/50`)).json;
   assert.equal(mid.profile, undefined);
   assertSameObject(mid, ref.days[49], 'day 50');
-  assertProblem(await srv.get(`/api/v1/runs/${run.id}/days/99`), 404);
+  assertProblem(await srv.get(`/api/v1/runs/${run.id}/days/${n + 1}`), 404);
   assertProblem(await srv.get(`/api/v1/runs/${run.id}/days/0`), 404);
   // the profile of day 1 is the one `phevlife run --days 1 --profile` prints
-  const p1 = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'commute', '--strategy', 'cdcs', '--days', '1', '--profile']);
+  const p1 = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'commute', '--strategy', 'cdcs', '--days', '1', '--profile', '--strategy-params', 'setting=cdcs-literal']);
   assert.deepEqual(d1.profile, p1.days[0].profile);
 });
 
@@ -214,7 +216,7 @@ test('compare gives the CLI compare tables for the same runs', { timeout: 60000 
   const ref = JSON.parse(await cli(['compare', '--vehicle', 'sedan-lfp', '--cycle', 'commute', '--days', '30', '--strategies', 'cdcs,sr', '--json']));
   for (let i = 0; i < 2; i++) {
     const got = r.json.runs[i];
-    assertSameObject(got.summary, Object.fromEntries(Object.entries(ref.strategies[i]).filter(([k]) => !k.startsWith('relative'))), `summary ${i}`);
+    assertSameObject(got.summary, Object.fromEntries(Object.entries(ref.strategies[i]).filter(([k]) => !k.startsWith('relative') && k !== 'followed_trace')), `summary ${i}`);
     assert.deepEqual(got.relative_total, ref.strategies[i].relative_total);
     assert.deepEqual(got.relative_same_day, ref.strategies[i].relative_same_day);
   }

@@ -105,6 +105,27 @@ json_check "compare reports each strategy and ratios to the first" "$TMP/cmp.jso
 "$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 >"$TMP/cmp.txt" 2>"$TMP/err" \
     && grep -q "table 6" "$TMP/cmp.txt" && grep -q "table 7" "$TMP/cmp.txt" && ok "compare prints both tables" || fail "compare table" "$TMP/cmp.txt"
 
+# --- strategy settings and the trace flag
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy sr --days 2 --strategy-params setting=sr-paper2 >"$TMP/s1.jsonl" 2>"$TMP/err" || fail "setting sr-paper2" "$TMP/err"
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy sr --days 2 --strategy-params u_sr=1,soc_on=0.25,soc_off=0.75 >"$TMP/s2.jsonl" 2>/dev/null
+if python3 -c '
+import json,sys
+a=[json.loads(l) for l in open(sys.argv[1])]; b=[json.loads(l) for l in open(sys.argv[2])]
+for x in a+b: (x.get("summary") or x).pop("compute_ms")
+sys.exit(0 if a==b and a[0]["fc_hours"] > 0 else 1)' "$TMP/s1.jsonl" "$TMP/s2.jsonl"; then ok "setting sr-paper2 is u_sr=1 from 0.25 to 0.75"; else fail "setting sr-paper2"; fi
+expect_error "setting after a value" "/strategy_params/setting" run --vehicle sedan-lfp --cycle udds --strategy sr --strategy-params u_sr=1,setting=sr-paper2
+expect_error "unknown setting" "/strategy_params/setting" run --vehicle sedan-lfp --cycle udds --strategy sr --strategy-params setting=paper9
+expect_error "filter out of range" "/strategy_params/cs_tau_s" run --vehicle sedan-lfp --cycle udds --strategy cdcs --strategy-params cs_tau_s=-1
+"$BIN" presets --strategy-params >"$TMP/sp.json" 2>"$TMP/err" || fail "presets --strategy-params" "$TMP/err"
+json_check "the strategy parameter table lists the cdcs filter and the settings" "$TMP/sp.json" \
+    'any(p["name"] == "cs_tau_s" and p["default"] == 30 for p in lines[0]["params"]) and [s["name"] for s in lines[0]["settings"]] == ["sr-paper2", "sr-paper3", "cdcs-literal"]'
+"$BIN" compare --vehicle sedan-lfp --cycle commute --strategies sr,unmanaged --days 3 >"$TMP/tr.txt" 2>"$TMP/err" || fail "compare on the commute" "$TMP/err"
+grep -q "unmanaged .*NOT FOLLOWED on 3 days" "$TMP/tr.txt" && grep -q "sr .*followed" "$TMP/tr.txt" \
+    && ok "compare says plainly that unmanaged did not follow the commute" || fail "trace flag in the table" "$TMP/tr.txt"
+"$BIN" compare --vehicle sedan-lfp --cycle commute --strategies sr,unmanaged --days 3 --strategy-params fallback_cs=1 --json >"$TMP/tr.json" 2>"$TMP/err" || fail "compare with the fallback" "$TMP/err"
+json_check "with fallback_cs unmanaged follows the trace" "$TMP/tr.json" \
+    'all(s["followed_trace"] and s["infeasible_days"] == 0 for s in lines[0]["strategies"])'
+
 # --- banks
 "$BIN" bank --seed-cycle udds --count 5 --target-km 25 --seed 7 --out "$TMP/b.json" >"$TMP/bank.txt" 2>"$TMP/err" \
     && grep -q "bank mean" "$TMP/bank.txt" && ok "bank writes a bank file and its statistics" || fail "bank generate" "$TMP/err"

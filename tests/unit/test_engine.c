@@ -5,6 +5,7 @@
 #include <math.h>
 
 #include "charger.h"
+#include "compare.h"
 #include "fuelcell.h"
 #include "range.h"
 
@@ -145,10 +146,14 @@ static void charger_reaches_full_and_wall_exceeds_stored(void **state) {
     }
 }
 
-static void cdcs_holds_its_soc(void **state) {
+/* model.md's rule as written (setting cdcs-literal): battery only down to soc_cs, then the raw
+ * load while SOC <= soc_cs, so the SOC stays at soc_cs. */
+static void cdcs_literal_holds_its_soc(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "commute", 0);
     phev_strategy s = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    phev_error err;
+    assert_int_equal(phev_strategy_apply_setting("cdcs-literal", &s, &err), 0);
     phev_profile prof;
     assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
     phev_day_result d = run_day(f, &s, 0.5, &prof);
@@ -163,31 +168,109 @@ static void cdcs_holds_its_soc(void **state) {
     assert_true(reached > 0);
     assert_true(d.h2_kg > 0.0);
     assert_true(fabs(d.soc_end_drive - s.soc_cs) < 0.02);
+    assert_true(d.fc_starts > 10); /* it stops at every brake */
     phev_profile_free(&prof);
     fixture_free(f);
 }
 
-/* With an idle floor and a band the stack stays on while sustaining instead of stopping at
- * every brake: far fewer starts, SOC still held within the band. */
-static void cdcs_idle_floor_and_band_avoid_restarts(void **state) {
+/* The default cdcs, as vehicles run it: once sustaining starts the stack stays on, at least at
+ * the idle floor, following the first-order filtered demand, until the vehicle parks; after the
+ * park the battery drives alone until soc_cs is reached again. Each second is checked against
+ * the filter recomputed here. */
+static void cdcs_default_follows_filtered_demand_until_park(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    const phev_fuelcell *fc = &f->vehicle.fuelcell;
     phev_strategy s = phev_strategy_default(PHEV_STRATEGY_CDCS);
-    phev_day_result plain = run_day(f, &s, 0.5, NULL);
-    s.u_min_cs = 0.1;
-    s.cs_band = 0.05;
+    assert_true(s.u_min_cs == 0.1 && s.cs_tau_s == 30.0 && s.cs_band == 1.0);
     phev_profile prof;
     assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
-    phev_day_result held = run_day(f, &s, 0.5, &prof);
-    assert_true(plain.fc_starts > 10);
-    assert_true(held.fc_starts <= 4 && held.fc_starts * 5 < plain.fc_starts);
-    int in_cs = 0;
+    phev_day_result d = run_day(f, &s, 0.3, &prof);
+    assert_int_equal(f->cycle.n_pauses, 1);
+    int park = f->cycle.pauses[0].at, mode = 0, entries = 0;
+    double filtered = 0.0, a = 1.0 - exp(-1.0 / s.cs_tau_s), soc = 0.3;
     for (int k = 0; k < prof.n; k++) {
-        if (prof.soc[k] <= s.soc_cs) in_cs = 1;
-        if (in_cs)
-            assert_true(prof.soc[k] < s.soc_cs + s.cs_band + 0.01 && prof.soc[k] > s.soc_cs - 0.02);
+        if (k == park) mode = 0, filtered = 0.0;
+        filtered += a * (f->demand.bus_w[k] - filtered);
+        if (!mode && soc <= s.soc_cs) mode = 1, entries++;
+        double u = mode ? fmax(phev_fc_command_for_bus_w(fc, filtered), s.u_min_cs) : 0.0;
+        assert_true(fabs(prof.u[k] - u) < 1e-12);
+        if (mode) assert_true(prof.soc[k] > s.soc_cs - 0.03 && prof.soc[k] < s.soc_cs + 0.1);
+        soc = prof.soc[k];
     }
+    assert_int_equal(entries, 2); /* on the way out and again after the park */
+    assert_int_equal(d.fc_starts, entries);
+    assert_int_equal(d.curtailed_s, 0);
     phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+/* A start is an off -> on transition of the stack, and only that: level changes while on are
+ * load changes, and a park stops the stack (the next command is a restart). The day's count and
+ * its Pei microvolts equal those recounted from the 1 s profile. */
+static void fuel_cell_starts_are_off_to_on_transitions(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    const phev_fuelcell *fc = &f->vehicle.fuelcell;
+    int n_int = (f->demand.n_steps + 199) / 200;
+    double sched[64];
+    for (int i = 0; i < n_int; i++) sched[i] = (i / 3) % 2 ? 0.0 : 0.1 + 0.05 * (i % 3);
+    phev_strategy s = phev_strategy_default(PHEV_STRATEGY_SCHEDULE);
+    s.schedule = sched;
+    s.n_schedule = n_int;
+    phev_profile prof;
+    assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+    phev_day_result d = run_day(f, &s, 0.6, &prof);
+    assert_int_equal(d.curtailed_s, 0);
+    int park = f->cycle.pauses[0].at, starts = 0;
+    double u_prev = 0.0, uv = 0.0;
+    for (int k = 0; k < prof.n; k++) {
+        if (k == park) u_prev = 0.0;
+        double u = prof.u[k];
+        if (u_prev <= 0.0 && u > 0.0) starts++;
+        uv += phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
+        u_prev = u;
+    }
+    int blocks = 0; /* runs of three intervals on, each one start */
+    for (int i = 0; i < n_int; i++) blocks += sched[i] > 0.0 && (i == 0 || sched[i - 1] == 0.0);
+    int on_at_park = sched[park / 200] > 0.0 && park % 200 != 0;
+    assert_int_equal(starts, blocks + on_at_park);
+    assert_int_equal(d.fc_starts, starts);
+    assert_true(fabs(d.d_delta_fc - phev_fc_delta_of_uv(fc, uv)) < 1e-15);
+    phev_profile_free(&prof);
+    fixture_free(f);
+}
+
+/* When the pack cannot deliver the demand, a rule-based stack covers the rest at once (power
+ * assist): a pack of two strings fails US06's peaks alone, but not with the fallback of
+ * unmanaged or with cdcs, which start the stack only for those seconds. */
+static void power_assist_covers_what_the_pack_cannot(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "us06", 0);
+    f->vehicle.battery.n_parallel = 2;
+    fixture_refresh(f, 0.0);
+    phev_strategy bare = phev_strategy_default(PHEV_STRATEGY_UNMANAGED);
+    phev_day_result alone = run_day(f, &bare, 0.95, NULL);
+    assert_true(alone.infeasible_s > 5 && alone.fc_starts == 0);
+    phev_strategy kinds[2] = {bare, phev_strategy_default(PHEV_STRATEGY_CDCS)};
+    kinds[0].fallback_cs = 1;
+    for (int i = 0; i < 2; i++) {
+        phev_profile prof;
+        assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+        phev_day_result d = run_day(f, &kinds[i], 0.95, &prof);
+        assert_int_equal(d.infeasible_s, 0);
+        assert_true(d.fc_starts >= 1 && d.soc_end_drive > kinds[1].soc_cs);
+        double soc = 0.95;
+        for (int k = 0; k < prof.n; k++) {
+            double p_max, p_min;
+            phev_pack_limits(&f->pack, soc, &p_max, &p_min);
+            double short_w = f->demand.bus_w[k] - p_max;
+            if (short_w > 0.0) assert_true(prof.p_fc_w[k] >= short_w);
+            if (short_w < -1.0) assert_true(prof.u[k] == 0.0); /* above soc_cs: off otherwise */
+            soc = prof.soc[k];
+        }
+        phev_profile_free(&prof);
+    }
     fixture_free(f);
 }
 
@@ -333,6 +416,43 @@ static void replacement_resets_the_pack_and_charges_forfeited_life(void **state)
     fixture_free(f);
 }
 
+/* Table 6 divides each run's totals by the baseline's; table 7 by the baseline's cumulative
+ * money on the run's last day, which equals the baseline run stopped on that day. */
+static void compare_rows_are_ratios_to_the_baseline(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "commute", 0);
+    phev_run_spec specs[2] = {fixture_spec(f, PHEV_STRATEGY_SR),
+                              fixture_spec(f, PHEV_STRATEGY_UNMANAGED)};
+    specs[0].max_days = 12;
+    specs[1].max_days = 7;
+    phev_compare_row rows[2];
+    phev_error err;
+    assert_int_equal(phev_compare_runs(specs, 2, NULL, NULL, rows, &err), 0);
+    phev_run_spec base7 = specs[0];
+    base7.max_days = 7;
+    phev_summary s7;
+    assert_int_equal(phev_run_to_end(&base7, 0, NULL, NULL, &s7, &err), 0);
+    double t7[PHEV_COMPARE_COSTS];
+    phev_compare_costs_of_summary(&s7, t7);
+    for (int i = 0; i < PHEV_COMPARE_COSTS; i++) {
+        assert_true(rows[0].relative_total[i] == 1.0 || isnan(rows[0].relative_total[i]));
+        if (t7[i] != 0.0)
+            assert_true(fabs(rows[1].relative_same_day[i] - rows[1].total[i] / t7[i]) <=
+                        1e-12 * fabs(rows[1].relative_same_day[i]));
+        if (rows[0].total[i] != 0.0)
+            assert_true(rows[1].relative_total[i] == rows[1].total[i] / rows[0].total[i]);
+    }
+    assert_true(rows[1].has_same_day && rows[0].has_same_day);
+    assert_true(rows[0].followed_trace && !rows[1].followed_trace); /* commute's last US06 */
+    assert_int_equal(rows[1].summary.infeasible_days, 7);
+    /* a run longer than the baseline has no same day */
+    specs[1].max_days = 13;
+    assert_int_equal(phev_compare_runs(specs, 2, NULL, NULL, rows, &err), 0);
+    assert_false(rows[1].has_same_day);
+    assert_true(isnan(rows[1].relative_same_day[4]));
+    fixture_free(f);
+}
+
 static void bad_cycle_input_is_rejected_with_its_field(void **state) {
     (void)state;
     phev_cycle c;
@@ -456,13 +576,16 @@ int main(void) {
         cmocka_unit_test(hydrogen_mass_is_energy_over_hhv_and_efficiency),
         cmocka_unit_test(pei_terms_add_up),
         cmocka_unit_test(charger_reaches_full_and_wall_exceeds_stored),
-        cmocka_unit_test(cdcs_holds_its_soc),
-        cmocka_unit_test(cdcs_idle_floor_and_band_avoid_restarts),
+        cmocka_unit_test(cdcs_literal_holds_its_soc),
+        cmocka_unit_test(cdcs_default_follows_filtered_demand_until_park),
+        cmocka_unit_test(fuel_cell_starts_are_off_to_on_transitions),
+        cmocka_unit_test(power_assist_covers_what_the_pack_cannot),
         cmocka_unit_test(sr_switches_as_specified),
         cmocka_unit_test(schedule_applies_what_it_is_given),
         cmocka_unit_test(lifetime_stops_at_end_of_life),
         cmocka_unit_test(runs_are_bit_identical_and_resume_exactly),
         cmocka_unit_test(replacement_resets_the_pack_and_charges_forfeited_life),
+        cmocka_unit_test(compare_rows_are_ratios_to_the_baseline),
         cmocka_unit_test(bad_cycle_input_is_rejected_with_its_field),
         cmocka_unit_test(impossible_vehicles_are_rejected),
         cmocka_unit_test(built_in_cycles_match_their_definitions),

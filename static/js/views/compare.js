@@ -137,7 +137,7 @@ export function compareView() {
         h('td', null, r.eol_reason || (r.summary && r.summary.eol_reason) || '–'),
         KEYS.map((k) => h('td', { class: 'num', dataset: { key: k } }, money(costOf(r, k)))),
         ratioCell(r.relative_total && r.relative_total.total, 'relative_total'),
-        h('td', { class: 'num' }, fmt(r.summary ? r.summary.infeasible_days : r.infeasible_days, 0))))));
+        infeasibleCell(r)))));
     const t7rows = rows.filter((r) => r.id !== base);
     const baseRow = rows.find((r) => r.id === base);
     const t7 = h('table', { class: 'grid compact', id: 'table-same-day' },
@@ -146,14 +146,26 @@ export function compareView() {
       h('tbody', null, t7rows.map((r) => h('tr', { dataset: { run: r.id } },
         h('td', null, r.name || r.id), h('td', null, r.strategy), h('td', { class: 'num' }, fmt(daysOf(r), 0)),
         KEYS.map((k) => ratioCell(r.relative_same_day ? r.relative_same_day[k] : null, `same_day_${k}`))))));
+    const offTrace = rows.filter((r) => infeasibleDays(r) > 0);
     add(tableBox,
       h('div', { class: 'panel' },
         h('div', { class: 'panel-head' }, h('h2', null, 'Lifetime cost at each run\u2019s own end of life'), h('span', { class: 'note' }, `thesis table 6; costs${cur}; battery includes pack replacements`)),
-        h('div', { class: 'table-wrap' }, t6)),
+        h('div', { class: 'table-wrap' }, t6),
+        offTrace.length ? h('p', { class: 'warn-text', id: 'trace-not-followed' },
+          `${offTrace.map((r) => r.name || r.id).join(', ')} did not follow the trace (on ${offTrace.map((r) => fmt(infeasibleDays(r), 0)).join(', ')} days): `
+          + 'the demand it could not deliver is missing from its costs, so it is not comparable; run it with fallback_cs to drive the whole trace.') : null),
       t7rows.length ? h('div', { class: 'panel', style: { marginTop: '10px' } },
         h('div', { class: 'panel-head' }, h('h2', null, `Each run at its end-of-life day relative to ${baseRow ? baseRow.name : 'the baseline'} on that same day`),
           h('span', { class: 'note' }, 'thesis table 7; below 1: cheaper than the baseline by then; n/a: the baseline ended earlier')),
         h('div', { class: 'table-wrap' }, t7)) : null);
+  }
+
+  function infeasibleDays(r) { return r.summary ? r.summary.infeasible_days : r.infeasible_days; }
+
+  function infeasibleCell(r) {
+    const n = infeasibleDays(r);
+    return h('td', { class: n > 0 ? 'num warn-text' : 'num', dataset: { key: 'infeasible_days' } },
+      n > 0 ? `${fmt(n, 0)}: trace not followed` : fmt(n, 0));
   }
 
   function ratioCell(v, key) {

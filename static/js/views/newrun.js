@@ -6,9 +6,10 @@ import { field, formInputs, numberOf, postForm } from '../form.js';
 
 // Strategy parameters (README "Command line"), each shown for the strategies that read it.
 const STRATEGY_PARAMS = [
-  { key: 'soc_cs', label: 'SOC_cs', for: ['cdcs'], hint: 'SOC held once reached, 0–1 (default 0.25)', step: 0.01 },
-  { key: 'u_min_cs', label: 'u_min_cs', for: ['cdcs'], hint: 'lowest command while sustaining, 0–1 (default 0: the stack stops on braking)', step: 0.01 },
-  { key: 'cs_band', label: 'CS band', for: ['cdcs'], hint: 'SOC above SOC_cs that ends sustaining (default 0)', step: 0.01 },
+  { key: 'soc_cs', label: 'SOC_cs', for: ['cdcs'], hint: 'SOC at which sustaining starts, 0–1 (default 0.25)', step: 0.01 },
+  { key: 'u_min_cs', label: 'u_min_cs', for: ['cdcs'], hint: 'idle floor of the stack while sustaining, 0–1 (default 0.1; 0: it stops on braking)', step: 0.01 },
+  { key: 'cs_tau_s', label: 'CS filter τ', unit: 's', for: ['cdcs'], hint: 'time constant of the demand filter, 0–3600 s (default 30; 0: raw demand)', step: 1 },
+  { key: 'cs_band', label: 'CS band', for: ['cdcs'], hint: 'sustaining also ends above SOC_cs + band (default 1: never, until the vehicle parks; 0: model.md’s rule)', step: 0.01 },
   { key: 'soc_on', label: 'SOC_on', for: ['sr'], hint: 'switch-on SOC, 0–1 (default 0.25)', step: 0.01 },
   { key: 'soc_off', label: 'SOC_off', for: ['sr'], hint: 'switch-off SOC (default 0.75; 1 never stops)', step: 0.01 },
   { key: 'u_sr', label: 'u_sr', for: ['sr'], hint: 'constant command while on, 0–1 (default 0.30, paper 3; paper 2 used 1)', step: 0.05 },
@@ -93,7 +94,7 @@ function buildForm(ctx) {
   const sp = {};
   const spFields = STRATEGY_PARAMS.map((p) => {
     sp[p.key] = num(`sp-${p.key}`, p);
-    const f = field(p.label, `/strategy_params/${p.key}`, sp[p.key], p.hint);
+    const f = field(`${p.label}${p.unit ? ` (${p.unit})` : ''}`, `/strategy_params/${p.key}`, sp[p.key], p.hint);
     f.dataset.for = p.for.join(' ');
     return f;
   });
