@@ -1,6 +1,6 @@
 # phevlife build. `make` builds build/phevlife; `make test` installs what is missing, builds with
 # ASan+UBSan and runs every test; `make bench` prints the benchmark figures; `make run` runs the
-# main job; `make format` formats the sources.
+# main job; `make reproduce` regenerates docs/validation.md; `make format` formats the sources.
 CC ?= cc
 CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli
 WARN := -Wall -Wextra -Werror
@@ -24,7 +24,7 @@ REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
 UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
 
-.PHONY: all test unit cli-test browser-test bench run format deps clean check-format
+.PHONY: all test unit cli-test browser-test bench run format deps clean check-format reproduce
 
 all: build/phevlife
 
@@ -73,6 +73,10 @@ bench: deps build/bench build/phevlife
 
 run: deps build/phevlife
 	build/phevlife serve
+
+# The thesis's case studies beside its figures, full grids (docs/validation.md, README.md).
+reproduce: deps build/phevlife
+	build/phevlife reproduce all --write docs/validation.md --write README.md
 
 # Node packages (uPlot, playwright-core) exactly as package-lock.json pins them.
 NPM_STAMP := node_modules/.package-lock.json

@@ -26,6 +26,8 @@ static void usage(FILE *f) {
         "           [--jobs N]\n"
         "  replace-study --vehicle V --cycle C|--bank B --strategy S\n"
         "           [--thresholds 0.5:0.95:0.05] [--horizon-days N] [--jobs N]\n"
+        "  reproduce [paper1|paper2|paper3|sensitivities|all] [--quick] [--json] [--threads N]\n"
+        "           [--write FILE]\n"
         "See README.md for every option.\n",
         f);
 }
@@ -44,6 +46,7 @@ int main(int argc, char **argv) {
     if (!strcmp(cmd, "range")) return phev_cmd_range(argc - 2, argv + 2);
     if (!strcmp(cmd, "sweep")) return phev_cmd_sweep(argc - 2, argv + 2);
     if (!strcmp(cmd, "replace-study")) return phev_cmd_replace_study(argc - 2, argv + 2);
+    if (!strcmp(cmd, "reproduce")) return phev_cmd_reproduce(argc - 2, argv + 2);
     fprintf(stderr, "phevlife: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

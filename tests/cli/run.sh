@@ -185,6 +185,52 @@ expect_error "sweep too many cells" "/axes" sweep --vehicle lsv-leadacid --cycle
 expect_error "sweep bad horizon" "/horizon" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1 --horizon week
 expect_error "replace-study bad threshold" "/thresholds" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.5,2 --horizon-days 5
 
+# --- reproduce --quick: the tables' structure, and rows that come from the runs
+cat >"$TMP/val.md" <<'MD'
+prose kept
+<!-- reproduce:paper2 -->
+stale
+<!-- /reproduce:paper2 -->
+more prose
+<!-- reproduce:headline -->
+<!-- /reproduce:headline -->
+MD
+"$BIN" reproduce --quick --json --write "$TMP/val.md" >"$TMP/rq.json" 2>"$TMP/err" && ok "reproduce --quick exits 0" || fail "reproduce --quick" "$TMP/err"
+json_check "reproduce: four tables, every row with a figure, a number of ours and a reason" "$TMP/rq.json" \
+    '[t["name"] for t in lines[0]["tables"]] == ["paper1", "paper2", "paper3", "sensitivities"] and all(r["figure"] and r["reason"] and (r["ours"] is None or abs(r["ours"]) >= 0) and (r["ratio"] is None or r["thesis"] is not None) for t in lines[0]["tables"] for r in t["rows"]) and all(len(t["rows"]) >= 10 and t["setup"] and t["wall_s"] > 0 for t in lines[0]["tables"])'
+json_check "reproduce: the thesis's lives head papers 1-3" "$TMP/rq.json" \
+    '[r["thesis"] for t in lines[0]["tables"][:3] for r in t["rows"] if r["headline"]] == [715, 589, 589, 527, 2297, 1874, 1602, 1365, 2000, 1824, 1667] and all(r["ratio"] == r["ours"] / r["thesis"] for t in lines[0]["tables"] for r in t["rows"] if r["ratio"] is not None)'
+QUICK_DP=decision_s=400,soc_points=51,u_points=6
+"$BIN" run --vehicle lsv-leadacid --cycle udds-lsv --strategy ddp --days 1 --dp $QUICK_DP --threads 2 >"$TMP/p1.jsonl" 2>"$TMP/err" || fail "paper 1 day" "$TMP/err"
+if python3 - "$TMP/rq.json" "$TMP/p1.jsonl" <<'PY'
+import json, sys
+rep = json.load(open(sys.argv[1]))["tables"][0]["rows"]
+day = json.loads(open(sys.argv[2]).readline())
+life = [r for r in rep if r["figure"].startswith("optimal (ddp): projected battery life")][0]["ours"]
+sys.exit(0 if abs(life - 1 / (day["d_delta_b_cyc"] + day["d_delta_b_cal"])) < 1e-9 * life else 1)
+PY
+then ok "reproduce paper 1: the optimal's life is 1 / the wear of an independent ddp day"; else fail "reproduce paper 1 row"; fi
+"$BIN" compare --vehicle sedan-lfp --cycle commute --strategies ddp,sr,cdcs,unmanaged --strategy-params setting=sr-paper2,fallback_cs=1 \
+    --days 60 --dp $QUICK_DP --threads 1 --json >"$TMP/p2.json" 2>"$TMP/err" || fail "paper 2 compare" "$TMP/err"
+if python3 - "$TMP/rq.json" "$TMP/p2.json" <<'PY'
+import json, sys
+rep = json.load(open(sys.argv[1]))["tables"][1]["rows"]
+cmp = json.load(open(sys.argv[2]))["strategies"]
+lives = [r["ours"] for r in rep if r["headline"]]
+want = [s["days"] / max(s["delta_b"], s["delta_fc"]) for s in cmp]
+t7 = [r["ours"] for r in rep if "(table 7)" in r["figure"]]
+ok = all(abs(a - b) < 1e-9 * b for a, b in zip(lives, want)) and len(lives) == 4
+ok = ok and all(abs(a - s["relative_same_day"]["total"]) < 1e-12 for a, s in zip(t7, cmp[1:]))
+sys.exit(0 if ok else 1)
+PY
+then ok "reproduce paper 2: lives and table 7 equal an independent compare of the same settings"; else fail "reproduce paper 2 rows"; fi
+if grep -q "^prose kept" "$TMP/val.md" && grep -q "^more prose" "$TMP/val.md" && ! grep -q stale "$TMP/val.md" \
+    && grep -q "| paper2 | optimal (ddp) | 2297 |" "$TMP/val.md" && grep -q "(table 7)" "$TMP/val.md"; then
+    ok "reproduce --write fills the marked blocks and keeps the prose"; else fail "reproduce --write" "$TMP/val.md"; fi
+expect_error "reproduce unknown case" "/paper" reproduce paper9 --quick
+printf 'no markers\n' >"$TMP/none.md"
+expect_error "reproduce --write without a block" "--write" reproduce paper2 --quick --write "$TMP/none.md"
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr
