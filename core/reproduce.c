@@ -90,11 +90,15 @@ static void reason(phev_repro_row *r, const char *fmt, ...) {
     va_end(ap);
 }
 
+static int is_close(const phev_repro_row *r) {
+    return !isnan(r->thesis) && r->thesis != 0.0 && fabs(r->ours / r->thesis - 1.0) <= 0.05;
+}
+
 /* A reason for a figure that may agree: within 5 % it says so, else it gives `why`. */
 static void reason_unless_close(phev_repro_row *r, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 static void reason_unless_close(phev_repro_row *r, const char *fmt, ...) {
-    if (!isnan(r->thesis) && r->thesis != 0.0 && fabs(r->ours / r->thesis - 1.0) <= 0.05) {
+    if (is_close(r)) {
         snprintf(r->reason, sizeof r->reason, "agrees within 5 %%");
         return;
     }
@@ -334,38 +338,56 @@ static int one_day(const study *s, phev_strategy_kind kind, const phev_prices *p
     return rc;
 }
 
-static int paper1_days(phev_repro_table *t, const study *s, phev_error *err) {
-    static const phev_strategy_kind kinds[4] = {PHEV_STRATEGY_DDP, PHEV_STRATEGY_SR,
-                                                PHEV_STRATEGY_CDCS, PHEV_STRATEGY_DDP_NODEG};
+/* The pack:H2 price ratio r = a_b E_pack / a_H2 of a price set. */
+static double pack_ratio(const study *s, const phev_prices *pr) {
+    return pr->battery_per_kwh * phev_battery_energy_kwh(&s->vehicle.battery) / pr->h2_per_kg;
+}
+
+static int paper1_bounds(const study *s, phev_ratio_bounds b[2], phev_error *err) {
+    phev_run_spec base = study_spec(s, PHEV_STRATEGY_DDP, NULL);
+    base.max_days = 1;
+    for (int g = 0; g < 2; g++)
+        if (phev_ratio_bounds_find(&base, g ? 0.12 : 0.10, 50, 5000, s->quick ? 6 : 16,
+                                   s->quick ? 0.05 : 1e-3, &b[g], err))
+            return -1;
+    return 0;
+}
+
+static void paper1_days(phev_repro_table *t, const study *s, const phev_day_result d[4],
+                        const phev_ratio_bounds *b) {
     static const char *const labels[4] = {"optimal (ddp)", "SRBEM (sr)", "CDSEM (cdcs)",
                                           "unmanaged (ddp_nodeg, paper 1's baseline)"};
     static const double thesis[4] = {T1_LIFE_DDP, T1_LIFE_SR, T1_LIFE_CDCS, T1_LIFE_UNMANAGED};
-    phev_day_result d[4];
-    for (int i = 0; i < 4; i++)
-        if (one_day(s, kinds[i], NULL, &d[i], err)) return -1;
+    double ratio = pack_ratio(s, &s->prices);
     for (int i = 0; i < 4; i++) {
         char fig[128];
         snprintf(fig, sizeof fig, "%s: projected battery life, 1 / day-1 wear", labels[i]);
         phev_repro_row *r = add_row(t, fig, "d", thesis[i], 1.0 / d[i].d_delta_b, 0);
         r->headline = 1;
-        reason_unless_close(
-            r,
-            "SAM lead-acid cycle life (the thesis's Fig. 5 is lost) with its throughput held "
-            "below 30 %% DOD; SOC min %.2f, calendar %.0f %% of the day's wear",
-            d[i].soc_min, 100.0 * d[i].d_delta_b_cal / d[i].d_delta_b);
+        if (i == 0)
+            reason_unless_close(r,
+                                "at these prices the pack:H2 ratio is %.0f:1, above our band's "
+                                "top (%.0f:1): ddp keeps the pack at SOC %.2f-%.2f on the stack, "
+                                "where the SAM curve's throughput is near its maximum",
+                                ratio, b->ratio_no_discharge, d[0].soc_min, d[0].soc_end_drive);
+        else
+            reason_unless_close(r,
+                                "SAM lead-acid cycle life (the thesis's Fig. 5 is lost): SOC "
+                                "down to %.2f, mean phi_dod %.2f; calendar %.0f %% of the day",
+                                d[i].soc_min, d[i].phi_dod_mean,
+                                100.0 * d[i].d_delta_b_cal / d[i].d_delta_b);
     }
     phev_repro_row *r = add_row(t, "optimal / unmanaged: daily total cost", "", T1_DAY_COST_RATIO,
                                 d[0].cost_total / d[3].cost_total, 2);
     reason_unless_close(r,
-                        "with wear priced (battery %.0f /kWh) ddp holds the pack near full on "
-                        "the fuel cell: %.2f kg H2 against %.2f",
-                        s->prices.battery_per_kwh, d[0].h2_kg, d[3].h2_kg);
+                        "the thesis's paper-1 component prices are not legible (Fig. 18); at "
+                        "ours (ratio %.0f:1) the wear ddp_nodeg ignores is dear: %.2f of its "
+                        "%.2f CAD",
+                        ratio, d[3].cost_battery, d[3].cost_total);
     r = add_row(t, "optimal / unmanaged: projected life", "", T1_LIFE_DDP / T1_LIFE_UNMANAGED,
                 d[3].d_delta_b / d[0].d_delta_b, 2);
-    reason_unless_close(r,
-                        "the optimal holds SOC %.2f-%.2f, where the SAM curve's phi_dod is "
-                        "~1, against ddp_nodeg's %.2f",
-                        d[0].soc_min, d[0].soc_end_drive, d[3].soc_min);
+    reason_unless_close(r, "follows from the SOC each keeps (rows above): %.2f against %.2f",
+                        d[0].soc_min, d[3].soc_min);
     double most = fmax(fmax(d[1].h2_kg, d[2].h2_kg), d[3].h2_kg);
     r = add_row(t, "optimal's H2 over the most any other strategy uses", "", NAN,
                 most > 0 ? d[0].h2_kg / most : NAN, 2);
@@ -373,12 +395,29 @@ static int paper1_days(phev_repro_table *t, const study *s, phev_error *err) {
               "1043-1047); above 1 here means the same");
     wear_rows(t, s, "SAM lead-acid (reference-data.md 1a-i), throughput held below 30 % DOD",
               d[0].d_delta_b_cal / d[0].d_delta_b, "the optimal's day 1");
-    return 0;
 }
 
-/* The optimal day at the middle of the thesis's ratio band, at two grid prices. */
-static int paper1_grid_change(phev_repro_table *t, const study *s, phev_error *err) {
-    double ratio = sqrt(T1_RATIO_LO * T1_RATIO_HI);
+static void paper1_bound_rows(phev_repro_table *t, const phev_ratio_bounds b[2]) {
+    for (int g = 0; g < 2; g++) {
+        char fig[128];
+        snprintf(fig, sizeof fig, "grid %.2f: pack:H2 ratio where wear management starts",
+                 b[g].grid_per_kwh);
+        phev_repro_row *r = add_row(t, fig, ":1", g ? NAN : T1_RATIO_LO, b[g].ratio_first_fc, 0);
+        reason_unless_close(r, "where a kWh of wear avoided costs what the hydrogen does: it rests "
+                               "on the SAM cycle life and the ADVISOR fuel-cell curve, not on the "
+                               "thesis's lost curves");
+        snprintf(fig, sizeof fig, "grid %.2f: pack:H2 ratio where the battery stops discharging",
+                 b[g].grid_per_kwh);
+        r = add_row(t, fig, ":1", g ? NAN : T1_RATIO_HI, b[g].ratio_no_discharge, 0);
+        reason_unless_close(r, "the same curves; the top of the band also depends on the stack's "
+                               "size (~3 kW, not stated in the thesis)");
+    }
+}
+
+/* The optimal day in the middle of our band (grid 0.10), at both grid prices. */
+static int paper1_grid_change(phev_repro_table *t, const study *s, const phev_ratio_bounds *b,
+                              phev_error *err) {
+    double ratio = sqrt(b->ratio_first_fc * b->ratio_no_discharge);
     phev_prices pr[2] = {s->prices, s->prices};
     phev_day_result d[2];
     for (int g = 0; g < 2; g++) {
@@ -388,7 +427,7 @@ static int paper1_grid_change(phev_repro_table *t, const study *s, phev_error *e
         if (one_day(s, PHEV_STRATEGY_DDP, &pr[g], &d[g], err)) return -1;
     }
     const char *what[3] = {"fuel-cell hours", "H2 (kg)", "SOC at the end of the drive"};
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 3; k++)
         for (int g = 0; g < 2; g++) {
             char fig[128];
             snprintf(fig, sizeof fig, "optimal day at pack:H2 %.0f:1, grid %.2f: %s", ratio,
@@ -396,35 +435,10 @@ static int paper1_grid_change(phev_repro_table *t, const study *s, phev_error *e
             double v = k == 0 ? d[g].fc_hours : k == 1 ? d[g].h2_kg : d[g].soc_end_drive;
             phev_repro_row *r = add_row(t, fig, "", NAN, v, k == 0 ? 2 : 3);
             reason(r,
-                   "the thesis shows the shift only as a figure (\"can shift strongly\"); the "
-                   "cell is the middle of its band at H2 %.2f /kg",
+                   "the thesis shows the shift only in a figure (\"can shift strongly\"); the "
+                   "cell is the middle of our band at grid 0.10, H2 %.2f /kg",
                    pr[g].h2_per_kg);
         }
-    }
-    return 0;
-}
-
-static int paper1_bounds(phev_repro_table *t, const study *s, phev_error *err) {
-    phev_run_spec base = study_spec(s, PHEV_STRATEGY_DDP, NULL);
-    base.max_days = 1;
-    for (int g = 0; g < 2; g++) {
-        double grid = g ? 0.12 : 0.10;
-        phev_ratio_bounds b;
-        if (phev_ratio_bounds_find(&base, grid, 50, 5000, s->quick ? 6 : 16, s->quick ? 0.05 : 1e-3,
-                                   &b, err))
-            return -1;
-        char fig[128];
-        snprintf(fig, sizeof fig, "grid %.2f: pack:H2 ratio where wear management starts", grid);
-        phev_repro_row *r = add_row(t, fig, ":1", g ? NAN : T1_RATIO_LO, b.ratio_first_fc, 0);
-        reason_unless_close(r, "ddp starts using hydrogen for wear where a kWh of wear avoided "
-                               "costs what the H2 does; it rests on the SAM cycle life and our "
-                               "fuel-cell curve (ADVISOR ANL 50 kW), not the thesis's lost ones");
-        snprintf(fig, sizeof fig, "grid %.2f: pack:H2 ratio where the battery stops discharging",
-                 grid);
-        r = add_row(t, fig, ":1", g ? NAN : T1_RATIO_HI, b.ratio_no_discharge, 0);
-        reason_unless_close(r, "the same curves; the upper end also depends on the ~3 kW stack's "
-                               "size (not stated in the thesis)");
-    }
     return 0;
 }
 
@@ -435,14 +449,24 @@ static int paper1(phev_repro_table *t, const phev_repro_options *o, phev_error *
         return -1;
     setup(t,
           "lsv-leadacid, udds-lsv (97 km in 8 h), paper-1 prices (H2 %.2f /kg, battery %.0f "
-          "/kWh, grid %.2f /kWh, fuel cell %.0f /kW); day 1 from a new pack, projected life = 1 "
-          "/ the day's wear as paper 1; sr and cdcs at their defaults (paper 1's 25 %% / 75 %% "
-          "thresholds); paper 1's unmanaged is ddp with the wear left out (ddp_nodeg, l. "
-          "1007-1011); DP grid %d s, %d SOC points, %d levels; ratio bounds by scan and "
-          "bisection over 50:1-5000:1.",
+          "/kWh, grid %.2f /kWh, fuel cell %.0f /kW: pack:H2 %.0f:1); day 1 from a new pack, "
+          "projected life = 1 / the day's wear as paper 1; sr and cdcs at their defaults (paper "
+          "1's 25 %% / 75 %% thresholds); paper 1's unmanaged is ddp with the wear left out "
+          "(ddp_nodeg, l. 1007-1011); DP grid %d s, %d SOC points, %d levels; ratio bounds by "
+          "scan and bisection over 50:1-5000:1.",
           s.prices.h2_per_kg, s.prices.battery_per_kwh, s.prices.grid_per_kwh, s.prices.fc_per_kw,
-          s.dp.decision_s, s.dp.soc_points, s.dp.u_points);
-    int rc = paper1_days(t, &s, err) || paper1_bounds(t, &s, err) || paper1_grid_change(t, &s, err);
+          pack_ratio(&s, &s.prices), s.dp.decision_s, s.dp.soc_points, s.dp.u_points);
+    static const phev_strategy_kind kinds[4] = {PHEV_STRATEGY_DDP, PHEV_STRATEGY_SR,
+                                                PHEV_STRATEGY_CDCS, PHEV_STRATEGY_DDP_NODEG};
+    phev_day_result d[4];
+    phev_ratio_bounds b[2];
+    int rc = paper1_bounds(&s, b, err);
+    for (int i = 0; i < 4 && !rc; i++) rc = one_day(&s, kinds[i], NULL, &d[i], err);
+    if (!rc) {
+        paper1_days(t, &s, d, &b[0]);
+        paper1_bound_rows(t, b);
+        rc = paper1_grid_change(t, &s, &b[0], err);
+    }
     study_free(&s);
     return rc ? -1 : 0;
 }
@@ -461,37 +485,58 @@ static void paper2_lives(phev_repro_table *t, const study *s, const phev_compare
         snprintf(fig, sizeof fig, "%s: battery life%s", STRATEGY_LABEL[i], life_label(s));
         phev_repro_row *r = add_row(t, fig, "d", T2_LIFE[i], life_days(&rows[i].summary), 0);
         r->headline = 1;
-        reason_unless_close(
-            r,
-            "calendar wear at the 8-year float life (the thesis's value) is %.0f %% of the "
-            "optimal's and no strategy can avoid it; with the sourced LFP cycle life (Naumann "
-            "2020, K_max %.0f FEC) cycling is the small rest, so lives cluster below 2922 d "
-            "(8 years)",
-            100.0 * cal_share, wear_of(&s->vehicle).kmax_fec);
+        if (is_close(r))
+            reason(r,
+                   "agrees within 5 %% but by another path: calendar wear at the thesis's 8-year "
+                   "float life is %.0f %% of the optimal's, and it drains the pack where the "
+                   "thesis's held it high (rows below)",
+                   100.0 * cal_share);
+        else
+            reason(r,
+                   "the sourced LFP cycle life (Naumann 2020, K_max %.0f full cycles) leaves "
+                   "cycling ~%.0f %% of the wear, so every life sits just under the 2922-d "
+                   "calendar ceiling (8-year float life); the thesis's spread needs a curve ~3x "
+                   "shorter (the fitted curve, sensitivities)",
+                   wear_of(&s->vehicle).kmax_fec, 100.0 * (1.0 - cal_share));
     }
 }
 
 static void paper2_costs(phev_repro_table *t, const study *s, const phev_compare_row *rows) {
     static const char *const comp[PHEV_COMPARE_COSTS] = {"H2", "battery wear", "grid",
                                                          "fuel-cell wear", "total"};
+    double days = rows[0].summary.days;
     for (int k = 0; k < PHEV_COMPARE_COSTS; k++) {
         char fig[128];
         snprintf(fig, sizeof fig, "optimal: lifetime cost, %s%s", comp[k],
                  s->quick ? " (quick horizon)" : "");
         phev_repro_row *r = add_row(t, fig, "CAD", T2_TABLE6[0][k], rows[0].total[k], 0);
-        if (k == 1)
-            reason_unless_close(r, "a whole pack's worth by definition; the pack's energy differs");
-        else
+        if (k == 0)
             reason_unless_close(r,
-                                "the optimal's day differs (below); over %d days against "
-                                "2297",
-                                rows[0].summary.days);
+                                "the thesis's optimal held the pack high on the stack (0.78 "
+                                "kg/day); ours buys %.2f kg/day and refills from the grid",
+                                rows[0].summary.h2_kg / days);
+        else if (k == 1)
+            reason_unless_close(r, "a whole pack's worth by definition (its energy differs)");
+        else if (k == 2)
+            reason_unless_close(r,
+                                "ours refills %.1f kWh/day at the wall; the thesis's optimal "
+                                "ended its drive near full (0.67 kWh/day)",
+                                rows[0].summary.grid_kwh / days);
+        else if (k == 3)
+            reason_unless_close(r, "about one start a day at 1.16 CAD, plus load changes");
+        else
+            reason_unless_close(r, "the sum of the rows above");
+        if (k == 1 && is_close(r))
+            snprintf(r->reason, sizeof r->reason,
+                     "agrees: a whole pack's worth by definition (13.8 kWh at 500 /kWh)");
     }
     for (int i = 1; i < 4; i++) {
         char fig[128];
         snprintf(fig, sizeof fig, "%s: lifetime total cost", STRATEGY_LABEL[i]);
         phev_repro_row *r = add_row(t, fig, "CAD", T2_TABLE6[i][4], rows[i].total[4], 0);
-        reason_unless_close(r, "over %d days against the thesis's %.0f; the lives differ (above)",
+        reason_unless_close(r,
+                            "over %d days against the thesis's %.0f (the lives above), each "
+                            "with a fuel-cell start a day",
                             rows[i].summary.days, T2_LIFE[i]);
     }
     for (int i = 1; i < 4; i++) {
@@ -499,8 +544,12 @@ static void paper2_costs(phev_repro_table *t, const study *s, const phev_compare
         snprintf(fig, sizeof fig, "%s: lifetime total / optimal's (table 6)", STRATEGY_LABEL[i]);
         phev_repro_row *r =
             add_row(t, fig, "", T2_TABLE6[i][4] / T2_TABLE6[0][4], rows[i].relative_total[4], 2);
-        reason_unless_close(r, "the lives are closer together than the thesis's, so the totals "
-                               "are too");
+        double shortest = life_days(&rows[1].summary);
+        for (int k = 2; k < 4; k++) shortest = fmin(shortest, life_days(&rows[k].summary));
+        reason_unless_close(r,
+                            "our lives lie within %.0f %% of the optimal's (the thesis's within "
+                            "41 %%), so the totals are close too",
+                            100.0 * (1.0 - shortest / life_days(&rows[0].summary)));
     }
     for (int i = 1; i < 4; i++) {
         char fig[128];
@@ -508,51 +557,65 @@ static void paper2_costs(phev_repro_table *t, const study *s, const phev_compare
                  STRATEGY_LABEL[i]);
         phev_repro_row *r = add_row(t, fig, "", T2_TABLE7[i],
                                     rows[i].has_same_day ? rows[i].relative_same_day[4] : NAN, 2);
-        reason_unless_close(r, "%s",
-                            rows[i].has_same_day
-                                ? "the same-day margin of the optimal over this rule"
-                                : "the optimal ended first: no same day to compare");
+        if (!rows[i].has_same_day)
+            reason(r, "the optimal ended first: no same day to compare");
+        else
+            reason_unless_close(r,
+                                "each rule pays a fuel-cell start a day (1.16 CAD) and more "
+                                "battery wear; %s",
+                                i == 1
+                                    ? "SR's full-power recharge also burns H2 where the stack is "
+                                      "least efficient"
+                                    : "the thesis's rules paid 0.56-0.60 CAD/day of stack wear");
     }
 }
 
 static void paper2_days(phev_repro_table *t, const day_log *l, const phev_compare_row *rows) {
     phev_repro_row *r = add_row(t, "optimal / CDCS: day-1 cost (table 5)", "", T2_DAY_OVER_CDCS,
                                 l->first[0].cost_total / l->first[2].cost_total, 2);
-    reason_unless_close(r, "cdcs's stack idles at u 0.1 and filters its demand, so its fuel-cell "
-                           "wear is small; the thesis's cdcs restarted less than ours would");
+    reason_unless_close(r,
+                        "cdcs pays its start of the day (%.2f CAD of stack wear on day 1, the "
+                        "optimal %.2f)",
+                        l->first[2].cost_fc, l->first[0].cost_fc);
     r = add_row(t, "optimal / SR: day-1 cost (table 5)", "", T2_DAY_OVER_SR,
                 l->first[0].cost_total / l->first[1].cost_total, 2);
-    reason_unless_close(r, "sr at full power (paper 2) burns H2 at u = 1, where the stack is least "
-                           "efficient (ADVISOR curve)");
+    reason_unless_close(r,
+                        "sr at full power (paper 2) burns %.2f kg of H2 on day 1 at the stack's "
+                        "least efficient point (ADVISOR curve), the optimal %.2f",
+                        l->first[1].h2_kg, l->first[0].h2_kg);
     int n = l->n;
     r = add_row(t, "optimal: lowest SOC of the drive, lifetime mean", "", T2_SOC_FLOOR,
                 mean_of(l, F_SOC_MIN, 0, n), 2);
     reason_unless_close(r,
-                        "LFP's phi_dod from Naumann 2020 grows only %.2f -> %.2f from 20 %% to "
-                        "80 %% depth, not enough to pay for holding the pack high with H2",
-                        1.0,
-                        1.0 + (1.0 - phev_naumann2020_fec_to_eol(0.8, 1.0) /
-                                         phev_naumann2020_fec_to_eol(0.2, 1.0)));
+                        "Naumann 2020's throughput falls only from %.0f to %.0f full cycles "
+                        "between 20 %% and 80 %% depth (phi_dod 1.45 at 80 %%): holding the "
+                        "pack high on H2 does not pay; the thesis's lost curve must fall steeper",
+                        phev_naumann2020_fec_to_eol(0.2, 1.0),
+                        phev_naumann2020_fec_to_eol(0.8, 1.0));
     r = add_row(t, "optimal: SOC at the end of the drive, lifetime mean", "", T2_SOC_LATE,
                 mean_of(l, F_SOC_END, 0, n), 2);
-    reason_unless_close(r, "the thesis's optimal recharges on the fuel cell late in the drive; "
-                           "ours leaves it to the grid, which is cheaper per kWh stored");
+    reason_unless_close(r, "the thesis's optimal refilled on the stack late in the drive; ours "
+                           "leaves it to the grid: ~0.13 CAD per kWh stored (0.11 /kWh, charger "
+                           "~85 %%) against ~0.15 from H2 at the stack's best efficiency, plus "
+                           "its wear");
     double days = rows[0].summary.days;
     r = add_row(t, "optimal: H2 per day", "kg", T2_TABLE6[0][0] / 2.88 / T2_LIFE[0],
                 rows[0].summary.h2_kg / days, 2);
-    reason_unless_close(r, "follows from the SOC held (above)");
+    reason_unless_close(r, "follows from the SOC kept (rows above)");
     r = add_row(t, "optimal: grid energy per day", "kWh", T2_TABLE6[0][2] / 0.11 / T2_LIFE[0],
                 rows[0].summary.grid_kwh / days, 2);
-    reason_unless_close(r, "follows from the SOC at the end of the drive (above)");
+    reason_unless_close(r, "follows from the SOC at the end of the drive (rows above)");
     for (int k = 0; k < 3; k++) { /* optimal, SR, CDCS */
         char fig[128];
         snprintf(fig, sizeof fig, "%s: fuel-cell wear per day", STRATEGY_LABEL[k]);
         r = add_row(t, fig, "CAD/d", T2_TABLE6[k][3] / T2_LIFE[k],
                     rows[k].total[3] / rows[k].summary.days, 2);
         reason_unless_close(r,
-                            "%.2f starts a day, each 1.16 CAD at Pei's 13.79 uV x k = 1.72 "
-                            "(the thesis's Table 2); see the sensitivities",
-                            (double)l->starts[k] / rows[k].summary.days);
+                            "%.2f starts a day at 1.16 CAD each (13.79 uV x k = 1.72, the "
+                            "thesis's Table 2) and %.1f h on; the thesis's figures imply fewer "
+                            "priced starts (sensitivities)",
+                            (double)l->starts[k] / rows[k].summary.days,
+                            rows[k].summary.fc_hours / rows[k].summary.days);
     }
 }
 
@@ -610,9 +673,9 @@ static void paper3_late(phev_repro_table *t, const day_log *l) {
                                 "optimal: largest fall of the 30-day mean H2 in the last "
                                 "quarter of life",
                                 "", T3_H2_LATE_DROP, late_h2_drop(l, from), 2);
-    reason_unless_close(r, "the same direction, weaker: worn LFP loses capacity, and its phi_dod "
-                           "(Naumann 2020) rises little with depth, so wear management pays "
-                           "little at any age");
+    reason_unless_close(r, "the same direction, weaker: with the mild depth dependence of the "
+                           "sourced LFP curve wear management pays little at any age, so there "
+                           "is little of it to stop late in life");
     static const day_field f[4] = {F_H2, F_FC, F_WEAR, F_GRID};
     static const char *const names[4] = {"H2", "fuel-cell wear", "battery wear", "grid energy"};
     static const double thesis[4] = {NAN, T3_FC_WEAR_LATE, T3_BATTERY_WEAR_LATE, T3_GRID_LATE};
@@ -623,10 +686,18 @@ static void paper3_late(phev_repro_table *t, const day_log *l) {
                  k == 3 ? "/ before" : "over before - 1");
         double v = before > 0 ? late / before - (k == 3 ? 0.0 : 1.0) : NAN;
         r = add_row(t, fig, "", thesis[k], v, 2);
-        reason_unless_close(r, "%s",
-                            k == 3 ? "our optimal already recharges from the grid every "
-                                     "day, so there is no late leap"
-                                   : "the late-life shift is weaker (above)");
+        static const char *const why[4] = {
+            "the late-life shift is weaker (above)", NULL, /* the starts, below */
+            "the degraded capacity enters K (model.md 6.1), so a worn pack wears faster at the "
+            "same depth; the thesis's optimal also stopped protecting it",
+            "our optimal refills from the grid every day from the start, so there is no late "
+            "leap"};
+        if (why[k])
+            reason_unless_close(r, "%s", why[k]);
+        else
+            reason_unless_close(
+                r, "%.2f starts a day over the life: the stack's wear is mostly its starts",
+                l->n ? (double)l->starts[0] / l->n : NAN);
     }
 }
 
@@ -646,6 +717,15 @@ static int paper3_replacement(phev_repro_table *t, const study *s, phev_error *e
         if (rows[i].total_without_forfeit < rows[best_without].total_without_forfeit)
             best_without = i;
     }
+    for (int i = 0; i < n; i++) {
+        char fig[128];
+        snprintf(fig, sizeof fig,
+                 "replacement at delta_b %.3g: total, forfeit charged / not (%d d)", thr[i],
+                 rows[i].days);
+        phev_repro_row *q = add_row(t, fig, "CAD", NAN, rows[i].total_with_forfeit, 0);
+        reason(q, "without the forfeited pack life: %.0f CAD, %d replacements",
+               rows[i].total_without_forfeit, rows[i].replacements);
+    }
     phev_repro_row *r = add_row(t, "replacement: cheapest threshold, forfeited life charged", "",
                                 1.0, thr[best_with], 2);
     reason_unless_close(r, "replacing early pays once the forfeit is charged");
@@ -654,10 +734,13 @@ static int paper3_replacement(phev_repro_table *t, const study *s, phev_error *e
                  "agrees: preemptive replacement never pays once the forfeited life is charged");
     r = add_row(t, "replacement: cheapest threshold, forfeit not charged", "", T3_REPLACE_AT,
                 thr[best_without], 2);
-    reason(r,
-           "thresholds %.1f-%.1f by 0.1 on the study grid; the thesis's 53 %% is a point of "
-           "its own scan",
-           thr[0], thr[n - 1]);
+    if (best_without == 0)
+        reason(r,
+               "thresholds %.3g-%.3g on the study grid: as in the thesis (53 %%), the earliest "
+               "replacement looks cheapest while the forfeited life is not charged",
+               thr[0], thr[n - 1]);
+    else
+        reason(r, "thresholds %.3g-%.3g on the study grid", thr[0], thr[n - 1]);
     r = add_row(t, "replacement: its total without forfeit / never replacing early", "",
                 T3_REPLACE_GAIN,
                 rows[best_without].total_without_forfeit / rows[n - 1].total_without_forfeit, 3);
@@ -695,14 +778,20 @@ static int paper3(phev_repro_table *t, const phev_repro_options *o, phev_error *
             phev_repro_row *r = add_row(t, fig, "d", T3_LIFE[i], life_days(&rows[i].summary), 0);
             r->headline = 1;
             reason_unless_close(r,
-                                "calendar wear is %.0f %% of the optimal's; 161 km a day "
-                                "cycles the pack fully, and the sourced LFP curve prices that "
-                                "depth at little more than shallow cycling",
-                                100.0 * cal / all);
+                                "calendar wear is %.0f %% of the optimal's and caps any life at "
+                                "2922 d; 161 km a day cycles the pack fully, which the sourced "
+                                "LFP curve charges at a throughput of %.0f of its %.0f full "
+                                "cycles, far milder than the thesis's lives imply",
+                                100.0 * cal / all, phev_naumann2020_fec_to_eol(1.0, 1.0),
+                                wear_of(&s.vehicle).kmax_fec);
         }
         phev_repro_row *r =
             add_row(t, "optimal: H2 over its life", "kg", T3_H2_TOTAL_KG, rows[0].summary.h2_kg, 0);
-        reason_unless_close(r, "over %d days against 2000; %.2f kg a day against %.2f",
+        reason_unless_close(r,
+                            "over %d days against 2000; %.2f kg a day against %.2f: on 161 km "
+                            "the pack covers ~60 km and the stack the rest, whatever the "
+                            "strategy, through our assumed drivetrain and stack curves (model.md "
+                            "13, the thesis gives none)",
                             rows[0].summary.days, rows[0].summary.h2_kg / rows[0].summary.days,
                             T3_H2_TOTAL_KG / T3_LIFE[0]);
         paper3_late(t, &l);
@@ -799,21 +888,30 @@ static int sens_fc_starts(phev_repro_table *t, study *s, phev_error *err) {
     return 0;
 }
 
-static int sens_curves(phev_repro_table *t, study *s, const char *curve, phev_error *err) {
+/* The lives of paper 2's (commute) or paper 3's (bank) strategies with another cycle-life curve. */
+static int sens_curves(phev_repro_table *t, study *s, const char *curve, int paper,
+                       phev_error *err) {
     phev_vehicle v = s->vehicle;
     if (phev_wear_curve("cycle_life", curve, "/battery/cycle_life", &v.battery.wear.cycle_life,
                         err))
         return -1;
-    for (int i = 0; i < 4; i++) {
-        phev_run_spec spec = study_spec(s, P2_KINDS[i], P2_SETTINGS[i]);
+    wear_figures w = wear_of(&v);
+    int fitted = !strcmp(curve, "fit-thesis-paper2");
+    for (int i = 0; i < (paper == 2 ? 4 : 3); i++) {
+        phev_run_spec spec = paper == 2 ? study_spec(s, P2_KINDS[i], P2_SETTINGS[i])
+                                        : study_spec(s, P3_KINDS[i], P3_SETTINGS[i]);
         spec.vehicle = &v;
         outcome o;
         if (outcome_of(&spec, &o, err)) return -1;
         char fig[128];
-        snprintf(fig, sizeof fig, "commute, cycle life %s, %s: life", curve, STRATEGY_LABEL[i]);
-        phev_repro_row *r = add_row(t, fig, "d", T2_LIFE[i], o.life, 0);
-        wear_figures w = wear_of(&v);
-        reason(r, "K_max %.0f FEC, phi_dod %.2f at SOC 0.95", w.kmax_fec, w.phi_storage);
+        snprintf(fig, sizeof fig, "%s, cycle life %s, %s: life",
+                 paper == 2 ? "commute" : "hwfet-161", curve, STRATEGY_LABEL[i]);
+        phev_repro_row *r = add_row(t, fig, "d", paper == 2 ? T2_LIFE[i] : T3_LIFE[i], o.life, 0);
+        reason(r, "%sK_max %.0f full cycles, phi_dod %.2f at SOC 0.95",
+               !fitted      ? ""
+               : paper == 2 ? "in sample (fitted to these lives); "
+                            : "out of sample; ",
+               w.kmax_fec, w.phi_storage);
     }
     return 0;
 }
@@ -826,17 +924,21 @@ static int sensitivities(phev_repro_table *t, const phev_repro_options *o, phev_
         study_coarse(&c);
         study_coarse(&b);
         snprintf(t->title, sizeof t->title,
-                 "Sensitivities: calendar model, fuel-cell starts, "
-                 "cycle-life curves");
+                 "Sensitivities: calendar model, fuel-cell starts, cycle-life curves");
         setup(t,
-              "sedan-lfp, default prices, every strategy as in papers 2 and 3, on the study "
-              "grid %d s, %d SOC points, %d levels%s. The thesis column repeats the figure of "
-              "the matching case for reference; these are alternatives, never defaults.",
+              "sedan-lfp, default prices, every strategy as in papers 2 and 3, on the study grid "
+              "%d s, %d SOC points, %d levels%s. The thesis column repeats the figure of the "
+              "matching case for reference. The calendar model storage_soc uses the "
+              "naumann2018-lfp storage-SOC table; starts not priced sets "
+              "fuelcell.v_start_stop_uv to 0; fit-thesis-paper2 is the curve fitted to the "
+              "thesis's paper-2 lives (tools/fit_cycle_life.py). None of these is a default.",
               STUDY_GRID_DECISION_S, STUDY_GRID_SOC, STUDY_GRID_U,
               o->quick ? "; quick horizons, lives projected" : "; each to its end of life");
         rc = sens_calendar(t, &c, "commute", T2_LIFE[0], err) ||
              sens_calendar(t, &b, "hwfet-161", T3_LIFE[0], err) || sens_fc_starts(t, &c, err) ||
-             sens_curves(t, &c, "sam-lfp", err) || sens_curves(t, &c, "wang2011-a123", err);
+             sens_curves(t, &c, "sam-lfp", 2, err) || sens_curves(t, &c, "wang2011-a123", 2, err) ||
+             sens_curves(t, &c, "fit-thesis-paper2", 2, err) ||
+             sens_curves(t, &b, "fit-thesis-paper2", 3, err);
     }
     study_free(&c);
     study_free(&b);

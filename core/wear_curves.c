@@ -6,6 +6,12 @@
 
 #define N_OF(a) ((int)(sizeof(a) / sizeof((a)[0])))
 
+/* n = a DOD^-b fitted by tools/fit_cycle_life.py to the thesis's four paper-2 lives (the exponent
+ * bounded to b <= 3; docs/validation.md, "the inverse question"). A labelled sensitivity, never a
+ * default: it is the curve the thesis's lives imply, not a measured one. */
+#define FIT_PAPER2_A 640.0
+#define FIT_PAPER2_B 2.9
+
 double phev_naumann2020_fec_to_eol(double dod, double c_rate) {
     double k_rate = 0.0630 * c_rate + 0.0971;
     double k_dod = 4.0253 * pow(dod - 0.6, 3) + 1.0923;
@@ -41,6 +47,15 @@ static void sam_leadacid(phev_table *t) {
     *t = phev_table_make(N_OF(dod), dod, n);
 }
 
+static void fit_paper2(phev_table *t) {
+    t->n = 17;
+    for (int i = 0; i < t->n; i++) {
+        double dod = i == t->n - 1 ? 1.0 : 0.2 + 0.05 * i;
+        t->x[i] = dod;
+        t->y[i] = FIT_PAPER2_A * pow(dod, -FIT_PAPER2_B);
+    }
+}
+
 static void flat(phev_table *t) {
     static const double x[] = {0.0}, y[] = {1.0};
     *t = phev_table_make(1, x, y);
@@ -73,6 +88,10 @@ static const phev_wear_curve_info curves[] = {
      "NREL SAM BatteryStateful_LeadAcid cycling matrix, cycles to 80 % at 30, 50, 60, 100 % DOD "
      "(reference-data.md 1a-i)",
      sam_leadacid},
+    {"fit-thesis-paper2", "cycle_life",
+     "not a source: n = 640 DOD^-2.9 fitted to the thesis's paper-2 lives "
+     "(tools/fit_cycle_life.py, docs/validation.md), a labelled sensitivity, never a default",
+     fit_paper2},
     {"flat", "storage_soc_stress", "phi_soc = 1 at every SOC (the thesis's paper 2)", flat},
     {"naumann2018-lfp", "storage_soc_stress",
      "Naumann, Schimpe, Keil, Hesse, Jossen (2018), J. Energy Storage 17, 153: k_SOC = "

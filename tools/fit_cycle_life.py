@@ -9,15 +9,23 @@ ddp 2000, sr at paper 3's setting 1824, cdcs 1667) with the fitted curve, out of
 This is a labelled sensitivity, never a default: the fitted curve is compiled into the binary as
 the named alternative "fit-thesis-paper2" (core/wear_curves.c, from the constants this prints).
 
+Unbounded, the fit runs off along a ridge towards ever steeper curves (b -> 5 and beyond, a full-
+depth cycle life of a few dozen cycles) whose cost is flat within the optimiser's grid noise; the
+exponent is therefore bounded, b <= --b-max (default 3: a full-depth life of some hundreds of
+cycles, still far below any LFP source), and the bound is reported.
+
 Usage: python3 tools/fit_cycle_life.py [--bin build/phevlife] [--threads 2]
                                         [--dp decision_s=400,soc_points=51,u_points=6]
-                                        [--max-evals 60] [--write docs/validation.md]
+                                        [--b-max 3] [--start A,B] [--max-evals 40]
+                                        [--evaluate A,B] [--write docs/validation.md]
+--evaluate skips the fit and reports the curve A DOD^-B (the constants compiled into the binary).
 Python 3 standard library only. Each evaluation is four lifetimes on the coarse grid."""
 import argparse, json, math, os, subprocess, sys, tempfile, time
 
 PAPER2 = [("ddp", 2297.0), ("sr", 1874.0), ("cdcs", 1602.0), ("unmanaged", 1365.0)]
 PAPER3 = [("ddp", 2000.0), ("sr", 1824.0), ("cdcs", 1667.0)]
-NODES = [round(0.2 + 0.05 * i, 10) for i in range(17)]
+# the points of core/wear_curves.c's table, computed the same way (bit for bit)
+NODES = [0.2 + 0.05 * i for i in range(16)] + [1.0]
 
 
 def curve(a, b):
@@ -85,10 +93,12 @@ def nelder_mead(f, x0, step, max_evals, tol=1e-3):
 
 
 def block(args, a, b, fit2, pred3, cost, evals, wall):
+    bound = f" (at the bound b <= {args.b_max:g})" if abs(b - args.b_max) < 1e-9 else ""
     k = [d * a * d ** -b for d in NODES]
+    how = f"{evals} evaluations of four lifetimes" if evals else "the constants evaluated"
     lines = [
-        f"Fitted by `python3 tools/fit_cycle_life.py` ({evals} evaluations of four lifetimes, DP grid "
-        f"`{args.dp}`, {wall:.0f} s wall): **n(DOD) = {a:.0f} DOD^-{b:.3f}** cycles to end of life, "
+        f"Fitted by `python3 tools/fit_cycle_life.py` ({how}, DP grid "
+        f"`{args.dp}`, {wall:.0f} s wall): **n(DOD) = {a:.0f} DOD^-{b:.3f}**{bound} cycles to end of life, "
         f"i.e. a lifetime throughput K = DOD n of {max(k):.0f} full cycles at 20 % DOD falling to "
         f"{k[-1]:.0f} at 100 % (the default Naumann curve: 22 398 to 8 563). Sum of squared log "
         f"residuals {cost:.4f}. The named alternative `fit-thesis-paper2` carries these constants.",
@@ -120,24 +130,35 @@ def main():
     p.add_argument("--bin", default="build/phevlife")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--dp", default="decision_s=400,soc_points=51,u_points=6")
-    p.add_argument("--max-evals", type=int, default=60)
+    p.add_argument("--max-evals", type=int, default=40)
+    p.add_argument("--b-max", type=float, default=3.0)
+    p.add_argument("--start", default="7900,1.0", help="the first simplex point a,b")
+    p.add_argument("--evaluate", help="a,b: report this curve instead of fitting")
     p.add_argument("--write")
     args = p.parse_args()
     t0 = time.time()
     cache = {}
 
     def cost(x):
-        a, b = math.exp(x[0]), x[1]
-        key = (round(x[0], 6), round(x[1], 6))
+        # beyond the bound the curve is the bound's, plus a penalty that turns the simplex back
+        a, b = math.exp(x[0]), min(x[1], args.b_max)
+        key = (round(x[0], 6), round(b, 6))
         if key not in cache:
             got = paper2_lives(args, a, b)
             cache[key] = sum(r * r for r in residuals(got, PAPER2))
             print(f"a {a:9.1f}  b {b:6.3f}  lives {got}  cost {cache[key]:.4f}", file=sys.stderr, flush=True)
-        return cache[key]
+        return cache[key] + 10.0 * max(0.0, x[1] - args.b_max) ** 2
 
-    x, c, evals = nelder_mead(cost, [math.log(7900.0), 1.0], [0.4, 0.3], args.max_evals)
-    a, b = math.exp(x[0]), x[1]
+    if args.evaluate:
+        a, b = (float(v) for v in args.evaluate.split(","))
+        evals = 0
+    else:
+        a0, b0 = (float(v) for v in args.start.split(","))
+        x, c, evals = nelder_mead(cost, [math.log(a0), b0], [0.3, 0.2], args.max_evals)
+        # the constants as printed below, so that the binary's curve is this very curve
+        a, b = round(math.exp(x[0]), 1), round(min(x[1], args.b_max), 4)
     fit2 = paper2_lives(args, a, b)
+    c = sum(r * r for r in residuals(fit2, PAPER2))
     pred3 = paper3_lives(args, a, b)
     text = block(args, a, b, fit2, pred3, c, evals, time.time() - t0)
     print(text)

@@ -79,8 +79,23 @@ test('an optimised run with asked-for profile days equals the CLI', { timeout: 6
   assert.equal(snap.dp.soc_points, 21);
   assert.equal(snap.dp.decision_s, 100);
   assert.equal(snap.strategy_params.soc_cs, 0.3);
+  assert.equal(snap.strategy_params.cs_tau_s, 30);
   assert.equal(snap.vehicle.battery.n_series, 96);
+  assert.equal(snap.vehicle.battery.calendar_model, 'thesis');
   assert.deepEqual(snap.profile_days, [5]);
+});
+
+test('a named strategy setting applies first, as on the CLI, and the snapshot keeps its values', { timeout: 60000 }, async () => {
+  const run = await srv.run({ vehicle: 'sedan-lfp', cycle: 'commute', strategy: 'sr', max_days: 3,
+    strategy_params: { setting: 'sr-paper2', soc_off: 0.8 } });
+  await srv.waitRun(run.id);
+  const ref = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'commute', '--strategy', 'sr', '--days', '3',
+    '--strategy-params', 'setting=sr-paper2,soc_off=0.8']);
+  assertSameDays(await srv.days(run.id), ref.days, 'sr-paper2');
+  const snap = (await srv.get(`/api/v1/runs/${run.id}?snapshot=1`)).json.snapshot;
+  assert.equal(snap.strategy_params.u_sr, 1);
+  assert.equal(snap.strategy_params.soc_off, 0.8);
+  assert.equal(snap.strategy_params.setting, undefined);
 });
 
 test('inline vehicle and prices, and stored ones, give the same days as the CLI files', { timeout: 60000 }, async () => {
@@ -265,6 +280,8 @@ test('bad run bodies: every one a problem naming the field, none queued', { time
     [{ ...ok, strategy_params: { u_sr: 0 } }, '/strategy_params/u_sr'],
     [{ ...ok, strategy_params: { soc_off: 0.1 } }, '/strategy_params/soc_off'],
     [{ ...ok, strategy_params: { wild: 1 } }, '/strategy_params/wild'],
+    [{ ...ok, strategy_params: { setting: 'sr-paper9' } }, '/strategy_params/setting'],
+    [{ ...ok, strategy_params: { cs_tau_s: -1 } }, '/strategy_params/cs_tau_s'],
     [{ ...ok, strategy: 'schedule' }, '/schedule'],
     [{ ...ok, strategy: 'schedule', schedule: [0.5, 0.5] }, '/schedule'],
     [{ ...ok, strategy: 'schedule', schedule: [0.5, 2] }, '/schedule/1'],

@@ -241,6 +241,15 @@ test('compare two runs: the lifetime table shows the API\u2019s numbers', async 
   await screenshot(page, 'compare');
 });
 
+test('compare says plainly when a run did not follow its trace', async () => {
+  const u = await call('POST', '/runs', { name: 'unmanaged 5 d', vehicle: 'sedan-lfp', cycle: 'commute', strategy: 'unmanaged', max_days: 5 });
+  const id = (await waitRun(call, u.id)).id;
+  await go(`#/compare?runs=${srRun},${id}`, `#table-lifetime tr[data-run="${id}"]`);
+  assert.match(await page.textContent('#trace-not-followed'), /unmanaged 5 d did not follow the trace \(on 5 days\)/);
+  assert.match(await page.textContent(`#table-lifetime tr[data-run="${id}"] td[data-key="infeasible_days"]`), /^5: trace not followed$/);
+  assert.equal(await page.textContent(`#table-lifetime tr[data-run="${srRun}"] td[data-key="infeasible_days"]`), '0');
+});
+
 test('another team\u2019s shared run is listed, comparable, and not deletable', async () => {
   const admin = readFileSync(path.join(srv.dir, 'admin.token'), 'utf8').trim();
   const team = await apiClient(srv.url, admin)('POST', '/teams', { name: 'lab-b' });

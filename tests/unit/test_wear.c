@@ -197,7 +197,7 @@ static void named_curves_are_valid_tables(void **state) {
         if (phev_vehicle_check(&v, &err)) fail_msg("%s: %s %s", c->name, err.field, err.message);
         assert_true(strlen(c->source) > 20);
     }
-    assert_true(n >= 6);
+    assert_true(n >= 7);
     /* the A123 reading has no DOD effect: phi = 1 at every SOC */
     assert_int_equal(
         phev_wear_curve("cycle_life", "wang2011-a123", "/p", &v.battery.wear.cycle_life, &err), 0);
@@ -205,6 +205,17 @@ static void named_curves_are_valid_tables(void **state) {
     assert_true(fabs(kmax / c - 7900.0) < 1e-9);
     for (int i = 0; i <= 100; i++)
         assert_true(fabs(phev_wear_phi_dod(&v.battery.wear, c, kmax, i / 100.0) - 1.0) < 1e-9);
+    /* the curve fitted to the thesis's lives is the power law it names, and no preset's */
+    phev_table fit;
+    assert_int_equal(phev_wear_curve("cycle_life", "fit-thesis-paper2", "/p", &fit, &err), 0);
+    v.battery.wear.cycle_life = fit;
+    assert_true(fabs(phev_wear_cycles(&v.battery.wear, 0.37) - 640.0 * pow(0.37, -2.9)) <
+                1e-12 * 640.0 * pow(0.37, -2.9));
+    for (const char *const *name = phev_vehicle_preset_names(); *name; name++) {
+        phev_vehicle p;
+        assert_int_equal(phev_vehicle_preset(*name, &p, &err), 0);
+        assert_true(memcmp(&p.battery.wear.cycle_life, &fit, sizeof fit) != 0);
+    }
     phev_table t;
     assert_int_equal(phev_wear_curve("cycle_life", "nope", "/battery/cycle_life", &t, &err), -1);
     assert_string_equal(err.field, "/battery/cycle_life");
