@@ -495,8 +495,8 @@ static void paper2_lives(phev_repro_table *t, const study *s, const phev_compare
             reason(r,
                    "the sourced LFP cycle life (Naumann 2020, K_max %.0f full cycles) leaves "
                    "cycling ~%.0f %% of the wear, so every life sits just under the 2922-d "
-                   "calendar ceiling (8-year float life); the thesis's spread needs a curve ~3x "
-                   "shorter (the fitted curve, sensitivities)",
+                   "calendar ceiling (8-year float life); no power-law curve reaches the "
+                   "thesis's spread with its calendar model (the inverse question)",
                    wear_of(&s->vehicle).kmax_fec, 100.0 * (1.0 - cal_share));
     }
 }
@@ -723,8 +723,9 @@ static int paper3_replacement(phev_repro_table *t, const study *s, phev_error *e
                  "replacement at delta_b %.3g: total, forfeit charged / not (%d d)", thr[i],
                  rows[i].days);
         phev_repro_row *q = add_row(t, fig, "CAD", NAN, rows[i].total_with_forfeit, 0);
-        reason(q, "without the forfeited pack life: %.0f CAD, %d replacements",
-               rows[i].total_without_forfeit, rows[i].replacements);
+        reason(q, "without the forfeited pack life: %.0f CAD; %d replacement%s",
+               rows[i].total_without_forfeit, rows[i].replacements,
+               rows[i].replacements == 1 ? "" : "s");
     }
     phev_repro_row *r = add_row(t, "replacement: cheapest threshold, forfeited life charged", "",
                                 1.0, thr[best_with], 2);
