@@ -6,7 +6,7 @@
 // appended; every run has its own colour, and a run that did not fully drive its days (or the
 // unmanaged reference) is marked in every table row and legend.
 import { api, apiList, fetchDays } from '../api.js';
-import { h, clear, ratio, badge, progressBar, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, ratio, badge, progressBar, routeParams, setRouteParams } from '../ui.js';
 import { chart, emptyChart, stackedBars, runStyles, lineSwatch, movingAverage, cumulative, COMPONENT } from '../charts.js';
 import { downloadBar } from '../download.js';
 import { runPicker } from '../picker.js';
@@ -61,6 +61,7 @@ export function compareView() {
     row: (r) => ({ class: `${r.id === baseId() ? 'baseline' : ''}${r.caveat ? ' caveat' : ''}`, dataset: { run: r.id, status: r.run.status } }) });
   const same = dataTable({ id: 'table-same-day', columns: [], key: (r) => r.id, row: (r) => ({ dataset: { run: r.id } }) });
   const lifeDownloads = h('span');
+  const offTrace = h('p', { class: 'warn-text', id: 'trace-not-followed', hidden: true });
   const sameBox = h('div', { class: 'panel', style: { marginTop: '10px' }, hidden: true },
     h('div', { class: 'panel-head' }, h('h2', { id: 'same-day-title' }, 'Each run at its end-of-life day relative to the baseline on that same day'),
       h('span', { class: 'note' }, 'thesis table 7; below 1: cheaper than the baseline by then; n/a: the baseline ended earlier, or a run is still computing')),
@@ -70,7 +71,7 @@ export function compareView() {
     h('div', { class: 'panel', id: 'lifetime-panel', hidden: true },
       h('div', { class: 'panel-head' }, h('h2', null, 'Lifetime cost at each run\u2019s own end of life'),
         h('span', { class: 'note', id: 'lifetime-note' }), h('span', { class: 'spacer' }), note, lifeDownloads),
-      h('div', { class: 'table-wrap' }, life.el)),
+      h('div', { class: 'table-wrap' }, life.el), offTrace),
     sameBox);
   const panels = {
     diff: panel('Cumulative cost minus the baseline\u2019s', 'cmp-difference', 'per day, while both run; below 0: cheaper than the baseline so far'),
@@ -203,8 +204,9 @@ export function compareView() {
       { key: 'difference', label: `\u0394 vs baseline${cur}`, num: true, format: 'money', value: (m) => m.diff,
         title: 'cumulative cost minus the baseline\u2019s on the last day both ran: the last point of the difference chart',
         cell: (m, text) => (m.diff === null ? text : h('span', { title: `day ${m.diffDay}` }, text)) },
-      { key: 'infeasible', label: 'not fully driven (d)', num: true, format: 'int', title: 'days with infeasible_s > 0: the trace was not followed',
-        value: (m) => m.s.infeasible_days ?? null },
+      { key: 'infeasible_days', label: 'not fully driven (d)', num: true, format: 'int', title: 'days with infeasible_s > 0: the trace was not followed',
+        value: (m) => m.s.infeasible_days ?? null,
+        cell: (m, text) => (m.s.infeasible_days > 0 ? h('span', { class: 'warn-text' }, `${text}: trace not followed`) : text) },
       ...paramColumns(models),
     ].filter(Boolean);
   }
@@ -226,6 +228,7 @@ export function compareView() {
     if (!has) { sameBox.hidden = true; return; }
     const models = state.picked.filter((rid) => runById(rid)).map(rowModel);
     life.update(models, lifetimeColumns(models));
+    drawOffTrace(models);
     const others = models.filter((m) => m.id !== baseId());
     sameBox.hidden = others.length === 0;
     same.update(others, sameDayColumns());
@@ -234,6 +237,15 @@ export function compareView() {
     tableBox.querySelector('#lifetime-note').textContent = `thesis table 6; battery includes pack replacements${state.ratioError ? ` · ${state.ratioError}` : ''}`;
     const url = `/compare?runs=${state.picked.join(',')}&baseline=${baseId()}`;
     clear(lifeDownloads, downloadBar({ name: 'compare', sources: [url] }));
+  }
+
+  /** Says in words which runs left demand undelivered: their costs are not comparable. */
+  function drawOffTrace(models) {
+    const off = models.filter((m) => m.s.infeasible_days > 0);
+    offTrace.hidden = off.length === 0;
+    offTrace.textContent = off.length === 0 ? ''
+      : `${off.map((m) => m.run.name || m.id).join(', ')} did not follow the trace (on ${off.map((m) => fmt(m.s.infeasible_days, 0)).join(', ')} days): `
+        + 'the demand it could not deliver is missing from its costs, so it is not comparable; run it with fallback_cs to drive the whole trace.';
   }
 
   /* ---------------------------------------------------------------- the charts */

@@ -78,7 +78,7 @@ function buildForm(ctx) {
   const sp = {};
   const spFields = STRATEGY_PARAMS.map((p) => {
     sp[p.key] = num(`sp-${p.key}`, p);
-    const f = field(p.label, `/strategy_params/${p.key}`, sp[p.key], p.hint);
+    const f = field(`${p.label}${p.unit ? ` (${p.unit})` : ''}`, `/strategy_params/${p.key}`, sp[p.key], p.hint);
     f.dataset.for = p.for.join(' ');
     return f;
   });
