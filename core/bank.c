@@ -269,10 +269,14 @@ static void scratch_free(scratch *s) {
     free(s->hist);
 }
 
-/* Finds the first attempt of `index` that passes; -1 with err naming the last failed test. */
-static int accept_cycle(phev_bank *b, int index, scratch *s, phev_error *err) {
+/* Finds the first attempt of `index` that passes; -1 with err naming the last failed test, or
+ * PHEV_CANCELLED_FIELD when `cancel` asked to stop before an attempt. */
+static int accept_cycle(phev_bank *b, int index, scratch *s, const phev_cancel *cancel,
+                        phev_error *err) {
     const char *why = NULL;
     for (int attempt = 0; attempt < b->params.max_attempts; attempt++) {
+        if (phev_cancel_requested(cancel))
+            return phev_fail(err, PHEV_CANCELLED_FIELD, "stopped at cycle %d", index);
         int n = walk(b, index, attempt, s->buf);
         phev_cycle_stats st = {0};
         if (n > 0) stats_with(b, s->buf, n, s->hist, &st);
@@ -285,12 +289,24 @@ static int accept_cycle(phev_bank *b, int index, scratch *s, phev_error *err) {
         b->rejections++;
     }
     return phev_fail(err, why,
-                     "cycle %d: none of %d attempts passed validation against the seed (the last "
-                     "failed %s)",
-                     index, b->params.max_attempts, why);
+                     "cycle %d: none of %d attempts passed validation against the seed cycle "
+                     "'%s' (the last failed %s)",
+                     index, b->params.max_attempts, b->params.seed_cycle.name, why);
+}
+
+int phev_bank_check(const phev_bank_params *p, phev_error *err) {
+    phev_bank b;
+    if (bank_init(p, &b, err)) return -1;
+    phev_bank_free(&b);
+    return 0;
 }
 
 int phev_bank_generate(const phev_bank_params *p, phev_bank *out, phev_error *err) {
+    return phev_bank_generate_until(p, NULL, out, err);
+}
+
+int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
+                             phev_error *err) {
     if (bank_init(p, out, err)) return -1;
     scratch s;
     if (scratch_alloc(&s, out, err)) {
@@ -298,7 +314,7 @@ int phev_bank_generate(const phev_bank_params *p, phev_bank *out, phev_error *er
         return -1;
     }
     int rc = 0;
-    for (int i = 0; i < p->count && !rc; i++) rc = accept_cycle(out, i, &s, err);
+    for (int i = 0; i < p->count && !rc; i++) rc = accept_cycle(out, i, &s, cancel, err);
     scratch_free(&s);
     if (rc) {
         phev_bank_free(out);

@@ -28,6 +28,7 @@
 
 #include <stdint.h>
 
+#include "cancel.h"
 #include "cycle.h"
 #include "error.h"
 #include "markov.h"
@@ -102,6 +103,14 @@ void phev_bank_params_default(phev_bank_params *p);
  * (also when the walk cannot reach it in 24 h), "/seed", "/speed_bin_kmh", "/accel_bin_ms2",
  * "/max_attempts", or "/tolerances/<name>" when an index exhausts its attempts on that test. */
 int phev_bank_generate(const phev_bank_params *p, phev_bank *out, phev_error *err);
+/* The same, asking `cancel` before every attempt at a cycle (a cycle takes ~0.3 ms for
+ * hwfet-161); when it asks to stop, fails with PHEV_CANCELLED_FIELD and `out` is left empty. */
+int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
+                             phev_error *err);
+/* Every check generate makes before walking (the parameters, the seed cycle, the chain it gives,
+ * whether the target is reachable in 24 h), in bounded time (no cycle is walked): what can be
+ * refused at once. The attempts' validation can only be known by generating. */
+int phev_bank_check(const phev_bank_params *p, phev_error *err);
 /* A bank from its definition: params plus the accepted attempt of each index (as stored by a
  * previous generate). The attempts are trusted, not re-validated; statistics are recomputed
  * (one walk per index, as long as a generate without rejections). */

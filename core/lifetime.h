@@ -10,6 +10,7 @@
 #define PHEV_LIFETIME_H
 
 #include "bank.h"
+#include "cancel.h"
 #include "day.h"
 #include "ddp.h"
 #include "error.h"
@@ -28,6 +29,10 @@ typedef struct {
     phev_dp_params dp;
     int max_days;      /* 0: until end of life (capped at PHEV_MAX_DAYS) */
     double replace_at; /* 0: never; else replace the pack when delta_b reaches it */
+    /* asked between the days of the whole-run computations of sweep.h (a lifetime cell, a
+     * replacement row, the bounds' days); NULL: never stop. phev_run_next does not ask: its
+     * caller decides between two calls. */
+    const phev_cancel *cancel;
 } phev_run_spec;
 
 /* Everything needed to continue a run after day `day`. */

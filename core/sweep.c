@@ -102,6 +102,10 @@ static int run_summary(const phev_run_spec *spec, phev_summary *sum, phev_day_re
     phev_day_result d;
     int rc;
     do {
+        if (phev_cancel_requested(spec->cancel)) {
+            rc = phev_fail(err, PHEV_CANCELLED_FIELD, "stopped after day %d", sum->days);
+            break;
+        }
         rc = phev_run_next(run, &d, NULL, err);
         if (rc < 0) break;
         if (d.day == 1 && first) *first = d;

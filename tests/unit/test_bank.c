@@ -283,6 +283,19 @@ static void expect_error(const phev_bank_params *p, const char *field) {
     assert_null(b.attempts);
 }
 
+/* phev_bank_check refuses what generate refuses before walking, and passes what only the
+ * attempts can fail. */
+static void expect_bank_check(const phev_bank_params *p, const char *field) {
+    phev_error err = {0};
+    int rc = phev_bank_check(p, &err);
+    if (!field) {
+        assert_int_equal(rc, 0);
+        return;
+    }
+    assert_int_equal(rc, -1);
+    assert_string_equal(err.field, field);
+}
+
 static void test_invalid_params(void **state) {
     (void)state;
     phev_bank_params p;
@@ -320,11 +333,21 @@ static void test_invalid_params(void **state) {
     p.tol.mean_speed_rel = 0.0;
     p.max_attempts = 3;
     expect_error(&p, "/tolerances/mean_speed_rel");
+    expect_bank_check(&p, NULL); /* only generating tells */
+    {
+        phev_bank b;
+        phev_error err = {0};
+        assert_int_equal(phev_bank_generate(&p, &b, &err), -1);
+        assert_non_null(strstr(err.message, "seed cycle 'hwfet'")); /* issue 15: named */
+    }
+    p.max_attempts = 0;
+    expect_bank_check(&p, "/max_attempts");
     phev_cycle_free(&p.seed_cycle);
 
     /* NYCC averages 11.4 km/h: 24 h cover ~270 km. */
     params_on("nycc", 3, 500.0, &p);
     expect_error(&p, "/target_km");
+    expect_bank_check(&p, "/target_km");
     phev_cycle_free(&p.seed_cycle);
 
     /* 10 s idle, 30 s of driving: too little to estimate from. */
@@ -342,6 +365,43 @@ static void test_invalid_params(void **state) {
     for (int k = 0; k < 200; k++) cruise[k] = 50.0 + 10.0 * sin(k / 10.0);
     assert_int_equal(phev_cycle_from_kmh(cruise, 200, "cruise", "/cycle", &p.seed_cycle, &err), 0);
     expect_error(&p, "/seed_cycle");
+    phev_cycle_free(&p.seed_cycle);
+}
+
+/* A cancel callback that says stop at its n-th question. */
+typedef struct {
+    int asked, stop_at;
+} countdown;
+
+static int count_down(void *arg) {
+    countdown *c = arg;
+    return ++c->asked >= c->stop_at;
+}
+
+/* Generation stops at the first attempt after the callback says so, leaves nothing allocated,
+ * and a callback that never says stop changes nothing (bit-identical bank). */
+static void test_generation_stops_when_asked(void **state) {
+    (void)state;
+    phev_bank_params p;
+    params_on("hwfet", 20, 161.0, &p);
+    countdown c = {0, 7};
+    phev_cancel cancel = {count_down, &c};
+    phev_bank b;
+    phev_error err = {0};
+    assert_int_equal(phev_bank_generate_until(&p, &cancel, &b, &err), -1);
+    assert_string_equal(err.field, PHEV_CANCELLED_FIELD);
+    assert_int_equal(c.asked, 7); /* asked once per attempt, not once more */
+    assert_null(b.attempts);
+    countdown never = {0, 1 << 30};
+    phev_cancel patient = {count_down, &never};
+    phev_bank with, without;
+    assert_int_equal(phev_bank_generate_until(&p, &patient, &with, &err), 0);
+    assert_int_equal(phev_bank_generate(&p, &without, &err), 0);
+    assert_int_equal(never.asked, 20 + (int)with.rejections);
+    assert_memory_equal(with.attempts, without.attempts, 20 * sizeof *with.attempts);
+    assert_memory_equal(with.stats, without.stats, 20 * sizeof *with.stats);
+    phev_bank_free(&with);
+    phev_bank_free(&without);
     phev_cycle_free(&p.seed_cycle);
 }
 
@@ -526,6 +586,7 @@ int main(void) {
         cmocka_unit_test(test_preset_statistics),
         cmocka_unit_test(test_index_for_day),
         cmocka_unit_test(test_invalid_params),
+        cmocka_unit_test(test_generation_stops_when_asked),
         cmocka_unit_test(test_presets),
         cmocka_unit_test(test_json_round_trip),
         cmocka_unit_test(test_json_errors),

@@ -171,6 +171,55 @@ static void replacement_study_charges_forfeited_life(void **state) {
     fixture_free(f);
 }
 
+typedef struct {
+    int asked, stop_at;
+} countdown;
+
+static int count_down(void *arg) {
+    countdown *c = arg;
+    return ++c->asked >= c->stop_at;
+}
+
+/* A lifetime cell, a replacement row and the twice-the-life horizon stop within one day of
+ * being asked (issue 15: cancel and stop within one simulated day), and a callback that never
+ * asks to stop changes nothing. */
+static void whole_run_computations_stop_within_a_day(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    w->s.base.strategy = phev_strategy_default(PHEV_STRATEGY_CDCS);
+    w->s.strategies[0] = PHEV_STRATEGY_CDCS;
+    w->s.horizon = PHEV_HORIZON_LIFETIME;
+    phev_sweep_cell plain, patient;
+    phev_error err;
+    assert_int_equal(phev_sweep_run_cell(&w->s, 3, &plain, &err), 0);
+    assert_true(plain.days > 20);
+    countdown c = {0, 12};
+    phev_cancel cancel = {count_down, &c};
+    w->s.base.cancel = &cancel;
+    assert_int_equal(phev_sweep_run_cell(&w->s, 3, &patient, &err), -1);
+    assert_string_equal(err.field, PHEV_CANCELLED_FIELD);
+    assert_int_equal(c.asked, 12); /* once before each day: 11 days computed */
+    countdown never = {0, 1 << 30};
+    phev_cancel none = {count_down, &never};
+    w->s.base.cancel = &none;
+    assert_int_equal(phev_sweep_run_cell(&w->s, 3, &patient, &err), 0);
+    assert_int_equal(never.asked, plain.days);
+    assert_memory_equal(&patient, &plain, sizeof plain);
+
+    c = (countdown){0, 5};
+    w->s.base.cancel = &cancel;
+    const double thr = 0.8;
+    phev_replace_row row;
+    int horizon;
+    assert_int_equal(phev_replace_horizon(&w->s.base, 0, &horizon, &err), -1);
+    assert_string_equal(err.field, PHEV_CANCELLED_FIELD);
+    c = (countdown){0, 5};
+    assert_int_equal(phev_replace_study(&w->s.base, &thr, 1, 30, &row, &err), -1);
+    assert_string_equal(err.field, PHEV_CANCELLED_FIELD);
+    assert_int_equal(c.asked, 5);
+    sweep_free(w);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(day_sweep_is_monotone_where_physics_demands),
@@ -178,6 +227,7 @@ int main(void) {
         cmocka_unit_test(ratio_bounds_agree_with_a_dense_grid),
         cmocka_unit_test(sweep_limits_are_enforced),
         cmocka_unit_test(replacement_study_charges_forfeited_life),
+        cmocka_unit_test(whole_run_computations_stop_within_a_day),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
