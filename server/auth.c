@@ -108,10 +108,11 @@ int phev_auth_admin(const char *token, const unsigned char admin_hash[32]) {
     return CRYPTO_memcmp(h, admin_hash, 32) == 0;
 }
 
-int phev_auth_new_team(phev_store *s, const char *name, char token[PHEV_TOKEN_MAX], int64_t *id) {
+int phev_auth_new_team(phev_store *s, const char *name, char token[PHEV_TOKEN_MAX], int64_t *id,
+                       char public_id[PHEV_ID_MAX]) {
     char prefix[PHEV_TOKEN_PREFIX_LEN + 1];
     if (phev_token_new(token, prefix)) return STORE_ERROR;
     unsigned char hash[32];
     phev_sha256(token, strlen(token), hash);
-    return store_team_create(s, name, prefix, hash, id);
+    return store_team_create(s, name, prefix, hash, id, public_id);
 }

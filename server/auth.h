@@ -35,6 +35,7 @@ int phev_auth_admin(const char *token, const unsigned char admin_hash[32]);
 
 /* Creates a team with a fresh token (returned here once; only its hash is stored). Returns a
  * STORE_* code: STORE_CONFLICT when the name is taken. */
-int phev_auth_new_team(phev_store *s, const char *name, char token[PHEV_TOKEN_MAX], int64_t *id);
+int phev_auth_new_team(phev_store *s, const char *name, char token[PHEV_TOKEN_MAX], int64_t *id,
+                       char public_id[PHEV_ID_MAX]);
 
 #endif

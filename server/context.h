@@ -4,6 +4,7 @@
 #ifndef PHEV_CONTEXT_H
 #define PHEV_CONTEXT_H
 
+#include <stdatomic.h>
 #include <stddef.h>
 
 #include "queue.h"
@@ -20,7 +21,11 @@ typedef struct {
     int http_threads;
     int dp_threads_max; /* a run may ask its optimiser for at most this many threads */
     size_t max_body;
-    int max_queued; /* per team */
+    int max_queued; /* per team and kind of job */
+    int max_connections, max_connections_per_ip;
+    int header_timeout_s;              /* until a request's headers are in, and between requests */
+    int body_timeout_s;                /* idle time while a body arrives or the answer leaves */
+    char metrics_token[PHEV_PATH_MAX]; /* "" unless --metrics-token */
     int quiet;
 } phev_config;
 
@@ -28,7 +33,10 @@ typedef struct {
     phev_config cfg;
     phev_queue *queue;
     unsigned char admin_hash[32];
-    char *openapi; /* the OpenAPI document, validated at start-up */
+    unsigned char metrics_hash[32]; /* with has_metrics_token */
+    int has_metrics_token;
+    atomic_int draining; /* stopping: new work answers 503 while the workers checkpoint */
+    char *openapi;       /* the OpenAPI document, validated at start-up */
     size_t openapi_len;
     char static_dir[PHEV_PATH_MAX + 16];
     int port; /* the port actually bound */

@@ -19,28 +19,35 @@ def resp(desc, schema=None, headers=None, ctype="application/json"):
     return r
 def problem(desc): return {"description": desc, "content": {"application/problem+json": {"schema": ref("Problem")}}}
 E = {
- "400": problem("Malformed JSON, or a bad query parameter (the problem names it in `parameter`)."),
+ "400": problem("Malformed JSON, a bad query or path parameter or one that is not UTF-8 (the problem names it in `parameter`), or an ambiguous body length (two different Content-Length headers, Content-Length with Transfer-Encoding)."),
  "401": problem("No token, or an unknown one."),
  "403": problem("The token may not do this (the admin token outside /teams; a shared run of another team)."),
  "404": problem("No such resource for this team."),
  "405": problem("Method not allowed here; the `Allow` header lists those that are."),
  "409": problem("Conflict: the resource is in use, not ready, or already finished."),
- "413": problem("The body is larger than --max-body (default 8 MiB)."),
- "415": problem("Wrong Content-Type."),
+ "413": problem("The body is larger than --max-body (default 8 MiB); with `Expect: 100-continue`, answered before the upload."),
+ "415": problem("Wrong Content-Type, or a charset other than UTF-8."),
  "422": problem("A value is out of range or inconsistent; `pointer` is the JSON pointer of the member."),
- "429": problem("The team has --max-queued runs queued already (default 100); see `Retry-After`."),
- "503": problem("The database is unavailable; retry."),
+ "429": problem("The team has --max-queued jobs of this kind queued already (default 100); see `Retry-After`."),
+ "503": problem("The database is unavailable or does not take writes (the detail says why), the server is stopping (requests that change anything), or too many connections are open; see `Retry-After`."),
 }
+# answered before any route: every operation may get them (components/responses)
+GENERIC_DOC = {
+ "UriTooLong": ("414", problem("The URL is longer than 8192 bytes.")),
+ "HeadersTooLarge": ("431", problem("The request's headers exceed 16384 bytes.")),
+ "NotImplemented": ("501", problem("A transfer coding other than chunked.")),
+}
+GENERIC = {code: {"$ref": "#/components/responses/" + name} for name, (code, _) in GENERIC_DOC.items()}
 def errs(*codes): return {c: E[c] for c in codes}
 LOC = {"Location": {"description": "URL of the new resource", "schema": {"type": "string"}}}
-ID = P("id", "path", desc="The resource id (`veh_1`, `run_3`, ...), or a preset name where presets exist.")
+ID = P("id", "path", desc="The resource id: its kind's prefix and 22 random base64url characters (`veh_3fQ...`; resources made before migration 005 keep theirs, `veh_1`), or a preset name where presets exist.")
 LIMIT = P("limit", schema={"type": "integer", "minimum": 1, "maximum": 500, "default": 100}, desc="Items per page.")
 NEXT = P("next", desc="The `next` cursor of the previous page (also accepted as `cursor`).")
 JSON_BODY = lambda schema, desc="": {"required": True, "description": desc, "content": {"application/json": {"schema": schema}}}
 sec = [{"bearer": []}]
 paths = {}
 def op(path, method, summary, responses, params=None, body=None, auth=True, desc=None, tags=None):
-    o = {"summary": summary, "responses": responses}
+    o = {"summary": summary, "responses": {**responses, **{c: r for c, r in GENERIC.items() if c not in responses}}}
     if desc: o["description"] = desc
     if params: o["parameters"] = params
     if body: o["requestBody"] = body
@@ -48,8 +55,8 @@ def op(path, method, summary, responses, params=None, body=None, auth=True, desc
     if tags: o["tags"] = tags
     paths.setdefault(path, {})[method] = o
 
-op("/healthz", "get", "Liveness and database health", {"200": resp("Healthy", ref("Health")), "503": resp("Database unavailable", ref("Health"))}, auth=False, tags=["service"])
-op("/metrics", "get", "Prometheus metrics", {"200": resp("Text exposition format 0.0.4: phevlife_runs{status}, phevlife_queue_length, phevlife_days_computed_total, phevlife_http_requests_total{route,method,code}, phevlife_http_request_duration_seconds (histogram), ...", {"type": "string"}, ctype="text/plain")}, auth=False, tags=["service"])
+op("/healthz", "get", "Liveness and database health", {"200": resp("Healthy", ref("Health")), "503": resp("Degraded (the database unavailable, or it does not take writes: `store_error` says why) or stopping", ref("Health"))}, auth=False, tags=["service"])
+op("/metrics", "get", "Prometheus metrics (the admin token or --metrics-token)", {"200": resp("Text exposition format 0.0.4: phevlife_runs{status}, phevlife_queue_length, phevlife_days_computed_total, phevlife_http_requests_total{route,method,code}, phevlife_http_request_duration_seconds (histogram), ...", {"type": "string"}, ctype="text/plain"), **errs("401")}, tags=["service"])
 op("/api/v1/openapi.json", "get", "This document", {"200": resp("OpenAPI 3", {"type": "object"})}, auth=False, tags=["service"])
 op("/api/v1/presets", "get", "Built-in vehicles, price sets, cycles, banks, strategies and the vehicle schema", {"200": resp("Presets", ref("Presets"))}, auth=False, tags=["service"])
 op("/api/v1/teams", "post", "Create a team (admin token); its token is returned once", {"201": resp("Created", ref("TeamCreated"), LOC), **errs("400", "401", "409", "413", "415", "422")}, body=JSON_BODY({"type": "object", "required": ["name"], "additionalProperties": False, "properties": {"name": {"type": "string", "minLength": 1, "maxLength": 63, "pattern": "^[A-Za-z0-9._-]+$"}}}), tags=["teams"])
@@ -66,22 +73,24 @@ op("/api/v1/cycles", "post", "Upload a 1 Hz drive cycle", {"201": resp("Stored",
 op("/api/v1/cycles", "get", "Built-in cycles (first page) and the team's uploads", {"200": resp("Page", ref("CyclePage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["library"])
 op("/api/v1/cycles/{id}", "get", "A cycle: a built-in name or an upload id", {"200": resp("Cycle", ref("CycleInfo")), **errs("400", "401", "404")}, params=[ID, P("samples", schema={"type": "boolean", "default": False}, desc="Include the trace `speed_kmh`.")], tags=["library"])
 op("/api/v1/cycles/{id}", "delete", "Delete an uploaded cycle", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["library"], desc="409 for built-in cycles and while a queued or running run uses it.")
-op("/api/v1/banks", "post", "Generate a Markov cycle bank on a worker (the parameters of `phevlife bank`)", {"202": resp("Queued", ref("Bank"), LOC), **errs("400", "401", "409", "413", "415", "422")}, body=JSON_BODY(ref("BankRequest")), tags=["banks"],
-   desc="The parameters are checked at once (including generating cycle 0); bad ones answer 422 before any work.")
+op("/api/v1/banks", "post", "Generate a Markov cycle bank on a worker (the parameters of `phevlife bank`)", {"202": resp("Queued", ref("Bank"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("BankRequest")), tags=["banks"],
+   desc="The parameters, the seed cycle, the chain it gives and the target's reachability are checked at once (bounded work, no cycle walked); bad ones answer 422 before any work. Whether the attempts pass validation only generating tells: such a bank fails on its worker, with the test that failed. Banks count against --max-queued and are taken fairly with the runs.")
 op("/api/v1/banks", "get", "Preset banks (first page) and the team's", {"200": resp("Page", ref("BankPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["banks"])
 op("/api/v1/banks/{id}", "get", "A bank with its statistics against the seed", {"200": resp("Bank", ref("Bank")), **errs("400", "401", "404")}, params=[ID, P("cycles", schema={"type": "boolean", "default": False}, desc="Include the per-cycle figures.")], tags=["banks"])
-op("/api/v1/banks/{id}", "delete", "Delete a bank", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["banks"])
+op("/api/v1/banks/{id}", "delete", "Delete a bank (a running one is stopped first)", {"204": resp("Deleted"), **errs("401", "404", "409")}, params=[ID], tags=["banks"])
+op("/api/v1/banks/{id}/cancel", "post", "Cancel a queued or generating bank", {"200": resp("Cancelled", ref("Bank")), "202": resp("The worker had not let go within 5 s", ref("Bank")), **errs("401", "404", "409", "503")}, params=[ID], tags=["banks"],
+   desc="A generating bank stops before its next cycle attempt (well under a millisecond for hwfet-161).")
 op("/api/v1/banks/{id}/cycles/{index}", "get", "One cycle of a bank, regenerated from (bank seed, index)", {"200": {"description": "The cycle", "content": {"application/json": {"schema": ref("BankCycle")}, "text/csv": {"schema": {"type": "string"}}}}, **errs("401", "404", "409")},
    params=[ID, P("index", "path", {"type": "integer", "minimum": 0}, "0 to count - 1"), P("format", schema={"type": "string", "enum": ["json", "csv"]}, desc="Or `Accept: text/csv`.")], tags=["banks"])
 op("/api/v1/runs", "post", "Queue a lifetime run", {"202": resp("Queued", ref("Run"), LOC), **errs("400", "401", "409", "413", "415", "422", "429")}, body=JSON_BODY(ref("RunRequest")), tags=["runs"],
    desc="Every input is resolved and frozen into the run's snapshot; the engine's checks (grid sizes, schedule length, ranges) run before the run is queued.")
 op("/api/v1/runs", "get", "Runs visible to the team (its own and every shared run), newest first", {"200": resp("Page", ref("RunPage")), **errs("400", "401")},
    params=[P("status", schema={"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}), P("strategy", schema=ref("Strategy")), P("tag"), P("shared", schema={"type": "boolean"}), P("mine", schema={"type": "boolean"}, desc="true: the team's own runs only; false: other teams' shared runs only."), LIMIT, NEXT], tags=["runs"])
-op("/api/v1/runs/{id}", "get", "A run: status, progress, ETA, summary", {"200": resp("Run", ref("Run")), **errs("400", "401", "404")}, params=[ID, P("snapshot", schema={"type": "boolean", "default": False}, desc="Include the frozen inputs.")], tags=["runs"])
+op("/api/v1/runs/{id}", "get", "A run: status, progress, ETA, summary", {"200": resp("Run", ref("Run")), **errs("400", "401", "403", "404")}, params=[ID, P("snapshot", schema={"type": "boolean", "default": False}, desc="Include the frozen inputs: for the owner, or for other teams when the owner set `share_snapshot` (else 403).")], tags=["runs"])
 op("/api/v1/runs/{id}", "patch", "Rename, share or tag a run (owner only)", {"200": resp("Run", ref("Run")), **errs("400", "401", "403", "404", "415", "422")}, params=[ID],
-   body=JSON_BODY({"type": "object", "additionalProperties": False, "properties": {"name": {"type": "string", "maxLength": 128}, "shared": {"type": "boolean"}, "tags": ref("Tags")}}), tags=["runs"])
+   body=JSON_BODY({"type": "object", "additionalProperties": False, "properties": {"name": {"type": "string", "maxLength": 128}, "shared": {"type": "boolean"}, "share_snapshot": {"type": "boolean", "description": "Whether other teams reading the shared run may see its frozen inputs."}, "tags": ref("Tags")}}), tags=["runs"])
 op("/api/v1/runs/{id}", "delete", "Delete a run and its days (owner only; a running run is stopped first)", {"204": resp("Deleted"), **errs("401", "403", "404")}, params=[ID], tags=["runs"])
-op("/api/v1/runs/{id}/cancel", "post", "Cancel a queued or running run (owner only)", {"200": resp("Cancelled", ref("Run")), "202": resp("The worker is finishing its current day", ref("Run")), **errs("401", "403", "404", "409")}, params=[ID], tags=["runs"],
+op("/api/v1/runs/{id}/cancel", "post", "Cancel a queued or running run (owner only)", {"200": resp("Cancelled", ref("Run")), "202": resp("The worker is finishing its current day", ref("Run")), **errs("401", "403", "404", "409", "503")}, params=[ID], tags=["runs"],
    desc="A running run stops within one day's compute; the days computed so far are kept.")
 op("/api/v1/runs/{id}/days", "get", "Per-day results, the objects `phevlife run` prints", {"200": resp("Days", ref("DaysPage")), **errs("400", "401", "404")},
    params=[ID, P("from", schema={"type": "integer", "minimum": 1, "default": 1}), P("to", schema={"type": "integer", "minimum": 1}, desc="Default: the last computed day."), P("fields", desc="Comma-separated day fields to keep (`day` is always kept), e.g. `cost_total,delta_b`.")], tags=["runs"])
@@ -93,8 +102,8 @@ op("/api/v1/compare", "get", "The lifetime table of finished runs (thesis tables
 num = {"type": "number"}; integer = {"type": "integer"}; string = {"type": "string"}; boolean = {"type": "boolean"}
 nnum = {"type": "number", "nullable": True}
 # sweeps and replacement studies (issue 7)
-SID = P("id", "path", desc="The sweep id (`swp_1`).")
-RID = P("id", "path", desc="The replacement-study id (`rps_1`).")
+SID = P("id", "path", desc="The sweep id (`swp_` and 22 random characters).")
+RID = P("id", "path", desc="The replacement-study id (`rps_` and 22 random characters).")
 op("/api/v1/sweeps", "post", "Queue a price / size sweep (cells computed on the worker pool)", {"202": resp("Queued", ref("Sweep"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("SweepRequest")), tags=["sweeps"],
    desc="Validated before any work: at most 6 axes, 1000 values per axis, 6 strategies, 100000 cells (day horizon) or 2000 (lifetime); 422 names the member by JSON pointer.")
 op("/api/v1/sweeps", "get", "The team's sweeps, newest first", {"200": resp("Page", ref("SweepPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["sweeps"])
@@ -105,12 +114,14 @@ op("/api/v1/sweeps/{id}/cells/{index}", "get", "One cell and its day with the pr
    desc="The day is recomputed from the sweep's frozen inputs (one optimised day, deterministic: the day the cell's numbers came from; for a lifetime sweep, its first day). `cell` is null until the cell is computed. At most 2 cell days are computed at once; beyond, 503 with Retry-After.")
 op("/api/v1/sweeps/{id}/bounds", "get", "The battery:H2 price-ratio bounds, one per grid price (thesis table 3)", {"200": resp("Bounds", {"type": "object", "properties": {"id": string, "status": string, "bounds": {"type": "array", "items": ref("RatioBounds")}}}), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"],
    desc="409 when the sweep was queued without `bounds`, or until they are computed (after the cells).")
-op("/api/v1/sweeps/{id}/cancel", "post", "Cancel a queued or running sweep", {"200": resp("Cancelled", ref("Sweep")), "202": resp("The worker stops at its next commit", ref("Sweep")), **errs("401", "404", "409")}, params=[SID], tags=["sweeps"])
+op("/api/v1/sweeps/{id}/cancel", "post", "Cancel a queued or running sweep", {"200": resp("Cancelled", ref("Sweep")), "202": resp("The workers had not let go within 5 s", ref("Sweep")), **errs("401", "404", "409", "503")}, params=[SID], tags=["sweeps"],
+   desc="Its workers stop before their next simulated day; the cell being computed is dropped, those computed before it are kept.")
 op("/api/v1/replace-studies", "post", "Queue a preemptive-replacement study (one lifetime per threshold)", {"202": resp("Queued", ref("ReplaceStudy"), LOC), **errs("400", "401", "409", "413", "415", "422", "429", "503")}, body=JSON_BODY(ref("ReplaceStudyRequest")), tags=["sweeps"])
 op("/api/v1/replace-studies", "get", "The team's replacement studies, newest first (without rows)", {"200": resp("Page", ref("ReplaceStudyPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["sweeps"])
 op("/api/v1/replace-studies/{id}", "get", "A replacement study with its rows so far", {"200": resp("Study", ref("ReplaceStudy")), **errs("401", "404")}, params=[RID], tags=["sweeps"])
 op("/api/v1/replace-studies/{id}", "delete", "Delete a replacement study (cancelled first if active)", {"204": resp("Deleted"), **errs("401", "404")}, params=[RID], tags=["sweeps"])
-op("/api/v1/replace-studies/{id}/cancel", "post", "Cancel a queued or running replacement study", {"200": resp("Cancelled", ref("ReplaceStudy")), "202": resp("The worker stops at its next commit", ref("ReplaceStudy")), **errs("401", "404", "409")}, params=[RID], tags=["sweeps"])
+op("/api/v1/replace-studies/{id}/cancel", "post", "Cancel a queued or running replacement study", {"200": resp("Cancelled", ref("ReplaceStudy")), "202": resp("The workers had not let go within 5 s", ref("ReplaceStudy")), **errs("401", "404", "409", "503")}, params=[RID], tags=["sweeps"],
+   desc="Its workers stop before their next simulated day; the row being computed is dropped.")
 
 # the day object's fields, read from the engine itself (`phevlife run` prints them)
 import subprocess
@@ -125,7 +136,7 @@ def typ(f):
     return nnum
 schemas = {
  "Problem": {"type": "object", "description": "RFC 7807 problem details.", "required": ["type", "title", "status", "detail"], "properties": {"type": string, "title": string, "status": integer, "detail": string, "pointer": {"type": "string", "description": "JSON pointer (RFC 6901) of the offending body member, for 422."}, "parameter": {"type": "string", "description": "The offending query parameter, for 400."}}},
- "Health": {"type": "object", "properties": {"status": string, "database": boolean, "workers": integer}},
+ "Health": {"type": "object", "properties": {"status": {"type": "string", "enum": ["ok", "degraded", "stopping"]}, "database": boolean, "writable": {"type": "boolean", "description": "Whether the store takes writes (probed while it did not)."}, "store_error": {"type": "string", "nullable": True, "description": "Why writes fail: the database's message (a full disk, a read-only file) or a deleted write-ahead log."}, "workers": integer}},
  "Presets": {"type": "object", "properties": {"vehicles": {"type": "array", "items": {"type": "object"}}, "prices": {"type": "array", "items": {"type": "object"}}, "cycles": {"type": "array", "items": ref("CycleInfo")}, "banks": {"type": "array", "items": {"type": "object"}}, "strategies": {"type": "array", "items": ref("Strategy")}, "vehicle_schema": {"type": "array", "items": {"type": "object"}}}},
  "Team": {"type": "object", "properties": {"id": string, "name": string, "created_at": {"type": "string", "format": "date-time"}}},
  "TeamCreated": {"type": "object", "properties": {"id": string, "name": string, "token": {"type": "string", "description": "Shown once; only its SHA-256 is stored."}}},
@@ -143,7 +154,7 @@ schemas = {
     "seed": {"type": "integer", "minimum": 0, "maximum": 9007199254740991, "default": 1}, "speed_bin_kmh": {"type": "number", "minimum": 0.01, "maximum": 100, "default": 2}, "accel_bin_ms2": {"type": "number", "minimum": 0.001, "maximum": 10, "default": 0.25},
     "max_attempts": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 50},
     "tolerances": {"type": "object", "additionalProperties": False, "properties": {k: {"type": "number", "minimum": 0} for k in ["mean_speed_rel", "max_speed_rel", "rms_accel_rel", "idle_fraction_abs", "pke_rel", "freq_distance_max"]}}}},
- "Bank": {"type": "object", "properties": {"id": string, "name": string, "builtin": boolean, "status": {"type": "string", "enum": ["queued", "running", "done", "failed"]}, "seed_cycle": string, "params": {"type": "object"}, "error": {"type": "string", "nullable": True}, "stats": {"type": "object", "description": "rejections, seed and mean figures (mean_speed_kmh, max_speed_kmh, rms_accel_ms2, idle_fraction, pke_ms2, freq_distance, distance_km, duration_s); per-cycle columns with ?cycles=1."}, "created_at": string, "finished_at": {"type": "string", "nullable": True}}},
+ "Bank": {"type": "object", "properties": {"id": string, "name": string, "builtin": boolean, "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"], "description": "`stalled`: running, but its worker's writes fail and are retried (see `error`)."}, "cancel_requested": boolean, "seed_cycle": string, "params": {"type": "object"}, "error": {"type": "string", "nullable": True}, "stats": {"type": "object", "description": "rejections, seed and mean figures (mean_speed_kmh, max_speed_kmh, rms_accel_ms2, idle_fraction, pke_ms2, freq_distance, distance_km, duration_s); per-cycle columns with ?cycles=1."}, "created_at": string, "finished_at": {"type": "string", "nullable": True}}},
  "BankPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Bank")}, "next": {"type": "string", "nullable": True}}},
  "BankCycle": {"type": "object", "properties": {"bank": string, "index": integer, "name": string, "attempt": integer, "stats": {"type": "object"}, "speed_kmh": {"type": "array", "items": num}}},
  "Strategy": {"type": "string", "enum": ["unmanaged", "cdcs", "sr", "schedule", "ddp", "ddp_nodeg"]},
@@ -163,10 +174,10 @@ schemas = {
     "max_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: until end of life (capped at 20000 days)."},
     "replace_at": {"type": "number", "minimum": 0, "maximum": 1, "default": 0},
     "profile_days": {"type": "array", "maxItems": 100, "items": {"type": "integer", "minimum": 1, "maximum": 20000}},
-    "shared": {"type": "boolean", "default": False}, "tags": ref("Tags")}},
+    "shared": {"type": "boolean", "default": False}, "share_snapshot": {"type": "boolean", "default": False, "description": "With `shared`: other teams may read the frozen inputs too (`?snapshot=true`)."}, "tags": ref("Tags")}},
  "Summary": {"type": "object", "nullable": True, "description": "The summary `phevlife run` prints.", "properties": {"strategy": string, "days": integer, "eol_reason": {"type": "string", "nullable": True}, **{k: nnum for k in ["distance_km", "h2_kg", "grid_kwh", "cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_replacement", "cost_total", "fc_hours", "delta_b", "delta_fc", "compute_ms"]}, "fc_starts": integer, "infeasible_s": integer, "infeasible_days": integer, "replacements": integer}},
- "Run": {"type": "object", "properties": {"id": string, "name": string, "team": string, "team_name": string, "mine": boolean, "shared": boolean, "tags": ref("Tags"),
-    "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean, "strategy": ref("Strategy"), "inputs": {"type": "object"},
+ "Run": {"type": "object", "properties": {"id": string, "name": string, "team": string, "team_name": string, "mine": boolean, "shared": boolean, "share_snapshot": boolean, "tags": ref("Tags"),
+    "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"], "description": "`stalled`: running, but its worker's writes fail (a full disk, a read-only database) and are retried with backoff; `error` says why, `eta_s` is null."}, "cancel_requested": boolean, "strategy": ref("Strategy"), "inputs": {"type": "object"},
     "max_days": integer, "days_done": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "eta_s": nnum, "eol_reason": {"type": "string", "nullable": True, "enum": ["battery", "fuelcell", "max_days", None]},
     "summary": ref("Summary"), "error": {"type": "string", "nullable": True}, "compute_s": num, "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "snapshot": {"type": "object"}}},
  "RunPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Run")}, "next": {"type": "string", "nullable": True}}},
@@ -188,7 +199,7 @@ schemas = {
  "SweepPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Sweep")}, "next": {"type": "string", "nullable": True}}},
  "ReplaceStudyPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("ReplaceStudy")}, "next": {"type": "string", "nullable": True}}},
  "SweepCellDay": {"type": "object", "properties": {"sweep": string, "index": integer, "cell": {"allOf": [ref("SweepCell")], "nullable": True}, "day": ref("Day")}},
- "Sweep": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+ "Sweep": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
     "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "workers": {"type": "integer", "description": "Workers computing its cells now (idle workers join a running sweep)."}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
     "strategies": {"type": "array", "items": ref("Strategy")}, "axes": {"type": "array", "items": {"type": "object", "properties": {"name": string, "values": {"type": "array", "items": num}}}},
     "bounds_requested": boolean, "bounds_range": {"type": "object", "properties": {"ratio_lo": num, "ratio_hi": num}}, "bounds_ready": boolean,
@@ -201,15 +212,16 @@ schemas = {
     "thresholds": {"allOf": [ref("Values")], "description": "delta_b thresholds in (0, 1], at most 100 (default 0.5 to 0.95 by 0.05)."},
     "horizon_days": {"type": "integer", "minimum": 0, "maximum": 20000, "default": 0, "description": "0: twice the life without replacement."}}},
  "ReplaceRow": {"type": "object", "properties": {"threshold": num, "days": integer, "replacements": integer, **{k: nnum for k in ["cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_forfeit", "total_with_forfeit", "total_without_forfeit"]}}},
- "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
+ "ReplaceStudy": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
     "rows_done": integer, "rows_total": integer, "progress": num, "workers": integer, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
     "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "rows": {"type": "array", "items": ref("ReplaceRow")}}},
 }
 doc = {"openapi": "3.0.3",
- "info": {"title": "phevlife service", "version": "1.0.0", "description": "Lifetime energy management of fuel-cell plug-in hybrids, as a service (issue 5). JSON in and out; errors are RFC 7807 problem documents. Authentication: `Authorization: Bearer TOKEN` (team tokens; the admin token only for /teams). Resources of other teams answer 404, except shared runs, which every team may read."},
+ "info": {"title": "phevlife service", "version": "1.0.0", "description": "Lifetime energy management of fuel-cell plug-in hybrids, as a service (issue 5). JSON in and out; errors are RFC 7807 problem documents. Authentication: `Authorization: Bearer TOKEN` (team tokens; the admin token only for /teams and /metrics, which also takes --metrics-token). Ids are random (128 bits), never sequential. Resources of other teams answer 404, except shared runs, which every team may read."},
  "servers": [{"url": "/"}],
  "tags": [{"name": n} for n in ["service", "teams", "library", "banks", "runs", "sweeps"]],
  "paths": paths,
- "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}, "schemas": schemas}}
+ "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}, "schemas": schemas,
+                "responses": {name: r for name, (_, r) in GENERIC_DOC.items()}}}
 open(os.path.join(HERE, "openapi.json"), "w").write(json.dumps(doc, indent=1) + "\n")
 print("%d paths, %d operations" % (len(paths), sum(len(v) for v in paths.values())))

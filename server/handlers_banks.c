@@ -11,7 +11,9 @@
 #include "day_json.h"
 #include "ids.h"
 #include "json_read.h"
+#include "handlers_runs.h"
 #include "listing.h"
+#include "queue.h"
 #include "resolve.h"
 #include "store.h"
 
@@ -34,8 +36,11 @@ static json_t *stats_of(const json_t *bank_json, int cycles) {
 /* ------------------------------------------------------------------------------------------ */
 /* Create                                                                                     */
 
-/* Generating cycle 0 alone runs every check the full bank will make (cycle i depends only on
- * the seed and i), in well under a second: the 422 comes before any work is queued. */
+/* Every check that needs no walking (the parameters, the seed cycle and the chain it gives,
+ * whether the target is reachable in 24 h): bounded work on the HTTP thread, and the 422 comes
+ * before anything is queued. Whether the attempts pass validation only generating tells (a
+ * cycle may need up to max_attempts walks): a bank that cannot be generated fails on its
+ * worker, with the message of the test that failed. */
 static int check_generation(const json_t *params, phev_error *err) {
     phev_bank_params p;
     phev_bank_params_default(&p);
@@ -44,10 +49,7 @@ static int check_generation(const json_t *params, phev_error *err) {
     if (phev_cycle_from_json(json_object_get(params, "seed_cycle"), "/seed_cycle", &seed, err))
         return -1;
     p.seed_cycle = seed;
-    p.count = 1;
-    phev_bank b;
-    int rc = phev_bank_generate(&p, &b, err);
-    if (!rc) phev_bank_free(&b);
+    int rc = phev_bank_check(&p, err);
     phev_cycle_free(&seed);
     return rc;
 }
@@ -75,6 +77,14 @@ static int bank_name(const json_t *body, const char *seed_label, const json_t *p
 
 static void reply_bank(phev_request *rq, phev_response *rs, int64_t id, int status);
 
+static void too_many_queued(phev_request *rq, phev_response *rs, const char *what) {
+    phev_reply_problem(rs, 429, NULL,
+                       "your team already has %d queued %s (the limit, --max-queued); wait for "
+                       "some to start",
+                       rq->srv->cfg.max_queued, what);
+    phev_add_header(rs, "Retry-After", "10");
+}
+
 void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     json_t *body = phev_body_json(rq, rs);
     if (!body) return;
@@ -95,9 +105,11 @@ void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     if (!s) status = 503;
     if (ok) json_object_set_new(params, "name", json_string(name));
     int64_t id = 0;
-    int rc = ok && (text = json_dumps(params, PHEV_JSON_FLAGS))
-                 ? store_bank_create(s, rq->team_id, name, text, &id)
-                 : STORE_ERROR;
+    char public_id[PHEV_ID_MAX];
+    int rc =
+        ok && (text = json_dumps(params, PHEV_JSON_FLAGS))
+            ? store_bank_create(s, rq->team_id, name, text, rq->srv->cfg.max_queued, &id, public_id)
+            : STORE_ERROR;
     free(text);
     json_decref(params);
     phev_resolved_free(&seed);
@@ -105,6 +117,7 @@ void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     if (!ok && status == 503) return phev_reply_store_error(rs);
     if (!ok && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
     if (!ok) return phev_reply_invalid(rs, &err);
+    if (rc == STORE_LIMIT) return too_many_queued(rq, rs, "banks");
     if (rc != STORE_OK) return phev_reply_store_error(rs);
     phev_queue_notify(rq->srv->queue);
     reply_bank(rq, rs, id, 202);
@@ -116,17 +129,22 @@ void phev_h_bank_create(phev_request *rq, phev_response *rs) {
 typedef struct {
     json_t *out;
     int with_stats, cycles;
+    phev_queue *q;
+    char id[PHEV_ID_MAX];
 } bank_view;
 
-/* {id, name, status, builtin, count, target_km, seed, seed_cycle, created_at, ...}. */
-static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles) {
-    char id[PHEV_ID_MAX];
-    phev_id_format(id, PHEV_ID_BANK, r->id);
+/* {id, name, status, builtin, count, target_km, seed, seed_cycle, created_at, ...}; a running
+ * bank whose worker cannot write is `stalled`, with the store's message as its error. */
+static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles, phev_queue *q) {
+    char stall[512];
+    int stalled = !strcmp(r->status, "running") &&
+                  phev_queue_stalled(q, PHEV_JOB_BANK, r->id, stall, sizeof stall);
     json_t *o = json_object(), *p = json_loads(r->params, 0, NULL);
-    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", json_string(r->name));
     json_object_set_new(o, "builtin", json_false());
-    json_object_set_new(o, "status", json_string(r->status));
+    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
+    json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     const json_t *seed = json_object_get(p, "seed_cycle");
     json_object_set_new(o, "seed_cycle",
                         json_string(json_string_value(json_object_get(seed, "builtin"))
@@ -135,7 +153,7 @@ static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles) 
     json_object_del(p, "seed_cycle");
     json_object_del(p, "name");
     json_object_set_new(o, "params", p);
-    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
+    json_object_set_new(o, "error", phev_json_string_or_null(stalled ? stall : r->error));
     json_object_set_new(o, "created_at", json_string(r->created_at));
     json_object_set_new(o, "finished_at", phev_json_string_or_null(r->finished_at));
     if (with_stats && r->body) {
@@ -148,25 +166,36 @@ static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles) 
 
 static void on_view(void *ctx, const store_bank_row *r) {
     bank_view *v = ctx;
-    v->out = stored_json(r, v->with_stats, v->cycles);
+    v->out = stored_json(r, v->with_stats, v->cycles, v->q);
+    snprintf(v->id, sizeof v->id, "%s", r->public_id);
 }
 
+/* 200 with the statistics; 202 (queued, with Location) or 200 after a cancel without them. */
 static void reply_bank(phev_request *rq, phev_response *rs, int64_t id, int status) {
-    int cycles = 0;
-    if (status == 200 && phev_query_bool(rq, rs, "cycles", &cycles)) return;
-    bank_view v = {NULL, status == 200, cycles};
+    int cycles = 0, details = status == 200 && !strcmp(rq->method, "GET");
+    if (details && phev_query_bool(rq, rs, "cycles", &cycles)) return;
+    bank_view v = {NULL, details, cycles, rq->srv->queue, ""};
     phev_store *s = phev_store_thread();
     int rc = s ? store_bank_get(s, rq->team_id, id, v.with_stats, on_view, &v) : STORE_ERROR;
-    char ids[PHEV_ID_MAX];
-    phev_id_format(ids, PHEV_ID_BANK, id);
-    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", ids);
+    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no such bank");
     if (rc != STORE_OK || !v.out) return phev_reply_store_error(rs);
     phev_reply_json(rs, status, v.out);
-    if (status != 200) {
+    if (status == 202 && !strcmp(rq->route, "/api/v1/banks")) {
         char loc[96];
-        snprintf(loc, sizeof loc, "/api/v1/banks/%s", ids);
+        snprintf(loc, sizeof loc, "/api/v1/banks/%s", v.id);
         phev_add_header(rs, "Location", loc);
     }
+}
+
+/* The row of the stored bank in the path: 0, or -1 after a 404 or 503. */
+static int path_bank_id(phev_request *rq, phev_response *rs, int64_t *id) {
+    int rc = phev_resolve_id(phev_store_thread(), PHEV_ID_BANK, rq->params[0], id);
+    if (rc == STORE_OK) return 0;
+    if (rc == STORE_NOT_FOUND)
+        phev_reply_problem(rs, 404, NULL, "no bank '%s'", rq->params[0]);
+    else
+        phev_reply_store_error(rs);
+    return -1;
 }
 
 static json_t *preset_json(const char *name, int with_stats, int cycles, phev_error *err) {
@@ -186,25 +215,32 @@ static json_t *preset_json(const char *name, int with_stats, int cycles, phev_er
     return o;
 }
 
+typedef struct {
+    phev_page page;
+    phev_queue *q;
+} bank_page;
+
 static void on_page(void *ctx, const store_bank_row *r) {
-    phev_page_add(ctx, r->id, stored_json(r, 0, 0));
+    bank_page *b = ctx;
+    phev_page_add(&b->page, r->public_id, stored_json(r, 0, 0, b->q));
 }
 
 void phev_h_bank_list(phev_request *rq, phev_response *rs) {
-    phev_page p;
-    if (phev_page_begin(rq, rs, &p)) return;
+    bank_page b = {.q = rq->srv->queue};
+    if (phev_page_begin(rq, rs, PHEV_ID_BANK, &b.page)) return;
     phev_error err;
-    for (const char *const *n = phev_bank_preset_names(); *n && p.first; n++) {
+    for (const char *const *n = phev_bank_preset_names(); *n && b.page.first; n++) {
         json_t *o = preset_json(*n, 0, 0, &err);
-        if (o) json_array_append_new(p.items, o);
+        if (o) json_array_append_new(b.page.items, o);
     }
-    p.limit += (int)json_array_size(p.items);
+    b.page.limit += (int)json_array_size(b.page.items);
     phev_store *s = phev_store_thread();
-    if (!s || store_bank_list(s, rq->team_id, p.before, phev_page_fetch_limit(&p), on_page, &p)) {
-        json_decref(phev_page_end(&p));
+    if (!s || store_bank_list(s, rq->team_id, b.page.before, phev_page_fetch_limit(&b.page),
+                              on_page, &b)) {
+        json_decref(phev_page_end(&b.page));
         return phev_reply_store_error(rs);
     }
-    phev_reply_json(rs, 200, phev_page_end(&p));
+    phev_reply_json(rs, 200, phev_page_end(&b.page));
 }
 
 void phev_h_bank_get(phev_request *rq, phev_response *rs) {
@@ -218,8 +254,7 @@ void phev_h_bank_get(phev_request *rq, phev_response *rs) {
         return phev_reply_json(rs, 200, o);
     }
     int64_t n;
-    if (phev_id_parse(id, PHEV_ID_BANK, &n))
-        return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
+    if (path_bank_id(rq, rs, &n)) return;
     reply_bank(rq, rs, n, 200);
 }
 
@@ -229,10 +264,14 @@ void phev_h_bank_delete(phev_request *rq, phev_response *rs) {
         return phev_reply_problem(rs, 409, NULL, "'%s' is a built-in bank and cannot be deleted",
                                   id);
     int64_t n;
-    if (phev_id_parse(id, PHEV_ID_BANK, &n))
-        return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
+    if (path_bank_id(rq, rs, &n)) return;
     phev_store *s = phev_store_thread();
-    int rc = s ? store_bank_delete(s, rq->team_id, n) : STORE_ERROR;
+    const char *was = NULL;
+    /* a running bank's worker stops first (it would otherwise generate for nothing) */
+    int rc = s ? store_bank_cancel(s, rq->team_id, n, &was) : STORE_ERROR;
+    if (rc == STORE_OK && !strcmp(was, "running"))
+        phev_queue_cancel(rq->srv->queue, PHEV_JOB_BANK, n, PHEV_CANCEL_WAIT_MS);
+    if (rc == STORE_OK) rc = store_bank_delete(s, rq->team_id, n);
     if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
     if (rc == STORE_CONFLICT)
         return phev_reply_problem(rs, 409, NULL, "bank '%s' is used by a queued or running run",
@@ -264,12 +303,11 @@ static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
         if (!b) phev_reply_problem(rs, 500, NULL, "%s", err.message);
         return b;
     }
-    int64_t n;
+    int64_t n = 0;
     body_ctx bc = {NULL, ""};
     phev_store *s = phev_store_thread();
-    int rc = phev_id_parse(id, PHEV_ID_BANK, &n) ? STORE_NOT_FOUND
-             : s ? store_bank_get(s, rq->team_id, n, 1, on_body, &bc)
-                 : STORE_ERROR;
+    int rc = phev_resolve_id(s, PHEV_ID_BANK, id, &n);
+    if (rc == STORE_OK) rc = store_bank_get(s, rq->team_id, n, 1, on_body, &bc);
     if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id), NULL;
     if (rc != STORE_OK) return phev_reply_store_error(rs), NULL;
     if (!bc.body)
@@ -301,9 +339,8 @@ static void reply_csv(phev_response *rs, const phev_cycle *c) {
 }
 
 void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
-    char *end;
-    long index = strtol(rq->params[1], &end, 10);
-    if (!*rq->params[1] || *end || index < 0 || index >= PHEV_BANK_MAX_COUNT)
+    long long index = 0;
+    if (phev_parse_digits(rq->params[1], PHEV_BANK_MAX_COUNT - 1, &index))
         return phev_reply_problem(rs, 404, NULL, "no cycle '%s' (indexes are 0 to count - 1)",
                                   rq->params[1]);
     const phev_bank *b = path_bank(rq, rs);
@@ -333,4 +370,25 @@ void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
     }
     phev_cycle_free(&c);
     phev_bank_cache_release(b);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Cancel                                                                                     */
+
+void phev_h_bank_cancel(phev_request *rq, phev_response *rs) {
+    const char *id = rq->params[0];
+    if (is_preset(id)) return phev_reply_problem(rs, 409, NULL, "'%s' is a built-in bank", id);
+    int64_t n;
+    if (path_bank_id(rq, rs, &n)) return;
+    phev_store *s = phev_store_thread();
+    const char *was = NULL;
+    int rc = s ? store_bank_cancel(s, rq->team_id, n, &was) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
+    if (rc != STORE_OK) return phev_reply_store_error(rs);
+    if (strcmp(was, "queued") && strcmp(was, "running"))
+        return phev_reply_problem(rs, 409, NULL, "bank '%s' is already %s", id, was);
+    int released = !strcmp(was, "queued") ||
+                   phev_queue_cancel(rq->srv->queue, PHEV_JOB_BANK, n, PHEV_CANCEL_WAIT_MS);
+    /* 202 only if the worker has not let go within the wait */
+    reply_bank(rq, rs, n, released ? 200 : 202);
 }

@@ -9,6 +9,7 @@
 #include "ids.h"
 #include "json_read.h"
 #include "listing.h"
+#include "resolve.h"
 #include "store.h"
 #include "vehicle_json.h"
 
@@ -40,10 +41,8 @@ static char *dump(json_t *j) {
 
 /* The common fields of a stored item with its `info` merged in. */
 static json_t *item_json(const kind_info *k, const store_object_row *r) {
-    char id[PHEV_ID_MAX];
-    phev_id_format(id, k->id_kind, r->id);
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", json_string(r->name));
     if (k->kind == STORE_CYCLES) json_object_set_new(o, "builtin", json_false());
     json_t *info = r->info ? json_loads(r->info, 0, NULL) : NULL;
@@ -86,12 +85,11 @@ static void on_get(void *ctx, const store_object_row *r) {
 /* Replies with item `id_text` of the team (status 200, or 201 right after creating it). */
 static void reply_item(phev_request *rq, phev_response *rs, const kind_info *k, const char *id_text,
                        int samples, int status) {
-    int64_t id;
-    if (phev_id_parse(id_text, k->id_kind, &id))
-        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
+    int64_t id = 0;
     phev_store *s = phev_store_thread();
     get_ctx g = {k, samples, NULL};
-    int rc = s ? store_object_get(s, k->kind, rq->team_id, id, 1, on_get, &g) : STORE_ERROR;
+    int rc = phev_resolve_id(s, k->id_kind, id_text, &id);
+    if (rc == STORE_OK) rc = store_object_get(s, k->kind, rq->team_id, id, 1, on_get, &g);
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     if (rc != STORE_OK || !g.out) return phev_reply_store_error(rs);
@@ -109,14 +107,13 @@ static void create(phev_request *rq, phev_response *rs, const kind_info *k, cons
     char *body_text = dump(body), *info_text = dump(info);
     phev_store *s = phev_store_thread();
     int64_t id = 0;
-    int rc = body_text && info_text && s
-                 ? store_object_create(s, k->kind, rq->team_id, name, body_text, info_text, &id)
-                 : STORE_ERROR;
+    char ids[PHEV_ID_MAX];
+    int rc = body_text && info_text && s ? store_object_create(s, k->kind, rq->team_id, name,
+                                                               body_text, info_text, &id, ids)
+                                         : STORE_ERROR;
     free(body_text);
     free(info_text);
     if (rc != STORE_OK) return phev_reply_store_error(rs);
-    char ids[PHEV_ID_MAX];
-    phev_id_format(ids, k->id_kind, id);
     reply_item(rq, rs, k, ids, 0, 201);
 }
 
@@ -127,12 +124,12 @@ typedef struct {
 
 static void on_list(void *ctx, const store_object_row *r) {
     list_ctx *l = ctx;
-    phev_page_add(l->page, r->id, item_json(l->k, r));
+    phev_page_add(l->page, r->public_id, item_json(l->k, r));
 }
 
 static void list(phev_request *rq, phev_response *rs, const kind_info *k, json_t *builtins) {
     phev_page p;
-    if (phev_page_begin(rq, rs, &p)) return json_decref(builtins);
+    if (phev_page_begin(rq, rs, k->id_kind, &p)) return json_decref(builtins);
     if (builtins && p.first) json_array_extend(p.items, builtins);
     json_decref(builtins);
     p.limit += (int)json_array_size(p.items); /* built-ins do not count against the page */
@@ -147,12 +144,11 @@ static void list(phev_request *rq, phev_response *rs, const kind_info *k, json_t
 }
 
 static void delete_item(phev_request *rq, phev_response *rs, const kind_info *k) {
-    int64_t id;
+    int64_t id = 0;
     const char *id_text = rq->params[0];
-    if (phev_id_parse(id_text, k->id_kind, &id))
-        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     phev_store *s = phev_store_thread();
-    int rc = s ? store_object_delete(s, k->kind, rq->team_id, id) : STORE_ERROR;
+    int rc = phev_resolve_id(s, k->id_kind, id_text, &id);
+    if (rc == STORE_OK) rc = store_object_delete(s, k->kind, rq->team_id, id);
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", k->noun, id_text);
     if (rc == STORE_CONFLICT)

@@ -12,6 +12,7 @@
 #include "json_read.h"
 #include "listing.h"
 #include "queue.h"
+#include "resolve.h"
 #include "run_request.h"
 #include "run_state.h"
 #include "store.h"
@@ -20,39 +21,42 @@
 /* ------------------------------------------------------------------------------------------ */
 /* The run object                                                                             */
 
-static void add_progress(json_t *o, const store_run_row *r) {
+static void add_progress(json_t *o, const store_run_row *r, int stalled) {
     double db = r->carry ? r->carry[1] : 0.0, dfc = r->carry ? r->carry[2] : 0.0;
     double p =
         !strcmp(r->status, "done") ? 1.0 : phev_run_progress(r->days_done, r->max_days, db, dfc);
-    double eta = !strcmp(r->status, "running") || !strcmp(r->status, "queued")
+    double eta = !stalled && (!strcmp(r->status, "running") || !strcmp(r->status, "queued"))
                      ? phev_run_eta_s(p, r->compute_s)
                      : -1.0;
     json_object_set_new(o, "progress", json_real(p));
     json_object_set_new(o, "eta_s", eta >= 0.0 ? json_real(eta) : json_null());
 }
 
-static json_t *run_json(const store_run_row *r, int64_t viewer) {
-    char id[PHEV_ID_MAX], team[PHEV_ID_MAX];
-    phev_id_format(id, PHEV_ID_RUN, r->id);
-    phev_id_format(team, PHEV_ID_TEAM, r->team_id);
+/* The run as a viewer sees it; a running run whose worker cannot write is `stalled`, with the
+ * store's message as its error, until a write succeeds. */
+static json_t *run_json(const store_run_row *r, int64_t viewer, phev_queue *q) {
+    char stall[512];
+    int stalled = !strcmp(r->status, "running") &&
+                  phev_queue_stalled(q, PHEV_JOB_RUN, r->id, stall, sizeof stall);
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", json_string(r->name));
-    json_object_set_new(o, "team", json_string(team));
+    json_object_set_new(o, "team", json_string(r->team_public_id));
     json_object_set_new(o, "team_name", json_string(r->team_name));
     json_object_set_new(o, "mine", json_boolean(r->team_id == viewer));
     json_object_set_new(o, "shared", json_boolean(r->shared));
+    json_object_set_new(o, "share_snapshot", json_boolean(r->share_snapshot));
     json_object_set_new(o, "tags", phev_json_parsed(r->tags));
-    json_object_set_new(o, "status", json_string(r->status));
+    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     json_object_set_new(o, "strategy", json_string(r->strategy));
     json_object_set_new(o, "inputs", phev_json_parsed(r->inputs));
     json_object_set_new(o, "max_days", json_integer(r->max_days));
     json_object_set_new(o, "days_done", json_integer(r->days_done));
-    add_progress(o, r);
+    add_progress(o, r, stalled);
     json_object_set_new(o, "eol_reason", phev_json_string_or_null(r->eol_reason));
     json_object_set_new(o, "summary", phev_json_parsed(r->summary));
-    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
+    json_object_set_new(o, "error", phev_json_string_or_null(stalled ? stall : r->error));
     json_object_set_new(o, "compute_s", json_real(r->compute_s));
     json_object_set_new(o, "created_at", phev_json_string_or_null(r->created_at));
     json_object_set_new(o, "started_at", phev_json_string_or_null(r->started_at));
@@ -63,34 +67,50 @@ static json_t *run_json(const store_run_row *r, int64_t viewer) {
 
 typedef struct {
     int64_t viewer;
+    phev_queue *q;
     json_t *out;
+    int forbidden; /* the snapshot of another team's run that does not share it */
+    char id[PHEV_ID_MAX];
 } view_ctx;
 
 static void on_run(void *ctx, const store_run_row *r) {
     view_ctx *v = ctx;
-    v->out = run_json(r, v->viewer);
+    snprintf(v->id, sizeof v->id, "%s", r->public_id);
+    if (r->snapshot && r->team_id != v->viewer && !r->share_snapshot) {
+        v->forbidden = 1;
+        return;
+    }
+    v->out = run_json(r, v->viewer, v->q);
 }
 
+/* The row of the run id in the path text: 0, or -1 after a 404 (or 503). */
 static int parse_run_id(phev_response *rs, const char *text, int64_t *id) {
-    if (!phev_id_parse(text, PHEV_ID_RUN, id)) return 0;
-    phev_reply_problem(rs, 404, NULL, "no run '%s'", text);
+    int rc = phev_resolve_id(phev_store_thread(), PHEV_ID_RUN, text, id);
+    if (rc == STORE_OK) return 0;
+    if (rc == STORE_NOT_FOUND)
+        phev_reply_problem(rs, 404, NULL, "no run '%s'", text);
+    else
+        phev_reply_store_error(rs);
     return -1;
 }
 
 /* Replies with the run as the caller sees it. */
 static void reply_run(phev_request *rq, phev_response *rs, int64_t id, int status,
                       int with_snapshot) {
-    view_ctx v = {rq->team_id, NULL};
+    view_ctx v = {rq->team_id, rq->srv->queue, NULL, 0, ""};
     phev_store *s = phev_store_thread();
     int rc = s ? store_run_get(s, rq->team_id, id, with_snapshot, on_run, &v) : STORE_ERROR;
-    char ids[PHEV_ID_MAX];
-    phev_id_format(ids, PHEV_ID_RUN, id);
-    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no run '%s'", ids);
+    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no such run");
+    if (v.forbidden)
+        return phev_reply_problem(rs, 403, NULL,
+                                  "run '%s' is shared without its inputs: only its owner may "
+                                  "read its snapshot (\"share_snapshot\": true shares it)",
+                                  v.id);
     if (rc != STORE_OK || !v.out) return phev_reply_store_error(rs);
     phev_reply_json(rs, status, v.out);
     if (status == 201 || status == 202) {
         char loc[96];
-        snprintf(loc, sizeof loc, "/api/v1/runs/%s", ids);
+        snprintf(loc, sizeof loc, "/api/v1/runs/%s", v.id);
         phev_add_header(rs, "Location", loc);
     }
 }
@@ -130,7 +150,8 @@ void phev_h_run_create(phev_request *rq, phev_response *rs) {
     if (rc && status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message);
     if (rc) return phev_reply_invalid(rs, &err);
     int64_t id = 0;
-    rc = store_run_create(s, &r.row, &id);
+    char public_id[PHEV_ID_MAX];
+    rc = store_run_create(s, &r.row, &id, public_id);
     phev_run_request_free(&r);
     if (rc == STORE_LIMIT) {
         phev_reply_problem(rs, 429, NULL,
@@ -176,18 +197,19 @@ static int read_filter(phev_request *rq, phev_response *rs, store_run_filter *f)
 typedef struct {
     phev_page *page;
     int64_t viewer;
+    phev_queue *q;
 } list_ctx;
 
 static void on_list(void *ctx, const store_run_row *r) {
     list_ctx *l = ctx;
-    phev_page_add(l->page, r->id, run_json(r, l->viewer));
+    phev_page_add(l->page, r->public_id, run_json(r, l->viewer, l->q));
 }
 
 void phev_h_run_list(phev_request *rq, phev_response *rs) {
     store_run_filter f;
     phev_page p;
-    if (read_filter(rq, rs, &f) || phev_page_begin(rq, rs, &p)) return;
-    list_ctx l = {&p, rq->team_id};
+    if (read_filter(rq, rs, &f) || phev_page_begin(rq, rs, PHEV_ID_RUN, &p)) return;
+    list_ctx l = {&p, rq->team_id, rq->srv->queue};
     phev_store *s = phev_store_thread();
     if (!s ||
         store_run_list(s, rq->team_id, &f, p.before, phev_page_fetch_limit(&p), on_list, &l)) {
@@ -205,7 +227,7 @@ void phev_h_run_get(phev_request *rq, phev_response *rs) {
     reply_run(rq, rs, id, 200, snapshot);
 }
 
-static const char *const update_keys[] = {"name", "shared", "tags", NULL};
+static const char *const update_keys[] = {"name", "shared", "share_snapshot", "tags", NULL};
 
 void phev_h_run_update(phev_request *rq, phev_response *rs) {
     int64_t id;
@@ -214,19 +236,20 @@ void phev_h_run_update(phev_request *rq, phev_response *rs) {
     if (!body) return;
     phev_error err = {{0}, {0}};
     char name[PHEV_RUN_NAME_MAX + 1], *tags_json = NULL, *tags[PHEV_RUN_MAX_TAGS];
-    int shared = -1, n_tags = 0;
+    int shared = -1, share_snapshot = -1, n_tags = 0;
     const json_t *jn = json_object_get(body, "name"), *js = json_object_get(body, "shared"),
-                 *jt = json_object_get(body, "tags");
+                 *jt = json_object_get(body, "tags"), *jp = json_object_get(body, "share_snapshot");
     int bad = phev_jread_object(body, "", &err) ||
               phev_jread_known_keys(body, "", update_keys, &err) ||
               (jn && phev_jread_string(jn, "/name", 1, PHEV_RUN_NAME_MAX, name, &err)) ||
               (js && phev_jread_bool(js, "/shared", &shared, &err)) ||
+              (jp && phev_jread_bool(jp, "/share_snapshot", &share_snapshot, &err)) ||
               (jt && phev_run_tags_read(jt, tags, &n_tags, &tags_json, &err));
     json_decref(body);
     if (bad) return phev_reply_invalid(rs, &err);
     phev_store *s = phev_store_thread();
-    int rc = s ? store_run_update(s, rq->team_id, id, jn ? name : NULL, shared, tags_json,
-                                  (const char *const *)tags, n_tags)
+    int rc = s ? store_run_update(s, rq->team_id, id, jn ? name : NULL, shared, share_snapshot,
+                                  tags_json, (const char *const *)tags, n_tags)
                : STORE_ERROR;
     free(tags_json);
     phev_run_tags_free(tags, n_tags);
@@ -249,7 +272,7 @@ static int stop_run(phev_request *rq, phev_response *rs, int64_t id, const char 
     if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
     *released = 1;
     if (!strcmp(*was, "running"))
-        *released = phev_queue_cancel(rq->srv->queue, id, PHEV_CANCEL_WAIT_MS);
+        *released = phev_queue_cancel(rq->srv->queue, PHEV_JOB_RUN, id, PHEV_CANCEL_WAIT_MS);
     return 0;
 }
 
@@ -457,9 +480,8 @@ void phev_h_run_day(phev_request *rq, phev_response *rs) {
     int64_t id;
     run_info info;
     if (visible_run(rq, rs, &id, &info)) return;
-    char *end;
-    long d = strtol(rq->params[1], &end, 10);
-    if (!*rq->params[1] || *end || d < 1 || d > info.days_done)
+    long long d = 0;
+    if (phev_parse_digits(rq->params[1], PHEV_MAX_DAYS, &d) || d < 1 || d > info.days_done)
         return phev_reply_problem(rs, 404, NULL, "run '%s' has days 1 to %d", rq->params[0],
                                   info.days_done);
     day_ctx c;
@@ -469,7 +491,7 @@ void phev_h_run_day(phev_request *rq, phev_response *rs) {
         free(c.out.buf);
         return phev_reply_store_error(rs);
     }
-    if (!c.found) return phev_reply_problem(rs, 404, NULL, "day %ld is not stored", d);
+    if (!c.found) return phev_reply_problem(rs, 404, NULL, "day %lld is not stored", d);
     phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
 }
 
@@ -505,7 +527,7 @@ typedef struct {
 
 static void on_compare_run(void *ctx, const store_run_row *r) {
     compare_row *c = ctx;
-    c->run = run_json(r, c->viewer);
+    c->run = run_json(r, c->viewer, NULL);
     c->done = !strcmp(r->status, "done");
 }
 
@@ -546,8 +568,9 @@ static int read_run_ids(phev_request *rq, phev_response *rs, int64_t *ids,
          tok = strtok_r(NULL, ",", &save)) {
         if (*n == PHEV_COMPARE_MAX_RUNS)
             return phev_reply_bad_param(rs, "runs", "at most %d runs", PHEV_COMPARE_MAX_RUNS), -1;
-        if (phev_id_parse(tok, PHEV_ID_RUN, &ids[*n]))
+        if (!phev_id_valid(tok, PHEV_ID_RUN))
             return phev_reply_bad_param(rs, "runs", "'%s' is not a run id", tok), -1;
+        ids[*n] = 0;
         snprintf(names[*n], PHEV_ID_MAX, "%s", tok);
         (*n)++;
     }
@@ -563,12 +586,13 @@ static int read_run_ids(phev_request *rq, phev_response *rs, int64_t *ids,
 }
 
 /* The runs of the comparison, all finished; 0, or -1 after replying (404, 409, 503). */
-static int load_rows(phev_request *rq, phev_response *rs, phev_store *s, const int64_t *ids,
+static int load_rows(phev_request *rq, phev_response *rs, phev_store *s, int64_t *ids,
                      char names[][PHEV_ID_MAX], int n, compare_row *rows, int *max_days) {
     *max_days = 0;
     for (int i = 0; i < n; i++) {
         rows[i].viewer = rq->team_id;
-        int rc = store_run_get(s, rq->team_id, ids[i], 0, on_compare_run, &rows[i]);
+        int rc = store_id_lookup(s, PHEV_ID_RUN, names[i], &ids[i]);
+        if (rc == STORE_OK) rc = store_run_get(s, rq->team_id, ids[i], 0, on_compare_run, &rows[i]);
         if (rc == STORE_NOT_FOUND)
             return phev_reply_problem(rs, 404, NULL, "no run '%s'", names[i]), -1;
         if (rc != STORE_OK) return phev_reply_store_error(rs), -1;

@@ -8,7 +8,9 @@
 #include "ids.h"
 #include "json_read.h"
 #include "listing.h"
+#include "handlers_runs.h"
 #include "queue.h"
+#include "resolve.h"
 #include "run_request.h"
 #include "store.h"
 #include "strategy.h"
@@ -18,27 +20,32 @@
 typedef struct {
     store_study_kind kind;
     phev_id_kind id_kind;
+    phev_job_kind job;
     const char *what, *path, *items; /* "sweep", "/api/v1/sweeps/", "cells" */
 } study_type;
 
-static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP, "sweep", "/api/v1/sweeps/",
-                                      "cells"};
-static const study_type replace_type = {STORE_REPLACE, PHEV_ID_REPLACE, "replace study",
-                                        "/api/v1/replace-studies/", "rows"};
+static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP,     PHEV_JOB_SWEEP,
+                                      "sweep",     "/api/v1/sweeps/", "cells"};
+static const study_type replace_type = {
+    STORE_REPLACE, PHEV_ID_REPLACE, PHEV_JOB_REPLACE, "replace study", "/api/v1/replace-studies/",
+    "rows"};
 
 /* ------------------------------------------------------------------------------------------ */
 /* The objects                                                                                */
 
-static json_t *study_json(const study_type *t, const store_study_row *r) {
-    char id[PHEV_ID_MAX];
-    phev_id_format(id, t->id_kind, r->id);
+/* The study; a running one some of whose workers cannot write is `stalled`, with the store's
+ * message as its error. */
+static json_t *study_json(const study_type *t, const store_study_row *r, phev_queue *q) {
+    char stall[512];
+    int stalled =
+        !strcmp(r->status, "running") && phev_queue_stalled(q, t->job, r->id, stall, sizeof stall);
     json_t *spec = r->spec ? json_loads(r->spec, 0, NULL) : NULL;
     if (!spec) spec = json_object();
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", phev_json_string_or_null(r->name));
     json_object_set_new(o, "base", phev_json_parsed(r->base));
-    json_object_set_new(o, "status", json_string(r->status));
+    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     char done[32], total[32];
     snprintf(done, sizeof done, "%s_done", t->items);
@@ -72,7 +79,7 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
         json_object_set_new(o, "thresholds", json_incref(json_object_get(spec, "thresholds")));
         json_object_set_new(o, "horizon_days", json_incref(json_object_get(spec, "horizon_days")));
     }
-    json_object_set_new(o, "error", phev_json_string_or_null(r->error));
+    json_object_set_new(o, "error", phev_json_string_or_null(stalled ? stall : r->error));
     json_object_set_new(o, "compute_s", json_real(r->compute_s));
     json_object_set_new(o, "created_at", phev_json_string_or_null(r->created_at));
     json_object_set_new(o, "started_at", phev_json_string_or_null(r->started_at));
@@ -83,8 +90,10 @@ static json_t *study_json(const study_type *t, const store_study_row *r) {
 
 typedef struct {
     const study_type *t;
+    phev_queue *q;
     json_t *out;
     char *bounds, *snapshot, *spec; /* snapshot and spec: only when loaded with the snapshot */
+    char id[PHEV_ID_MAX];
 } view_ctx;
 
 static char *dup_or_null(const char *s) {
@@ -93,7 +102,8 @@ static char *dup_or_null(const char *s) {
 
 static void on_study(void *ctx, const store_study_row *r) {
     view_ctx *v = ctx;
-    v->out = study_json(v->t, r);
+    v->out = study_json(v->t, r, v->q);
+    snprintf(v->id, sizeof v->id, "%s", r->public_id);
     v->bounds = dup_or_null(r->bounds);
     v->snapshot = dup_or_null(r->snapshot);
     v->spec = r->snapshot ? dup_or_null(r->spec) : NULL;
@@ -108,22 +118,25 @@ static void view_free(view_ctx *v) {
 }
 
 static int parse_id(const study_type *t, phev_response *rs, const char *text, int64_t *id) {
-    if (!phev_id_parse(text, t->id_kind, id)) return 0;
-    phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, text);
+    int rc = phev_resolve_id(phev_store_thread(), t->id_kind, text, id);
+    if (rc == STORE_OK) return 0;
+    if (rc == STORE_NOT_FOUND)
+        phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, text);
+    else
+        phev_reply_store_error(rs);
     return -1;
 }
 
-/* The study as a JSON object (v->out), or a reply (404, 503) and -1. */
-static int load(const study_type *t, phev_request *rq, phev_response *rs, int with_snapshot,
-                int64_t *id, view_ctx *v) {
+/* The study of row id as a JSON object (v->out), or a reply (404, 503) and -1. */
+static int load_row(const study_type *t, phev_request *rq, phev_response *rs, int with_snapshot,
+                    int64_t id, view_ctx *v) {
     memset(v, 0, sizeof *v);
     v->t = t;
-    if (parse_id(t, rs, rq->params[0], id)) return -1;
+    v->q = rq->srv->queue;
     phev_store *s = phev_store_thread();
     int rc =
-        s ? store_study_get(s, t->kind, rq->team_id, *id, with_snapshot, on_study, v) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND)
-        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]), -1;
+        s ? store_study_get(s, t->kind, rq->team_id, id, with_snapshot, on_study, v) : STORE_ERROR;
+    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no such %s", t->what), -1;
     if (rc != STORE_OK || !v->out || (with_snapshot && !v->snapshot)) {
         view_free(v);
         return phev_reply_store_error(rs), -1;
@@ -144,17 +157,18 @@ static json_t *items_of(const study_type *t, int64_t id, int *rc) {
     return a;
 }
 
+/* The study of the path: its row and object, or a reply and -1. */
+static int load(const study_type *t, phev_request *rq, phev_response *rs, int with_snapshot,
+                int64_t *id, view_ctx *v) {
+    memset(v, 0, sizeof *v);
+    if (parse_id(t, rs, rq->params[0], id)) return -1;
+    return load_row(t, rq, rs, with_snapshot, *id, v);
+}
+
 static void reply_study(const study_type *t, phev_request *rq, phev_response *rs, int64_t id,
                         int status, int with_items) {
     view_ctx v;
-    char ids[PHEV_ID_MAX];
-    phev_id_format(ids, t->id_kind, id);
-    const char *saved = rq->params[0];
-    rq->params[0] = ids;
-    int64_t got;
-    int bad = load(t, rq, rs, 0, &got, &v);
-    rq->params[0] = saved;
-    if (bad) return;
+    if (load_row(t, rq, rs, 0, id, &v)) return;
     free(v.bounds);
     if (with_items) {
         int rc;
@@ -162,9 +176,9 @@ static void reply_study(const study_type *t, phev_request *rq, phev_response *rs
         if (rc != STORE_OK) return json_decref(v.out), phev_reply_store_error(rs);
     }
     phev_reply_json(rs, status, v.out);
-    if (status == 202) {
+    if (status == 202 && strstr(rq->route, "{id}") == NULL) {
         char loc[96];
-        snprintf(loc, sizeof loc, "%s%s", t->path, ids);
+        snprintf(loc, sizeof loc, "%s%s", t->path, v.id);
         phev_add_header(rs, "Location", loc);
     }
 }
@@ -228,9 +242,9 @@ static void create(const study_type *t, phev_request *rq, phev_response *rs, con
                    const phev_run_request *r, int total) {
     phev_store *s = phev_store_thread();
     int64_t id = 0;
-    char *base = base_of(t, r);
+    char *base = base_of(t, r), public_id[PHEV_ID_MAX];
     int rc = s && base ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, base,
-                                            spec, total, rq->srv->cfg.max_queued, &id)
+                                            spec, total, rq->srv->cfg.max_queued, &id, public_id)
                        : STORE_ERROR;
     free(base);
     if (rc == STORE_LIMIT) {
@@ -352,18 +366,19 @@ void phev_h_replace_create(phev_request *rq, phev_response *rs) {
 
 typedef struct {
     const study_type *t;
+    phev_queue *q;
     phev_page page;
 } list_ctx;
 
 static void on_list(void *ctx, const store_study_row *r) {
     list_ctx *l = ctx;
-    phev_page_add(&l->page, r->id, study_json(l->t, r));
+    phev_page_add(&l->page, r->public_id, study_json(l->t, r, l->q));
 }
 
 /* Newest first, a page at a time as every list ({"items", "next"}). */
 static void list(const study_type *t, phev_request *rq, phev_response *rs) {
-    list_ctx l = {t, {0}};
-    if (phev_page_begin(rq, rs, &l.page)) return;
+    list_ctx l = {t, rq->srv->queue, {0}};
+    if (phev_page_begin(rq, rs, t->id_kind, &l.page)) return;
     phev_store *s = phev_store_thread();
     int rc = s ? store_study_list(s, t->kind, rq->team_id, l.page.before,
                                   phev_page_fetch_limit(&l.page), on_list, &l)
@@ -384,8 +399,11 @@ static void cancel(const study_type *t, phev_request *rq, phev_response *rs) {
     if (strcmp(was, "queued") && strcmp(was, "running"))
         return phev_reply_problem(rs, 409, NULL, "%s '%s' is already %s", t->what, rq->params[0],
                                   was);
-    /* a running one stops at its worker's next commit (within about PHEV_EXEC_BATCH_S) */
-    reply_study(t, rq, rs, id, strcmp(was, "running") ? 200 : 202, 0);
+    /* a running one stops before its workers' next simulated day; 202 only if they have not
+     * let go within the wait */
+    int released = !strcmp(was, "queued") ||
+                   phev_queue_cancel(rq->srv->queue, t->job, id, PHEV_CANCEL_WAIT_MS);
+    reply_study(t, rq, rs, id, released ? 200 : 202, 0);
 }
 
 static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
@@ -394,6 +412,8 @@ static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
     phev_store *s = phev_store_thread();
     const char *was = NULL;
     int rc = s ? store_study_cancel(s, t->kind, rq->team_id, id, &was) : STORE_ERROR;
+    if (rc == STORE_OK && !strcmp(was, "running"))
+        phev_queue_cancel(rq->srv->queue, t->job, id, PHEV_CANCEL_WAIT_MS);
     if (rc == STORE_OK) rc = store_study_delete(s, t->kind, rq->team_id, id);
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
@@ -434,9 +454,8 @@ void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
     view_ctx v;
     if (load(&sweep_type, rq, rs, 1, &id, &v)) return;
     long total = (long)json_integer_value(json_object_get(v.out, "cells_total"));
-    char *end;
-    long index = strtol(rq->params[1], &end, 10);
-    if (*end || end == rq->params[1] || index < 0 || index >= total) {
+    long long index = 0;
+    if (phev_parse_digits(rq->params[1], PHEV_SWEEP_MAX_DAY_CELLS, &index) || index >= total) {
         phev_reply_problem(rs, 404, NULL, "sweep '%s' has cells 0 to %ld; no cell '%s'",
                            rq->params[0], total - 1, rq->params[1]);
         return view_free(&v);
@@ -459,7 +478,7 @@ void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
     if (!day) {
         json_decref(cell);
         view_free(&v);
-        return phev_reply_problem(rs, 500, NULL, "cannot recompute cell %ld: %s%s%s", index,
+        return phev_reply_problem(rs, 500, NULL, "cannot recompute cell %lld: %s%s%s", index,
                                   err.field, *err.field ? ": " : "", err.message);
     }
     json_t *o = json_object();

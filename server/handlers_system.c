@@ -1,6 +1,7 @@
 #include "handlers_system.h"
 
 #include <fcntl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,13 +19,30 @@
 
 #define STATIC_PATH_MAX 512
 
+/* While writes fail, whether they work again is probed with a one-row write, at most once a
+ * second over all requests (the workers' retries find out too). */
+static int store_writable(phev_store *s, char *why, size_t n) {
+    static atomic_long last_probe;
+    if (!phev_store_degraded(why, n)) return 1;
+    long now = (long)time(NULL), before = atomic_load(&last_probe);
+    if (s && now != before && atomic_compare_exchange_strong(&last_probe, &before, now))
+        store_probe(s);
+    return !phev_store_degraded(why, n);
+}
+
 void phev_h_healthz(phev_request *rq, phev_response *rs) {
     json_t *o = json_object();
-    int db = phev_store_thread() != NULL;
-    json_object_set_new(o, "status", json_string(db ? "ok" : "degraded"));
+    phev_store *s = phev_store_thread();
+    char why[512] = "";
+    int db = s != NULL, writable = db && store_writable(s, why, sizeof why);
+    int stopping = atomic_load(&rq->srv->draining);
+    const char *status = stopping ? "stopping" : db && writable ? "ok" : "degraded";
+    json_object_set_new(o, "status", json_string(status));
     json_object_set_new(o, "database", json_boolean(db));
+    json_object_set_new(o, "writable", json_boolean(writable));
+    json_object_set_new(o, "store_error", why[0] ? json_string(why) : json_null());
     json_object_set_new(o, "workers", json_integer(phev_queue_workers(rq->srv->queue)));
-    phev_reply_json(rs, db ? 200 : 503, o);
+    phev_reply_json(rs, strcmp(status, "ok") ? 503 : 200, o);
 }
 
 void phev_h_metrics(phev_request *rq, phev_response *rs) {

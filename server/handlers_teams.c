@@ -10,10 +10,8 @@
 #include "store.h"
 
 static json_t *team_json(const store_team_row *r) {
-    char id[PHEV_ID_MAX];
-    phev_id_format(id, PHEV_ID_TEAM, r->id);
     json_t *o = json_object();
-    json_object_set_new(o, "id", json_string(id));
+    json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", json_string(r->name));
     json_object_set_new(o, "created_at", json_string(r->created_at));
     return o;
@@ -44,16 +42,13 @@ void phev_h_team_create(phev_request *rq, phev_response *rs) {
     }
     json_decref(body);
     phev_store *s = phev_store_thread();
-    char token[PHEV_TOKEN_MAX];
+    char token[PHEV_TOKEN_MAX], ids[PHEV_ID_MAX];
     int64_t id;
-    int rc = s ? phev_auth_new_team(s, name, token, &id) : STORE_ERROR;
+    int rc = s ? phev_auth_new_team(s, name, token, &id, ids) : STORE_ERROR;
     if (rc == STORE_CONFLICT)
         return phev_reply_problem(rs, 409, "/name", "a team named '%s' exists", name);
     if (rc != STORE_OK) return phev_reply_store_error(rs);
-    json_t *o = NULL;
-    char ids[PHEV_ID_MAX];
-    phev_id_format(ids, PHEV_ID_TEAM, id);
-    o = json_object();
+    json_t *o = json_object();
     json_object_set_new(o, "id", json_string(ids));
     json_object_set_new(o, "name", json_string(name));
     json_object_set_new(o, "token", json_string(token));
@@ -62,12 +57,12 @@ void phev_h_team_create(phev_request *rq, phev_response *rs) {
 }
 
 static void on_team_page(void *ctx, const store_team_row *r) {
-    phev_page_add(ctx, r->id, team_json(r));
+    phev_page_add(ctx, r->public_id, team_json(r));
 }
 
 void phev_h_team_list(phev_request *rq, phev_response *rs) {
     phev_page p;
-    if (phev_page_begin(rq, rs, &p)) return;
+    if (phev_page_begin(rq, rs, PHEV_ID_TEAM, &p)) return;
     phev_store *s = phev_store_thread();
     if (!s || store_team_list(s, p.before, phev_page_fetch_limit(&p), on_team_page, &p)) {
         json_decref(phev_page_end(&p));

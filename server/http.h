@@ -2,7 +2,18 @@
  * request body up to --max-body, matches the route (routes.h), authenticates, checks the content
  * type and hands a phev_request to the route's handler, which fills a phev_response. Errors are
  * RFC 7807 problem documents (application/problem+json) with "status", "title", "detail" and, for
- * validation errors, the JSON "pointer" of the offending member (or the query "parameter"). */
+ * validation errors, the JSON "pointer" of the offending member (or the query "parameter").
+ *
+ * Before any handler (issue 15): connections beyond --max-connections, or beyond
+ * --max-connections-per-ip from one address, get a canned 503 and are closed at once; a client
+ * has --header-timeout seconds to send its headers (and between two requests on a connection)
+ * and --body-timeout seconds of silence while its body arrives or its answer leaves; the framing
+ * is checked when the headers are in (a second, different Content-Length, Content-Length with
+ * Transfer-Encoding: 400; a transfer coding other than chunked: 501; a declared body over
+ * --max-body with Expect: 100-continue: 413 before the upload; a URL over PHEV_HTTP_URL_MAX:
+ * 414; headers over PHEV_HTTP_HEADERS_MAX: 431); invalid UTF-8 in the path or the query is a
+ * 400 naming the parameter; a Content-Type charset other than UTF-8 is a 415; and while the
+ * server stops, requests that would change anything get 503. */
 #ifndef PHEV_HTTP_H
 #define PHEV_HTTP_H
 
@@ -15,6 +26,8 @@
 
 #define PHEV_MAX_PATH_PARAMS 4
 #define PHEV_MAX_HEADERS 8
+#define PHEV_HTTP_URL_MAX 8192      /* path and query, decoded */
+#define PHEV_HTTP_HEADERS_MAX 16384 /* the request line and headers */
 
 struct MHD_Connection;
 struct MHD_Daemon;
@@ -30,6 +43,10 @@ typedef struct {
     char content_type[96]; /* media type, lower case, parameters dropped; "" when absent */
     int64_t team_id;       /* the caller's team (team routes) */
     char team_name[64];
+    /* A request made without a connection (tests, fuzzing: conn NULL) carries its query
+     * arguments and headers here: key, value, key, value, ..., NULL. */
+    const char *const *args;
+    const char *const *headers;
 } phev_request;
 
 typedef struct {
@@ -46,9 +63,19 @@ typedef struct {
 int phev_http_start(phev_server *srv, struct MHD_Daemon **out);
 void phev_http_stop(struct MHD_Daemon *d);
 
-/* A query argument (decoded) or a request header, NULL if absent. */
+/* The whole answer to a request whose body has been read (body_too_large: it was over
+ * --max-body): framing, routing, authentication, checks and the handler. Free the response with
+ * phev_response_free. */
+void phev_http_answer(phev_request *rq, int body_too_large, phev_response *rs);
+void phev_response_free(phev_response *rs);
+
+/* A query argument (decoded) or a request header (the first of that name), NULL if absent. */
 const char *phev_query(const phev_request *rq, const char *key);
 const char *phev_header(const phev_request *rq, const char *name);
+/* Calls fn for every query argument (kind 0) or header (kind 1), in order; stops when it
+ * returns nonzero. */
+void phev_request_each(const phev_request *rq, int kind,
+                       int (*fn)(void *ctx, const char *key, const char *value), void *ctx);
 
 /* Replies. Each takes ownership of what it is given. */
 void phev_reply_json(phev_response *rs, int status, json_t *body);

@@ -5,6 +5,7 @@
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "metrics.h"
@@ -12,21 +13,32 @@
 #include "store.h"
 #include "study_exec.h"
 
+#define STALL_MSG_MAX 512
+
 typedef struct {
     pthread_t thread;
     phev_queue *q;
-    int64_t run_id; /* 0 when idle or on a bank; guarded by q->mu */
-    int busy;       /* guarded by q->mu */
+    /* what the worker holds (runs and banks; studies are found through study_exec.h) and
+     * whether its writes are stalled: guarded by q->mu */
+    int holds;
+    phev_job_kind kind;
+    int64_t id;
+    int busy;
+    int stalled;
+    phev_job_kind stalled_kind;
+    int64_t stalled_id;
+    char stall_msg[STALL_MSG_MAX];
     atomic_int cancel;
 } worker;
 
 struct phev_queue {
     pthread_mutex_t mu;
     pthread_cond_t work;     /* new work, or stopping */
-    pthread_cond_t released; /* a worker let go of a run */
+    pthread_cond_t released; /* a worker let go of a job */
     atomic_int stop;
     atomic_uint posted; /* bumped by every notify: helpers of a study go back to the queue */
     int pending;        /* notifications not yet taken */
+    int stopped;        /* the workers are joined (only the stopping thread touches it) */
     int n;
     worker w[];
 };
@@ -42,13 +54,15 @@ static void deadline_in(struct timespec *ts, long ms) {
 }
 
 /* Claims under the queue lock, so that a cancel never falls between the claim and the worker
- * recording which run it holds. */
-static int claim_run(worker *w, phev_store *s, store_claim *c) {
+ * recording which job it holds. */
+static int claim_job(worker *w, phev_store *s, store_job *j) {
     phev_queue *q = w->q;
     pthread_mutex_lock(&q->mu);
-    int rc = store_run_claim(s, c);
+    int rc = store_job_claim(s, j);
     if (rc == STORE_OK) {
-        w->run_id = c->id;
+        w->holds = 1;
+        w->kind = j->kind == STORE_JOB_RUN ? PHEV_JOB_RUN : PHEV_JOB_BANK;
+        w->id = j->kind == STORE_JOB_RUN ? j->run.id : j->bank_id;
         w->busy = 1;
         atomic_store(&w->cancel, 0);
     }
@@ -58,8 +72,9 @@ static int claim_run(worker *w, phev_store *s, store_claim *c) {
 
 static void let_go(worker *w) {
     pthread_mutex_lock(&w->q->mu);
-    w->run_id = 0;
+    w->holds = 0;
     w->busy = 0;
+    w->stalled = 0;
     pthread_cond_broadcast(&w->q->released);
     pthread_mutex_unlock(&w->q->mu);
 }
@@ -67,6 +82,17 @@ static void let_go(worker *w) {
 static void set_busy(worker *w, int busy) {
     pthread_mutex_lock(&w->q->mu);
     w->busy = busy;
+    if (!busy) w->stalled = 0;
+    pthread_mutex_unlock(&w->q->mu);
+}
+
+static void on_stalled(void *arg, phev_job_kind kind, int64_t id, const char *msg) {
+    worker *w = arg;
+    pthread_mutex_lock(&w->q->mu);
+    w->stalled = msg != NULL;
+    w->stalled_kind = kind;
+    w->stalled_id = id;
+    snprintf(w->stall_msg, sizeof w->stall_msg, "%s", msg ? msg : "");
     pthread_mutex_unlock(&w->q->mu);
 }
 
@@ -82,9 +108,20 @@ static void wake_idle(void *arg) {
     pthread_mutex_unlock(&q->mu);
 }
 
-/* A sweep or a replacement study (after banks and runs), else a hand with one. */
+static phev_exec_control control_of(worker *w, int with_posted) {
+    phev_exec_control ctl = {&w->cancel,
+                             &w->q->stop,
+                             with_posted ? &w->q->posted : NULL,
+                             with_posted ? wake_idle : NULL,
+                             w->q,
+                             on_stalled,
+                             w};
+    return ctl;
+}
+
+/* A sweep or a replacement study (after runs and banks), else a hand with one. */
 static int study_once(worker *w, phev_store *s) {
-    phev_exec_control ctl = {&w->cancel, &w->q->stop, &w->q->posted, wake_idle, w->q};
+    phev_exec_control ctl = control_of(w, 1);
     store_study_claim sc;
     if (store_study_claim_next(s, &sc) != STORE_OK) {
         if (!phev_study_open()) return 0; /* an idle worker is not counted busy */
@@ -105,25 +142,21 @@ static int study_once(worker *w, phev_store *s) {
 
 /* One unit of work if there is any: 1 if something was done, 0 if the queue was empty. */
 static int work_once(worker *w, phev_store *s) {
-    int64_t bank_id;
-    char *params;
-    if (store_bank_claim(s, &bank_id, &params) == STORE_OK) {
-        set_busy(w, 1);
-        phev_bank_exec(s, bank_id, params);
-        free(params);
-        set_busy(w, 0);
-        return 1;
+    store_job j;
+    if (claim_job(w, s, &j) != STORE_OK) return study_once(w, s);
+    phev_exec_control ctl = control_of(w, 0);
+    phev_exec_outcome o;
+    if (j.kind == STORE_JOB_BANK) {
+        o = phev_bank_exec(s, &j, &ctl);
+    } else {
+        o = phev_run_exec(s, &j.run, &ctl);
+        if (o == PHEV_EXEC_DONE || o == PHEV_EXEC_FAILED || o == PHEV_EXEC_CANCELLED)
+            phev_metrics_runs_finished(outcome_status(o));
     }
-    store_claim c;
-    if (claim_run(w, s, &c) != STORE_OK) return study_once(w, s);
-    phev_exec_control ctl = {&w->cancel, &w->q->stop, NULL, NULL, NULL};
-    phev_exec_outcome o = phev_run_exec(s, &c, &ctl);
-    if (o == PHEV_EXEC_DONE || o == PHEV_EXEC_FAILED || o == PHEV_EXEC_CANCELLED)
-        phev_metrics_runs_finished(outcome_status(o));
     if (o == PHEV_EXEC_STORE_ERROR)
-        fprintf(stderr, "phevlife serve: run %lld: the store failed; it resumes at restart\n",
-                (long long)c.id);
-    store_claim_free(&c);
+        fprintf(stderr, "phevlife serve: %s %lld: the store failed; it resumes at restart\n",
+                j.kind == STORE_JOB_BANK ? "bank" : "run", (long long)w->id);
+    store_job_free(&j);
     let_go(w);
     return 1;
 }
@@ -161,7 +194,7 @@ int phev_queue_start(int workers, phev_queue **out) {
         q->w[i].q = q;
         if (pthread_create(&q->w[i].thread, NULL, worker_main, &q->w[i])) {
             q->n = i;
-            phev_queue_stop(q);
+            phev_queue_free(q);
             return -1;
         }
     }
@@ -170,6 +203,7 @@ int phev_queue_start(int workers, phev_queue **out) {
 }
 
 void phev_queue_notify(phev_queue *q) {
+    if (!q) return;
     atomic_fetch_add(&q->posted, 1);
     pthread_mutex_lock(&q->mu);
     if (q->pending < q->n) q->pending++;
@@ -177,27 +211,58 @@ void phev_queue_notify(phev_queue *q) {
     pthread_mutex_unlock(&q->mu);
 }
 
-static worker *holder(phev_queue *q, int64_t run_id) {
+static worker *holder(phev_queue *q, phev_job_kind kind, int64_t id) {
     for (int i = 0; i < q->n; i++)
-        if (q->w[i].run_id == run_id) return &q->w[i];
+        if (q->w[i].holds && q->w[i].kind == kind && q->w[i].id == id) return &q->w[i];
     return NULL;
 }
 
-int phev_queue_cancel(phev_queue *q, int64_t run_id, int timeout_ms) {
+/* A study is held by whichever workers compute it; study_exec.h halts it and counts them. */
+static int cancel_study(phev_job_kind kind, int64_t id, int timeout_ms) {
+    store_study_kind sk = kind == PHEV_JOB_SWEEP ? STORE_SWEEP : STORE_REPLACE;
+    phev_study_halt(sk, id);
+    const struct timespec step = {0, 10000000L};
+    for (int waited = 0; phev_study_workers(sk, id) > 0; waited += 10) {
+        if (waited >= timeout_ms) return 0;
+        nanosleep(&step, NULL);
+    }
+    return 1;
+}
+
+int phev_queue_cancel(phev_queue *q, phev_job_kind kind, int64_t id, int timeout_ms) {
+    if (kind == PHEV_JOB_SWEEP || kind == PHEV_JOB_REPLACE)
+        return cancel_study(kind, id, timeout_ms);
+    if (!q) return 1;
     struct timespec ts;
     deadline_in(&ts, timeout_ms);
     pthread_mutex_lock(&q->mu);
-    worker *w = holder(q, run_id);
+    worker *w = holder(q, kind, id);
     if (w) atomic_store(&w->cancel, 1);
     int rc = 0;
-    while ((w = holder(q, run_id)) && rc != ETIMEDOUT)
+    while ((w = holder(q, kind, id)) && rc != ETIMEDOUT)
         rc = pthread_cond_timedwait(&q->released, &q->mu, &ts);
-    int released = holder(q, run_id) == NULL;
+    int released = holder(q, kind, id) == NULL;
     pthread_mutex_unlock(&q->mu);
     return released;
 }
 
+int phev_queue_stalled(phev_queue *q, phev_job_kind kind, int64_t id, char *msg, size_t n) {
+    if (!q) return 0;
+    int found = 0;
+    pthread_mutex_lock(&q->mu);
+    for (int i = 0; i < q->n && !found; i++) {
+        const worker *w = &q->w[i];
+        if (w->stalled && w->stalled_kind == kind && w->stalled_id == id) {
+            found = 1;
+            if (msg && n) snprintf(msg, n, "%s", w->stall_msg);
+        }
+    }
+    pthread_mutex_unlock(&q->mu);
+    return found;
+}
+
 int phev_queue_busy(phev_queue *q) {
+    if (!q) return 0;
     pthread_mutex_lock(&q->mu);
     int n = 0;
     for (int i = 0; i < q->n; i++) n += q->w[i].busy;
@@ -206,16 +271,22 @@ int phev_queue_busy(phev_queue *q) {
 }
 
 int phev_queue_workers(const phev_queue *q) {
-    return q->n;
+    return q ? q->n : 0;
 }
 
 void phev_queue_stop(phev_queue *q) {
-    if (!q) return;
+    if (!q || q->stopped) return;
     pthread_mutex_lock(&q->mu);
     atomic_store(&q->stop, 1);
     pthread_cond_broadcast(&q->work);
     pthread_mutex_unlock(&q->mu);
     for (int i = 0; i < q->n; i++) pthread_join(q->w[i].thread, NULL);
+    q->stopped = 1;
+}
+
+void phev_queue_free(phev_queue *q) {
+    if (!q) return;
+    phev_queue_stop(q);
     pthread_cond_destroy(&q->work);
     pthread_cond_destroy(&q->released);
     pthread_mutex_destroy(&q->mu);

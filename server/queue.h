@@ -1,11 +1,17 @@
-/* The run queue: N worker threads taking work from the store, banks to generate first (runs may
- * wait for them), then queued runs, fairly across teams (store_run_claim). Each worker computes
- * with its own store connection (run_exec.h). Posting work wakes a worker; workers also poll the
- * store every PHEV_QUEUE_POLL_S in case work arrived from elsewhere. */
+/* The job queue: N worker threads taking work from the store: queued runs and banks, fairly
+ * across teams (store_job_claim: the team with the fewest running jobs first, then the oldest
+ * job of either kind), then sweeps and replacement studies, which every otherwise idle worker
+ * helps with (study_exec.h). Each worker computes with its own store connection (run_exec.h).
+ * Posting work wakes a worker; workers also poll the store every PHEV_QUEUE_POLL_S in case work
+ * arrived from elsewhere. A NULL queue (a server without workers: tests, fuzzing) accepts every
+ * call and does nothing. */
 #ifndef PHEV_QUEUE_H
 #define PHEV_QUEUE_H
 
+#include <stddef.h>
 #include <stdint.h>
+
+#include "run_exec.h"
 
 #define PHEV_QUEUE_MAX_WORKERS 256
 #define PHEV_QUEUE_POLL_S 1
@@ -15,14 +21,21 @@ typedef struct phev_queue phev_queue;
 int phev_queue_start(int workers, phev_queue **out);
 /* New work is in the store. */
 void phev_queue_notify(phev_queue *q);
-/* Makes the worker computing run_id stop it after its current day (the store must already hold
- * the cancel request) and waits up to timeout_ms for it to let go. 1 when no worker holds the run
- * any more, 0 on timeout. */
-int phev_queue_cancel(phev_queue *q, int64_t run_id, int timeout_ms);
+/* Makes the workers computing job (kind, id) stop it before their next simulated day, cycle
+ * attempt or study item (the store must already hold the cancel request) and waits up to
+ * timeout_ms for them to let go. 1 when no worker holds the job any more, 0 on timeout. */
+int phev_queue_cancel(phev_queue *q, phev_job_kind kind, int64_t id, int timeout_ms);
+/* Whether a worker's write of job (kind, id) is failing and being retried: 1 with the store's
+ * message in msg, else 0. */
+int phev_queue_stalled(phev_queue *q, phev_job_kind kind, int64_t id, char *msg, size_t n);
 /* Workers currently computing. */
 int phev_queue_busy(phev_queue *q);
 int phev_queue_workers(const phev_queue *q);
-/* Stops every worker after its current day; their runs are checkpointed back to `queued`. */
+/* Stops every worker before its next simulated day (or cycle attempt, or study item) and waits
+ * for them: runs and banks are checkpointed back to `queued`, studies keep their committed items
+ * and go back to `queued`; each resumes at the next start. The queue still answers the other
+ * calls (HTTP threads may still be asking) until phev_queue_free. */
 void phev_queue_stop(phev_queue *q);
+void phev_queue_free(phev_queue *q);
 
 #endif

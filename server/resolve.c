@@ -6,12 +6,16 @@
 #include "bank_cache.h"
 #include "bank_json.h"
 #include "cycle_json.h"
-#include "ids.h"
 #include "vehicle_json.h"
 
 void phev_resolved_free(phev_resolved *r) {
     json_decref(r->json);
     memset(r, 0, sizeof *r);
+}
+
+int phev_resolve_id(phev_store *s, phev_id_kind kind, const char *text, int64_t *id) {
+    if (!text || !phev_id_valid(text, kind)) return STORE_NOT_FOUND;
+    return s ? store_id_lookup(s, kind, text, id) : STORE_ERROR;
 }
 
 static int fail(int *status, int code, phev_error *err, const char *ptr, const char *fmt,
@@ -42,10 +46,10 @@ static void on_object(void *ctx, const store_object_row *r) {
 static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk, const char *text,
                   const char *ptr, const char *noun, phev_resolved *out, int *status,
                   phev_error *err) {
-    int64_t id;
-    if (phev_id_parse(text, idk, &id)) return fail(status, 422, err, ptr, "no %s", text);
+    int64_t id = 0;
     body_ctx b = {NULL, ""};
-    int rc = store_object_get(s, kind, team, id, 1, on_object, &b);
+    int rc = phev_resolve_id(s, idk, text, &id);
+    if (rc == STORE_OK) rc = store_object_get(s, kind, team, id, 1, on_object, &b);
     if (rc == STORE_NOT_FOUND) {
         *status = 422;
         return phev_fail(err, ptr, "your team has no %s '%s'", noun, text);
@@ -173,11 +177,10 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
         out->json = phev_bank_to_json(b);
         phev_bank_cache_release(b);
     } else {
-        int64_t id;
+        int64_t id = 0;
         bank_ctx b = {NULL, ""};
-        int rc = phev_id_parse(text, PHEV_ID_BANK, &id)
-                     ? STORE_NOT_FOUND
-                     : store_bank_get(s, team, id, 1, on_bank, &b);
+        int rc = phev_resolve_id(s, PHEV_ID_BANK, text, &id);
+        if (rc == STORE_OK) rc = store_bank_get(s, team, id, 1, on_bank, &b);
         if (rc == STORE_NOT_FOUND)
             return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
         if (rc != STORE_OK) return fail(status, 503, err, ptr, "the store failed%s", "");

@@ -15,6 +15,7 @@
 #include <stdint.h>
 
 #include "error.h"
+#include "ids.h"
 #include "store.h"
 
 typedef struct {
@@ -24,6 +25,10 @@ typedef struct {
 } phev_resolved;
 
 void phev_resolved_free(phev_resolved *r);
+
+/* The row of a public id of that kind (ids.h): STORE_OK, STORE_NOT_FOUND (not of that form, or
+ * no such row: any team's; the caller checks the team) or STORE_ERROR. */
+int phev_resolve_id(phev_store *s, phev_id_kind kind, const char *text, int64_t *id);
 
 /* *price_set receives the preset's price set when the vehicle is a preset, else "default". */
 int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,

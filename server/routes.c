@@ -15,7 +15,7 @@
 
 static const phev_route routes[] = {
     {"GET", "/healthz", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_healthz},
-    {"GET", "/metrics", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_metrics},
+    {"GET", "/metrics", PHEV_AUTH_METRICS, PHEV_BODY_NONE, phev_h_metrics},
     {"GET", V1 "/openapi.json", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_openapi},
     {"GET", V1 "/presets", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_presets},
     {"POST", V1 "/teams", PHEV_AUTH_ADMIN, PHEV_BODY_JSON, phev_h_team_create},
@@ -38,6 +38,7 @@ static const phev_route routes[] = {
     {"GET", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_get},
     {"DELETE", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_delete},
     {"GET", V1 "/banks/{id}/cycles/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cycle},
+    {"POST", V1 "/banks/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cancel},
     {"POST", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_run_create},
     {"GET", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_list},
     {"GET", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_get},

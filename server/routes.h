@@ -11,7 +11,8 @@
 
 typedef void (*phev_handler)(phev_request *rq, phev_response *rs);
 
-typedef enum { PHEV_AUTH_NONE, PHEV_AUTH_TEAM, PHEV_AUTH_ADMIN } phev_auth_kind;
+/* METRICS: the admin token or the --metrics-token. */
+typedef enum { PHEV_AUTH_NONE, PHEV_AUTH_TEAM, PHEV_AUTH_ADMIN, PHEV_AUTH_METRICS } phev_auth_kind;
 typedef enum { PHEV_BODY_NONE, PHEV_BODY_JSON, PHEV_BODY_JSON_OR_CSV } phev_body_kind;
 
 typedef struct {

@@ -1,6 +1,7 @@
 #include "run_exec.h"
 
 #include <jansson.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,23 +113,46 @@ static int add_day(batch *b, const phev_day_result *d, const phev_profile *p, in
     return b->body[i] && (!keep || b->profile[i]) ? 0 : -1;
 }
 
-/* A commit that fails for a passing reason (a long lock held elsewhere beyond the busy timeout,
- * a full disk being cleared) is retried with growing pauses, so that a run is not left stranded
- * in `running` until the next restart. */
-static int commit_with_retry(phev_store *s, const store_batch *sb) {
-    int rc = store_commit_batch(s, sb);
-    for (int attempt = 0; rc == STORE_ERROR && attempt < PHEV_EXEC_COMMIT_RETRIES; attempt++) {
-        struct timespec pause = {0, 100000000L << attempt};
-        while (pause.tv_nsec >= 1000000000L) pause.tv_sec++, pause.tv_nsec -= 1000000000L;
-        nanosleep(&pause, NULL);
-        rc = store_commit_batch(s, sb);
+int phev_exec_halted(void *arg) {
+    const phev_exec_control *ctl = arg;
+    return atomic_load(ctl->stop) || (ctl->cancel && atomic_load(ctl->cancel));
+}
+
+/* Sleeps `seconds` in short steps, returning early (1) when the server stops. */
+static int pause_unless_stopped(const phev_exec_control *ctl, double seconds) {
+    const struct timespec step = {0, 50000000L};
+    for (double slept = 0.0; slept < seconds; slept += 0.05) {
+        if (atomic_load(ctl->stop)) return 1;
+        nanosleep(&step, NULL);
     }
+    return atomic_load(ctl->stop);
+}
+
+/* A write that fails for a passing reason (a full disk being cleared, a long lock held elsewhere
+ * beyond the busy timeout) is retried with growing pauses, so that a job is never left
+ * `running` with nobody working on it; meanwhile it is reported stalled with the reason. */
+int phev_exec_write(phev_store *s, const phev_exec_control *ctl, phev_job_kind kind, int64_t id,
+                    phev_store_write write, const void *arg) {
+    int rc = write(s, arg), stalled = 0;
+    for (double pause = PHEV_EXEC_RETRY_FIRST_S; rc == STORE_ERROR;
+         pause = fmin(2.0 * pause, PHEV_EXEC_RETRY_MAX_S)) {
+        stalled = 1;
+        if (ctl->stalled) ctl->stalled(ctl->stalled_arg, kind, id, store_last_error(s));
+        if (pause_unless_stopped(ctl, pause)) break;
+        rc = write(s, arg);
+    }
+    if (stalled && rc != STORE_ERROR && ctl->stalled)
+        ctl->stalled(ctl->stalled_arg, kind, id, NULL);
     return rc;
+}
+
+static int write_batch(phev_store *s, const void *arg) {
+    return store_commit_batch(s, arg);
 }
 
 /* Commits the batch with the run's state after its last day. */
 static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char *status,
-                  const char *error) {
+                  const char *error, const phev_exec_control *ctl) {
     phev_run_carry carry = phev_run_get_carry(x->run);
     unsigned char state[PHEV_SUMMARY_STATE_BYTES];
     phev_summary_pack(&x->sum, state);
@@ -150,7 +174,7 @@ static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char
         .eol_reason = x->sum.eol_reason,
         .error = error,
     };
-    int rc = commit_with_retry(s, &sb);
+    int rc = phev_exec_write(s, ctl, PHEV_JOB_RUN, id, write_batch, &sb);
     free(summary);
     if (rc == STORE_OK) phev_metrics_days(b->n);
     batch_clear(b);
@@ -159,10 +183,10 @@ static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char
 
 /* A failure before or during the computation, recorded on the run with the days so far. */
 static int record_failure(phev_store *s, const store_claim *c, exec_state *x, batch *b,
-                          const phev_error *err) {
+                          const phev_error *err, const phev_exec_control *ctl) {
     char msg[600];
     error_text(err, msg, sizeof msg);
-    if (x->run) return commit(s, c->id, x, b, "failed", msg);
+    if (x->run) return commit(s, c->id, x, b, "failed", msg, ctl);
     store_batch sb = {.run_id = c->id,
                       .days_done = c->days_done,
                       .status = "failed",
@@ -171,7 +195,7 @@ static int record_failure(phev_store *s, const store_claim *c, exec_state *x, ba
                       .carry = {c->carry[0], c->carry[1], c->carry[2]},
                       .summary_state = c->summary_state,
                       .summary_state_len = c->summary_state_len};
-    return store_commit_batch(s, &sb);
+    return phev_exec_write(s, ctl, PHEV_JOB_RUN, c->id, write_batch, &sb);
 }
 
 static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
@@ -203,20 +227,20 @@ static phev_exec_outcome compute(phev_store *s, const store_claim *c, exec_state
     for (;;) {
         phev_day_result d;
         int keep, rc = next_day(x, &d, &keep, &err);
-        if (rc < 0) return outcome_of(record_failure(s, c, x, b, &err), PHEV_EXEC_FAILED);
+        if (rc < 0) return outcome_of(record_failure(s, c, x, b, &err, ctl), PHEV_EXEC_FAILED);
         phev_summary_add(&x->sum, &d);
         if (rc == 1) x->sum.eol_reason = phev_run_end_reason(&x->spec, &d, d.day);
         if (add_day(b, &d, &x->profile, keep)) {
             phev_fail(&err, "/", "out of memory");
-            return outcome_of(record_failure(s, c, x, b, &err), PHEV_EXEC_FAILED);
+            return outcome_of(record_failure(s, c, x, b, &err, ctl), PHEV_EXEC_FAILED);
         }
-        if (rc == 1) return outcome_of(commit(s, c->id, x, b, "done", NULL), PHEV_EXEC_DONE);
+        if (rc == 1) return outcome_of(commit(s, c->id, x, b, "done", NULL, ctl), PHEV_EXEC_DONE);
         if (atomic_load(ctl->cancel))
-            return outcome_of(commit(s, c->id, x, b, "cancelled", NULL), PHEV_EXEC_CANCELLED);
+            return outcome_of(commit(s, c->id, x, b, "cancelled", NULL, ctl), PHEV_EXEC_CANCELLED);
         if (atomic_load(ctl->stop))
-            return outcome_of(commit(s, c->id, x, b, "queued", NULL), PHEV_EXEC_REQUEUED);
+            return outcome_of(commit(s, c->id, x, b, "queued", NULL, ctl), PHEV_EXEC_REQUEUED);
         if (b->n == PHEV_EXEC_BATCH_DAYS || now_s() - b->started >= PHEV_EXEC_BATCH_S) {
-            int crc = commit(s, c->id, x, b, NULL, NULL);
+            int crc = commit(s, c->id, x, b, NULL, NULL, ctl);
             if (crc != STORE_OK) return outcome_of(crc, PHEV_EXEC_DONE);
         }
     }
@@ -231,9 +255,9 @@ phev_exec_outcome phev_run_exec(phev_store *s, const store_claim *c, const phev_
     phev_error err = {{0}, {0}};
     phev_exec_outcome out;
     if (prepare(&x, c, &err))
-        out = outcome_of(record_failure(s, c, &x, &b, &err), PHEV_EXEC_FAILED);
+        out = outcome_of(record_failure(s, c, &x, &b, &err, ctl), PHEV_EXEC_FAILED);
     else if (c->cancel_requested)
-        out = outcome_of(commit(s, c->id, &x, &b, "cancelled", NULL), PHEV_EXEC_CANCELLED);
+        out = outcome_of(commit(s, c->id, &x, &b, "cancelled", NULL, ctl), PHEV_EXEC_CANCELLED);
     else
         out = compute(s, c, &x, &b, ctl);
     batch_clear(&b);
@@ -244,7 +268,8 @@ phev_exec_outcome phev_run_exec(phev_store *s, const store_claim *c, const phev_
 /* ------------------------------------------------------------------------------------------ */
 /* Banks                                                                                      */
 
-static int generate(const json_t *params, phev_bank *out, phev_error *err) {
+static int generate(const json_t *params, const phev_cancel *cancel, phev_bank *out,
+                    phev_error *err) {
     phev_bank_params p;
     phev_bank_params_default(&p);
     static const char *const extra[] = {"name", "seed_cycle", NULL};
@@ -253,28 +278,50 @@ static int generate(const json_t *params, phev_bank *out, phev_error *err) {
     if (phev_cycle_from_json(json_object_get(params, "seed_cycle"), "/seed_cycle", &seed, err))
         return -1;
     p.seed_cycle = seed;
-    int rc = phev_bank_generate(&p, out, err);
+    int rc = phev_bank_generate_until(&p, cancel, out, err);
     phev_cycle_free(&seed);
     return rc;
 }
 
-void phev_bank_exec(phev_store *s, int64_t bank_id, const char *params) {
+typedef struct {
+    int64_t id;
+    const char *status, *body, *error;
+} bank_end;
+
+static int write_bank_end(phev_store *s, const void *arg) {
+    const bank_end *e = arg;
+    return store_bank_finish(s, e->id, e->status, e->body, e->error);
+}
+
+phev_exec_outcome phev_bank_exec(phev_store *s, const store_job *job,
+                                 const phev_exec_control *ctl) {
     phev_error err = {{0}, {0}};
     json_error_t jerr;
-    json_t *p = json_loads(params, JSON_REJECT_DUPLICATES, &jerr);
+    json_t *p = json_loads(job->bank_params, JSON_REJECT_DUPLICATES, &jerr);
+    phev_cancel cancel = {phev_exec_halted, (void *)ctl};
     phev_bank b;
-    char *body = NULL;
-    int ok = p && generate(p, &b, &err) == 0;
-    if (ok) {
+    char *body = NULL, msg[600] = "";
+    phev_exec_outcome out = PHEV_EXEC_FAILED;
+    if (job->bank_cancelled)
+        out = PHEV_EXEC_CANCELLED;
+    else if (!p)
+        phev_fail(&err, "/", "unreadable bank parameters: %s", jerr.text);
+    else if (!generate(p, &cancel, &b, &err)) {
         body = dump(phev_bank_to_json(&b));
         phev_bank_free(&b);
-        if (!body) ok = 0, phev_fail(&err, "/", "out of memory");
-    } else if (!p) {
-        phev_fail(&err, "/", "unreadable bank parameters: %s", jerr.text);
+        out = body ? PHEV_EXEC_DONE : PHEV_EXEC_FAILED;
+        if (!body) phev_fail(&err, "/", "out of memory");
+    } else if (!strcmp(err.field, PHEV_CANCELLED_FIELD)) {
+        out = atomic_load(ctl->cancel) ? PHEV_EXEC_CANCELLED : PHEV_EXEC_REQUEUED;
     }
-    char msg[600];
     error_text(&err, msg, sizeof msg);
-    store_bank_finish(s, bank_id, ok ? body : NULL, ok ? NULL : msg);
+    static const char *const status[] = {[PHEV_EXEC_DONE] = "done",
+                                         [PHEV_EXEC_FAILED] = "failed",
+                                         [PHEV_EXEC_CANCELLED] = "cancelled",
+                                         [PHEV_EXEC_REQUEUED] = "queued"};
+    bank_end e = {job->bank_id, status[out], body, msg};
+    int rc = phev_exec_write(s, ctl, PHEV_JOB_BANK, job->bank_id, write_bank_end, &e);
     free(body);
     json_decref(p);
+    return outcome_of(rc, out);
 }

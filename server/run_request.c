@@ -9,8 +9,8 @@
 #include "resolve.h"
 #include "run_json.h"
 
-static const char *const own_keys[] = {"name", "vehicle", "prices", "cycle",
-                                       "bank", "shared",  "tags",   NULL};
+static const char *const own_keys[] = {"name",   "vehicle",        "prices", "cycle", "bank",
+                                       "shared", "share_snapshot", "tags",   NULL};
 
 static int known_key(const char *key) {
     for (const char *const *k = own_keys; *k; k++)
@@ -74,6 +74,11 @@ static int read_meta(const json_t *body, phev_run_request *r, const char *defaul
     if ((v = json_object_get(body, "shared")) && phev_jread_bool(v, "/shared", &shared, err))
         return -1;
     r->row.shared = shared;
+    int share_snapshot = 0;
+    if ((v = json_object_get(body, "share_snapshot")) &&
+        phev_jread_bool(v, "/share_snapshot", &share_snapshot, err))
+        return -1;
+    r->row.share_snapshot = share_snapshot;
     if ((v = json_object_get(body, "tags"))) {
         if (phev_run_tags_read(v, r->tags, &r->n_tags, &r->tags_json, err)) return -1;
     } else {

@@ -4,8 +4,9 @@
  *
  * Body members: name (1 to PHEV_RUN_NAME_MAX bytes; default "<strategy> on <cycle>"), vehicle
  * (required), prices (default: the vehicle preset's price set, else "default"), exactly one of
- * cycle and bank, shared (false), tags (up to PHEV_RUN_MAX_TAGS strings of 1 to
- * PHEV_RUN_TAG_MAX bytes), and the run parameters of api/run_json.h. */
+ * cycle and bank, shared (false), share_snapshot (false: other teams reading a shared run do not
+ * see its frozen inputs), tags (up to PHEV_RUN_MAX_TAGS strings of 1 to PHEV_RUN_TAG_MAX bytes),
+ * and the run parameters of api/run_json.h. */
 #ifndef PHEV_RUN_REQUEST_H
 #define PHEV_RUN_REQUEST_H
 

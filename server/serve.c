@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +22,14 @@
 #define DEFAULT_MAX_BODY (8u << 20)
 #define DEFAULT_MAX_QUEUED 100
 #define MAX_BODY_LIMIT (1024u << 20)
+/* Connections: a browser opens about 6, a script a few; 64 from one address is generous and one
+ * client holding them all still leaves the other 960 to everyone else. */
+#define DEFAULT_MAX_CONNECTIONS 1024
+#define DEFAULT_MAX_CONNECTIONS_PER_IP 64
+/* A client sends its headers within a round trip; 10 s covers a slow mobile link. The body
+ * timeout is an idle time (no byte in either direction), not a total. */
+#define DEFAULT_HEADER_TIMEOUT_S 10
+#define DEFAULT_BODY_TIMEOUT_S 60
 
 static int cores(void) {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
@@ -37,6 +46,10 @@ static void defaults(phev_config *c) {
     c->dp_threads_max = cores();
     c->max_body = DEFAULT_MAX_BODY;
     c->max_queued = DEFAULT_MAX_QUEUED;
+    c->max_connections = DEFAULT_MAX_CONNECTIONS;
+    c->max_connections_per_ip = DEFAULT_MAX_CONNECTIONS_PER_IP;
+    c->header_timeout_s = DEFAULT_HEADER_TIMEOUT_S;
+    c->body_timeout_s = DEFAULT_BODY_TIMEOUT_S;
 }
 
 static int bad(const char *opt, const char *msg) {
@@ -90,8 +103,21 @@ static void usage(void) {
         "usage: phevlife serve [--port 8080] [--bind 127.0.0.1] [--db var/phevlife.db]\n"
         "                      [--workers N] [--admin-token-file FILE] [--max-body 8M]\n"
         "                      [--max-queued 100] [--http-threads N] [--dp-threads-max N]\n"
-        "                      [--root DIR] [--quiet]\n"
+        "                      [--max-connections 1024] [--max-connections-per-ip 64]\n"
+        "                      [--header-timeout 10] [--body-timeout 60]\n"
+        "                      [--metrics-token TOKEN] [--root DIR] [--quiet]\n"
         "Serves the REST API (/api/v1, documented at /api/v1/openapi.json) and the dashboard.\n");
+}
+
+/* The token is kept for hashing at start-up, and wiped from the command line at once so that
+ * ps does not show it to other users for the life of the server. */
+static int metrics_token(phev_config *c, char *v) {
+    size_t n = strlen(v);
+    if (n < PHEV_ADMIN_TOKEN_MIN || n > PHEV_ADMIN_TOKEN_MAX)
+        return bad("--metrics-token", "must be 16 to 256 characters");
+    snprintf(c->metrics_token, sizeof c->metrics_token, "%s", v);
+    memset(v, 'x', n);
+    return 0;
 }
 
 /* 0 to serve, 1 after --help, -1 on a bad option. */
@@ -117,6 +143,16 @@ static int parse_options(int argc, char **argv, phev_config *c) {
             rc = parse_int_opt(o, v, 1, 64, &c->dp_threads_max);
         else if (!strcmp(o, "--max-queued"))
             rc = parse_int_opt(o, v, 1, 1000000, &c->max_queued);
+        else if (!strcmp(o, "--max-connections"))
+            rc = parse_int_opt(o, v, 1, 1000000, &c->max_connections);
+        else if (!strcmp(o, "--max-connections-per-ip"))
+            rc = parse_int_opt(o, v, 1, 1000000, &c->max_connections_per_ip);
+        else if (!strcmp(o, "--header-timeout"))
+            rc = parse_int_opt(o, v, 1, 3600, &c->header_timeout_s);
+        else if (!strcmp(o, "--body-timeout"))
+            rc = parse_int_opt(o, v, 1, 86400, &c->body_timeout_s);
+        else if (!strcmp(o, "--metrics-token"))
+            rc = metrics_token(c, argv[i]);
         else if (!strcmp(o, "--max-body"))
             rc =
                 parse_size(v, &c->max_body) ? bad(o, "must be 1 byte to 1024M (K, M suffixes)") : 0;
@@ -241,6 +277,11 @@ static int load_admin(phev_server *srv, const char *dbdir) {
                        PHEV_ADMIN_TOKEN_MIN, PHEV_ADMIN_TOKEN_MAX),
                -1;
     phev_sha256(token, n, srv->admin_hash);
+    if (srv->cfg.metrics_token[0]) {
+        phev_sha256(srv->cfg.metrics_token, strlen(srv->cfg.metrics_token), srv->metrics_hash);
+        srv->has_metrics_token = 1;
+        memset(srv->cfg.metrics_token, 0, sizeof srv->cfg.metrics_token);
+    }
     return 0;
 }
 
@@ -260,7 +301,8 @@ static int default_team(int created, const char *dbdir, char token[PHEV_TOKEN_MA
     }
     phev_store *s = phev_store_thread();
     int64_t id;
-    if (!s || phev_auth_new_team(s, "default", token, &id) != STORE_OK)
+    char public_id[PHEV_ID_MAX];
+    if (!s || phev_auth_new_team(s, "default", token, &id, public_id) != STORE_OK)
         return fprintf(stderr, "phevlife serve: cannot create the default team\n"), -1;
     if (write_secret(path, token))
         return fprintf(stderr, "phevlife serve: cannot write %s: %s\n", path, strerror(errno)), -1;
@@ -316,6 +358,7 @@ static int open_store(phev_server *srv, int *created) {
     if (requeued && !srv->cfg.quiet)
         printf("phevlife serve: %d interrupted run(s) resume from their last committed day\n",
                requeued);
+    phev_store_watch_wal(); /* this thread's connection lives until the end: the WAL stays */
     return 0;
 }
 
@@ -376,12 +419,17 @@ int phev_cmd_serve(int argc, char **argv) {
     int rc = start(&srv, &d);
     if (!rc) {
         int sig = wait_for_signal();
-        if (!srv.cfg.quiet)
+        if (!srv.cfg.quiet) {
             printf("phevlife serve: %s: stopping; running runs are checkpointed\n",
                    sig == SIGINT ? "SIGINT" : "SIGTERM");
+            fflush(stdout);
+        }
     }
-    phev_http_stop(d);
+    /* new work is refused (503) while the workers checkpoint; then the daemon goes */
+    atomic_store(&srv.draining, 1);
     phev_queue_stop(srv.queue);
+    phev_http_stop(d);
+    phev_queue_free(srv.queue);
     phev_bank_cache_clear();
     phev_store_close_thread();
     free(srv.openapi);

@@ -3,11 +3,15 @@
 #include "store.h"
 
 #include <dirent.h>
+#include <errno.h>
 #include <pthread.h>
 #include <sqlite3.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
 
 #define NOW "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')"
 #define ACTIVE "('queued', 'running')"
@@ -59,11 +63,17 @@ enum {
     Q_BANK_LIST,
     Q_BANK_IN_USE,
     Q_BANK_DELETE,
-    Q_BANK_NEXT,
     Q_BANK_START,
     Q_BANK_DONE,
     Q_BANK_FAILED,
     Q_BANK_REQUEUE,
+    Q_BANK_CANCELLED,
+    Q_BANK_QUEUED_COUNT,
+    Q_BANK_STATUS,
+    Q_BANK_CANCEL_QUEUED,
+    Q_BANK_CANCEL_RUNNING,
+    Q_BANK_CLAIMED,
+    Q_JOB_NEXT,
     Q_RUN_QUEUED_COUNT,
     Q_RUN_INSERT,
     Q_TAG_INSERT,
@@ -79,7 +89,6 @@ enum {
     Q_RUN_OWNER,
     Q_DAYS,
     Q_DAYS_PROFILE,
-    Q_RUN_NEXT,
     Q_RUN_START,
     Q_RUN_CLAIMED,
     Q_DAY_INSERT,
@@ -87,12 +96,14 @@ enum {
     Q_RECOVER_CANCELLED,
     Q_RECOVER_RUNS,
     Q_RECOVER_BANKS,
+    Q_RECOVER_BANKS_CANCELLED,
+    Q_PROBE,
     Q_COUNT_RUNS,
     Q_COUNT_BANKS,
     Q_COUNT_DAYS,
     Q_COUNT_TEAMS,
-    Q_STUDY_TABLES,
-    Q_STUDY_FIRST,
+    Q_ID_FIRST,
+    Q_STUDY_FIRST = Q_ID_FIRST + PHEV_ID_N_KINDS,
     Q_N = Q_STUDY_FIRST + ST_N * STORE_N_STUDY_KINDS
 };
 
@@ -101,12 +112,12 @@ enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
 
 #define STUDY_COLUMNS                                                                              \
     "id, team_id, name, status, spec, items_total, items_done, bounds, cancel_requested, error, "  \
-    "compute_s, created_at, started_at, finished_at, base"
+    "compute_s, created_at, started_at, finished_at, base, public_id"
 
 /* A sweep (sweep_cells) or a replacement study (replace_rows), in the order of the ST_ enum. */
 #define STUDY_SQL(table, items, fk)                                                                \
-    "INSERT INTO " table " (team_id, name, status, snapshot, spec, items_total, base) "            \
-    "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6)",                                                   \
+    "INSERT INTO " table " (team_id, name, status, snapshot, spec, items_total, base, public_id) " \
+    "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7)",                                               \
         "SELECT " STUDY_COLUMNS " FROM " table " WHERE id = ?1 AND team_id = ?2",                  \
         "SELECT " STUDY_COLUMNS " FROM " table " WHERE team_id = ?1 AND id < ?3 "                  \
         "ORDER BY id DESC LIMIT ?2",                                                               \
@@ -142,15 +153,19 @@ enum { OBJ_INSERT, OBJ_GET, OBJ_GET_BODY, OBJ_LIST, OBJ_IN_USE, OBJ_DELETE };
     "r.id, r.team_id, t.name, r.name, r.status, r.shared, r.strategy, r.tags, r.inputs, "          \
     "r.max_days, r.days_done, r.summary, r.eol_reason, r.error, r.cancel_requested, "              \
     "r.compute_s, r.created_at, r.started_at, r.finished_at, r.carry_soc, r.carry_delta_b, "       \
-    "r.carry_delta_fc"
+    "r.carry_delta_fc, r.public_id, t.public_id, r.share_snapshot"
+
+#define BANK_COLUMNS                                                                               \
+    "id, team_id, name, status, params, error, created_at, finished_at, public_id, "               \
+    "cancel_requested"
 
 #define OBJ_SQL(table, ref)                                                                        \
-    "INSERT INTO " table " (team_id, name, body, info) VALUES (?1, ?2, ?3, ?4)",                   \
-        "SELECT id, team_id, name, NULL, info, created_at FROM " table                             \
+    "INSERT INTO " table " (team_id, name, body, info, public_id) VALUES (?1, ?2, ?3, ?4, ?5)",    \
+        "SELECT id, team_id, name, NULL, info, created_at, public_id FROM " table                  \
         " WHERE id = ?1 AND team_id = ?2",                                                         \
-        "SELECT id, team_id, name, body, info, created_at FROM " table                             \
+        "SELECT id, team_id, name, body, info, created_at, public_id FROM " table                  \
         " WHERE id = ?1 AND team_id = ?2",                                                         \
-        "SELECT id, team_id, name, NULL, info, created_at FROM " table                             \
+        "SELECT id, team_id, name, NULL, info, created_at, public_id FROM " table                  \
         " WHERE team_id = ?1 AND id < ?2 ORDER BY id DESC LIMIT ?3",                               \
         "SELECT 1 FROM runs WHERE " ref " = ?1 AND status IN " ACTIVE " LIMIT 1",                  \
         "DELETE FROM " table " WHERE id = ?1 AND team_id = ?2"
@@ -159,37 +174,55 @@ static const char *const sql_text[Q_N] = {
     [Q_BEGIN] = "BEGIN IMMEDIATE",
     [Q_COMMIT] = "COMMIT",
     [Q_ROLLBACK] = "ROLLBACK",
-    [Q_TEAM_INSERT] = "INSERT INTO teams (name, token_prefix, token_hash) VALUES (?1, ?2, ?3)",
-    [Q_TEAM_BY_PREFIX] = "SELECT id, name, token_prefix, token_hash, created_at FROM teams "
-                         "WHERE token_prefix = ?1",
-    [Q_TEAM_GET] = "SELECT id, name, token_prefix, token_hash, created_at FROM teams WHERE id = ?1",
-    [Q_TEAM_LIST] = "SELECT id, name, token_prefix, token_hash, created_at FROM teams "
+    [Q_TEAM_INSERT] = "INSERT INTO teams (name, token_prefix, token_hash, public_id) "
+                      "VALUES (?1, ?2, ?3, ?4)",
+    [Q_TEAM_BY_PREFIX] = "SELECT id, name, token_prefix, token_hash, created_at, public_id "
+                         "FROM teams WHERE token_prefix = ?1",
+    [Q_TEAM_GET] = "SELECT id, name, token_prefix, token_hash, created_at, public_id FROM teams "
+                   "WHERE id = ?1",
+    [Q_TEAM_LIST] = "SELECT id, name, token_prefix, token_hash, created_at, public_id FROM teams "
                     "WHERE id < ?1 ORDER BY id DESC LIMIT ?2",
     [Q_OBJ_FIRST] = OBJ_SQL("vehicles", "vehicle_id"),
     OBJ_SQL("prices", "prices_id"),
     OBJ_SQL("cycles", "cycle_id"),
-    [Q_BANK_INSERT] = "INSERT INTO banks (team_id, name, status, params) "
-                      "VALUES (?1, ?2, 'queued', ?3)",
-    [Q_BANK_GET] = "SELECT id, team_id, name, status, params, NULL, error, created_at, finished_at "
-                   "FROM banks WHERE id = ?1 AND team_id = ?2",
-    [Q_BANK_GET_BODY] = "SELECT id, team_id, name, status, params, body, error, created_at, "
-                        "finished_at FROM banks WHERE id = ?1 AND team_id = ?2",
-    [Q_BANK_LIST] = "SELECT id, team_id, name, status, params, NULL, error, created_at, "
-                    "finished_at FROM banks WHERE team_id = ?1 AND id < ?2 "
+    [Q_BANK_INSERT] = "INSERT INTO banks (team_id, name, status, params, public_id) "
+                      "VALUES (?1, ?2, 'queued', ?3, ?4)",
+    [Q_BANK_GET] = "SELECT " BANK_COLUMNS ", NULL FROM banks WHERE id = ?1 AND team_id = ?2",
+    [Q_BANK_GET_BODY] = "SELECT " BANK_COLUMNS ", body FROM banks WHERE id = ?1 AND team_id = ?2",
+    [Q_BANK_LIST] = "SELECT " BANK_COLUMNS ", NULL FROM banks WHERE team_id = ?1 AND id < ?2 "
                     "ORDER BY id DESC LIMIT ?3",
     [Q_BANK_IN_USE] = "SELECT 1 FROM runs WHERE bank_id = ?1 AND status IN " ACTIVE " LIMIT 1",
     [Q_BANK_DELETE] = "DELETE FROM banks WHERE id = ?1 AND team_id = ?2",
-    [Q_BANK_NEXT] = "SELECT id, params FROM banks WHERE status = 'queued' ORDER BY id LIMIT 1",
     [Q_BANK_START] = "UPDATE banks SET status = 'running' WHERE id = ?1 AND status = 'queued'",
     [Q_BANK_DONE] = "UPDATE banks SET status = 'done', body = ?2, error = NULL, finished_at = " NOW
-                    " WHERE id = ?1",
-    [Q_BANK_FAILED] =
-        "UPDATE banks SET status = 'failed', error = ?2, finished_at = " NOW " WHERE id = ?1",
-    [Q_BANK_REQUEUE] = "UPDATE banks SET status = 'queued' WHERE id = ?1",
+                    " WHERE id = ?1 AND status = 'running'",
+    [Q_BANK_FAILED] = "UPDATE banks SET status = 'failed', error = ?2, finished_at = " NOW
+                      " WHERE id = ?1 AND status = 'running'",
+    [Q_BANK_REQUEUE] = "UPDATE banks SET status = 'queued' WHERE id = ?1 AND status = 'running'",
+    [Q_BANK_CANCELLED] = "UPDATE banks SET status = 'cancelled', finished_at = " NOW
+                         " WHERE id = ?1 AND status = 'running'",
+    [Q_BANK_QUEUED_COUNT] = "SELECT COUNT(*) FROM banks WHERE team_id = ?1 AND status = 'queued'",
+    [Q_BANK_STATUS] = "SELECT status FROM banks WHERE id = ?1 AND team_id = ?2",
+    [Q_BANK_CANCEL_QUEUED] = "UPDATE banks SET status = 'cancelled', finished_at = " NOW
+                             " WHERE id = ?1 AND status = 'queued'",
+    [Q_BANK_CANCEL_RUNNING] = "UPDATE banks SET cancel_requested = 1 "
+                              "WHERE id = ?1 AND status = 'running'",
+    [Q_BANK_CLAIMED] = "SELECT params, cancel_requested FROM banks WHERE id = ?1",
+    /* fairness across teams and kinds: the team with the fewest running runs and banks first,
+     * then the oldest job (a run or a bank) */
+    [Q_JOB_NEXT] = "WITH busy AS (SELECT team_id, COUNT(*) AS n FROM ("
+                   "SELECT team_id FROM runs WHERE status = 'running' UNION ALL "
+                   "SELECT team_id FROM banks WHERE status = 'running') GROUP BY team_id), "
+                   "jobs AS (SELECT 0 AS kind, id, team_id, created_at FROM runs "
+                   "WHERE status = 'queued' UNION ALL "
+                   "SELECT 1, id, team_id, created_at FROM banks WHERE status = 'queued') "
+                   "SELECT j.kind, j.id FROM jobs j LEFT JOIN busy b ON b.team_id = j.team_id "
+                   "ORDER BY COALESCE(b.n, 0), j.created_at, j.kind, j.id LIMIT 1",
     [Q_RUN_QUEUED_COUNT] = "SELECT COUNT(*) FROM runs WHERE team_id = ?1 AND status = 'queued'",
     [Q_RUN_INSERT] = "INSERT INTO runs (team_id, name, status, shared, strategy, tags, inputs, "
-                     "snapshot, vehicle_id, prices_id, cycle_id, bank_id, max_days) "
-                     "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
+                     "snapshot, vehicle_id, prices_id, cycle_id, bank_id, max_days, public_id, "
+                     "share_snapshot) VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, "
+                     "?11, ?12, ?13, ?14)",
     [Q_TAG_INSERT] = "INSERT OR IGNORE INTO run_tags (run_id, tag) VALUES (?1, ?2)",
     [Q_TAG_CLEAR] = "DELETE FROM run_tags WHERE run_id = ?1",
     [Q_RUN_GET] = "SELECT " RUN_COLUMNS ", NULL FROM runs r JOIN teams t ON t.id = r.team_id "
@@ -207,7 +240,9 @@ static const char *const sql_text[Q_N] = {
                    "ORDER BY r.id DESC LIMIT ?8",
     [Q_RUN_UPDATE] = "UPDATE runs SET name = COALESCE(?3, name), "
                      "shared = CASE WHEN ?4 < 0 THEN shared ELSE ?4 END, "
-                     "tags = COALESCE(?5, tags) WHERE id = ?1 AND team_id = ?2",
+                     "tags = COALESCE(?5, tags), "
+                     "share_snapshot = CASE WHEN ?6 < 0 THEN share_snapshot ELSE ?6 END "
+                     "WHERE id = ?1 AND team_id = ?2",
     [Q_RUN_STATUS] = "SELECT status FROM runs WHERE id = ?1 AND team_id = ?2",
     [Q_RUN_CANCEL_QUEUED] = "UPDATE runs SET status = 'cancelled', finished_at = " NOW
                             " WHERE id = ?1 AND status = 'queued'",
@@ -219,11 +254,6 @@ static const char *const sql_text[Q_N] = {
                "ORDER BY day",
     [Q_DAYS_PROFILE] = "SELECT day, body, profile FROM days WHERE run_id = ?1 "
                        "AND day BETWEEN ?2 AND ?3 ORDER BY day",
-    /* fairness: the team with the fewest running runs first, then the oldest run */
-    [Q_RUN_NEXT] = "WITH busy AS (SELECT team_id, COUNT(*) AS n FROM runs "
-                   "WHERE status = 'running' GROUP BY team_id) "
-                   "SELECT r.id FROM runs r LEFT JOIN busy b ON b.team_id = r.team_id "
-                   "WHERE r.status = 'queued' ORDER BY COALESCE(b.n, 0), r.id LIMIT 1",
     [Q_RUN_START] = "UPDATE runs SET status = 'running', started_at = COALESCE(started_at, " NOW
                     ") WHERE id = ?1 AND status = 'queued'",
     [Q_RUN_CLAIMED] = "SELECT snapshot, days_done, carry_replacements, carry_soc, carry_delta_b, "
@@ -240,12 +270,21 @@ static const char *const sql_text[Q_N] = {
                             " WHERE status = 'running' AND cancel_requested = 1",
     [Q_RECOVER_RUNS] = "UPDATE runs SET status = 'queued' WHERE status = 'running'",
     [Q_RECOVER_BANKS] = "UPDATE banks SET status = 'queued' WHERE status = 'running'",
+    [Q_RECOVER_BANKS_CANCELLED] = "UPDATE banks SET status = 'cancelled', finished_at = " NOW
+                                  " WHERE status = 'running' AND cancel_requested = 1",
+    [Q_PROBE] = "UPDATE store_probe SET at = " NOW " WHERE id = 1",
     [Q_COUNT_RUNS] = "SELECT status, COUNT(*) FROM runs GROUP BY status",
     [Q_COUNT_BANKS] = "SELECT status, COUNT(*) FROM banks GROUP BY status",
     [Q_COUNT_DAYS] = "SELECT COALESCE(SUM(days_done), 0) FROM runs",
     [Q_COUNT_TEAMS] = "SELECT COUNT(*) FROM teams",
-    [Q_STUDY_TABLES] = "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' "
-                       "AND name IN ('sweeps', 'sweep_cells', 'replace_studies', 'replace_rows')",
+    [Q_ID_FIRST] = "SELECT id FROM teams WHERE public_id = ?1",
+    "SELECT id FROM vehicles WHERE public_id = ?1",
+    "SELECT id FROM prices WHERE public_id = ?1",
+    "SELECT id FROM cycles WHERE public_id = ?1",
+    "SELECT id FROM banks WHERE public_id = ?1",
+    "SELECT id FROM runs WHERE public_id = ?1",
+    "SELECT id FROM sweeps WHERE public_id = ?1",
+    "SELECT id FROM replace_studies WHERE public_id = ?1",
     [Q_STUDY_FIRST] = STUDY_SQL("sweeps", "sweep_cells", "sweep_id"),
     STUDY_SQL("replace_studies", "replace_rows", "study_id"),
 };
@@ -253,15 +292,102 @@ static const char *const sql_text[Q_N] = {
 struct phev_store {
     sqlite3 *db;
     sqlite3_stmt *stmt[Q_N];
-    int studies; /* the tables of migration 003: 0 not checked yet, 1 present, -1 absent */
+    char last_error[512];
 };
 
 static char g_path[4096];
 static pthread_key_t g_key;
 static pthread_once_t g_once = PTHREAD_ONCE_INIT;
 
+/* ------------------------------------------------------------------------------------------ */
+/* Health: whether writes fail, and the write-ahead log's identity                           */
+
+static pthread_mutex_t g_health_mu = PTHREAD_MUTEX_INITIALIZER;
+static int g_degraded;           /* guarded by g_health_mu */
+static char g_degraded_msg[512]; /* guarded by g_health_mu */
+static atomic_int g_wal_watched; /* 1 once phev_store_watch_wal ran */
+static atomic_int g_wal_lost;    /* 1 once the WAL was found deleted or replaced: sticky */
+static dev_t g_wal_dev;
+static ino_t g_wal_ino;
+
+/* A failing store logs at most this often: a full disk would otherwise print a line per
+ * attempt of every worker. */
+#define LOG_EVERY_S 10
+
+static void set_degraded(const char *msg) {
+    pthread_mutex_lock(&g_health_mu);
+    if (msg) snprintf(g_degraded_msg, sizeof g_degraded_msg, "%s", msg);
+    g_degraded = msg != NULL;
+    pthread_mutex_unlock(&g_health_mu);
+}
+
+int phev_store_degraded(char *msg, size_t n) {
+    pthread_mutex_lock(&g_health_mu);
+    int d = g_degraded;
+    if (msg && n) snprintf(msg, n, "%s", d ? g_degraded_msg : "");
+    pthread_mutex_unlock(&g_health_mu);
+    return d;
+}
+
+const char *store_last_error(const phev_store *s) {
+    return s ? s->last_error : "";
+}
+
 static void log_db(phev_store *s, const char *what) {
-    fprintf(stderr, "phevlife serve: sqlite: %s: %s\n", what, sqlite3_errmsg(s->db));
+    static atomic_long last_logged;
+    const char *msg = sqlite3_errmsg(s->db);
+    snprintf(s->last_error, sizeof s->last_error, "%s", msg);
+    long now = (long)time(NULL), before = atomic_load(&last_logged);
+    if (now - before >= LOG_EVERY_S && atomic_compare_exchange_strong(&last_logged, &before, now))
+        fprintf(stderr, "phevlife serve: sqlite: %s: %s\n", what, msg);
+}
+
+/* A write that failed for a reason of the storage (not a constraint: that is the request's):
+ * the store is degraded until a write succeeds again. */
+static void write_failed(phev_store *s) {
+    int code = sqlite3_errcode(s->db);
+    if (code != SQLITE_CONSTRAINT) set_degraded(s->last_error[0] ? s->last_error : "write failed");
+}
+
+static void wal_path(char *out, size_t n) {
+    snprintf(out, n, "%s-wal", g_path);
+}
+
+void phev_store_watch_wal(void) {
+    char path[sizeof g_path + 8];
+    wal_path(path, sizeof path);
+    struct stat st;
+    if (stat(path, &st)) return; /* no WAL yet: nothing to compare with */
+    g_wal_dev = st.st_dev;
+    g_wal_ino = st.st_ino;
+    atomic_store(&g_wal_watched, 1);
+}
+
+/* 0 when the WAL is still the file the connections write; else fails the write. Once lost, the
+ * committed frames still in the (unlinked) WAL are copied into the database file, which is then
+ * complete on disk whatever happens next. */
+static int wal_intact(phev_store *s) {
+    if (!atomic_load(&g_wal_watched)) return 0;
+    char path[sizeof g_path + 8];
+    wal_path(path, sizeof path);
+    struct stat st;
+    int lost = atomic_load(&g_wal_lost) || stat(path, &st) != 0 || st.st_dev != g_wal_dev ||
+               st.st_ino != g_wal_ino;
+    if (!lost) return 0;
+    snprintf(s->last_error, sizeof s->last_error,
+             "the write-ahead log %.300s was deleted or replaced while the server ran: writes are "
+             "refused (they would be lost at the next crash); restart the server",
+             path);
+    int expected = 0;
+    if (atomic_compare_exchange_strong(&g_wal_lost, &expected, 1)) {
+        fprintf(stderr, "phevlife serve: %s\n", s->last_error);
+        int logged = 0, frames = 0;
+        sqlite3_wal_checkpoint_v2(s->db, "main", SQLITE_CHECKPOINT_FULL, &logged, &frames);
+        fprintf(stderr, "phevlife serve: %d of %d committed WAL frames copied to %s\n", frames,
+                logged, g_path);
+    }
+    set_degraded(s->last_error);
+    return -1;
 }
 
 static void store_free(phev_store *s) {
@@ -340,8 +466,10 @@ static int exec_stmt(phev_store *s, sqlite3_stmt *st) {
     int rc = sqlite3_step(st);
     if (rc != SQLITE_DONE && rc != SQLITE_ROW) {
         int ext = sqlite3_extended_errcode(s->db);
-        if (ext != SQLITE_CONSTRAINT_UNIQUE && ext != SQLITE_CONSTRAINT_FOREIGNKEY)
+        if (ext != SQLITE_CONSTRAINT_UNIQUE && ext != SQLITE_CONSTRAINT_FOREIGNKEY) {
             log_db(s, sqlite3_sql(st));
+            if (!sqlite3_stmt_readonly(st)) write_failed(s);
+        }
         done(st);
         return ext == SQLITE_CONSTRAINT_UNIQUE       ? STORE_CONFLICT
                : ext == SQLITE_CONSTRAINT_FOREIGNKEY ? STORE_NOT_FOUND
@@ -356,11 +484,24 @@ static int simple(phev_store *s, int id) {
     return st ? exec_stmt(s, st) : STORE_ERROR;
 }
 
+/* Every write transaction starts here (and every single-statement write calls writable()). */
+static int writable(phev_store *s) {
+    return wal_intact(s) ? STORE_ERROR : STORE_OK;
+}
+
 static int begin(phev_store *s) {
-    return simple(s, Q_BEGIN);
+    if (writable(s)) return STORE_ERROR;
+    int rc = simple(s, Q_BEGIN);
+    if (rc == STORE_ERROR) write_failed(s);
+    return rc;
 }
 static int commit(phev_store *s) {
-    return simple(s, Q_COMMIT);
+    int rc = simple(s, Q_COMMIT);
+    if (rc == STORE_ERROR)
+        write_failed(s);
+    else if (!atomic_load(&g_wal_lost))
+        set_degraded(NULL);
+    return rc;
 }
 static void rollback(phev_store *s) {
     if (!sqlite3_get_autocommit(s->db)) simple(s, Q_ROLLBACK);
@@ -530,6 +671,16 @@ int phev_store_init(const char *db_path, const char *migrations_dir, int *create
     snprintf(g_path, sizeof g_path, "%s", db_path);
     phev_store *s = store_open(db_path, errbuf, errlen);
     if (!s) return -1;
+    /* SQLite opens a file it may not write read-only without saying so; the service needs to
+     * write, and finding out at the first run would leave it half working */
+    if (sqlite3_db_readonly(s->db, "main") == 1) {
+        snprintf(errbuf, errlen,
+                 "the database %s is read-only (its permissions, attributes or file system): "
+                 "the service needs to write it",
+                 db_path);
+        store_free(s);
+        return -1;
+    }
     char *msg = NULL;
     int rc = 0;
     /* WAL lets readers (every API request) run while a worker writes its batch */
@@ -539,6 +690,14 @@ int phev_store_init(const char *db_path, const char *migrations_dir, int *create
     }
     sqlite3_free(msg);
     if (!rc) rc = migrate(s, migrations_dir, created, errbuf, errlen);
+    int v = rc ? 0 : user_version(s);
+    if (!rc && v < PHEV_STORE_SCHEMA) {
+        snprintf(errbuf, errlen,
+                 "the database is at schema version %d; this phevlife needs %d (is %s "
+                 "complete?)",
+                 v, PHEV_STORE_SCHEMA, migrations_dir);
+        rc = -1;
+    }
     store_free(s);
     return rc;
 }
@@ -547,19 +706,51 @@ int phev_store_init(const char *db_path, const char *migrations_dir, int *create
 /* Teams                                                                                      */
 
 static void team_row(sqlite3_stmt *st, void *cb, void *ctx) {
-    store_team_row r = {sqlite3_column_int64(st, 0), col_text(st, 1), col_text(st, 2),
-                        col_text(st, 4), sqlite3_column_blob(st, 3)};
+    store_team_row r = {
+        sqlite3_column_int64(st, 0), col_text(st, 1), col_text(st, 2), col_text(st, 4),
+        sqlite3_column_blob(st, 3),  col_text(st, 5)};
     if (sqlite3_column_bytes(st, 3) != 32) r.token_hash = NULL;
     ((store_team_cb)cb)(ctx, &r);
 }
 
-int store_team_create(phev_store *s, const char *name, const char *token_prefix,
-                      const unsigned char hash[32], int64_t *id) {
-    sqlite3_stmt *st = q(s, Q_TEAM_INSERT);
+/* A fresh public id bound as parameter `i`; -1 if the CSPRNG fails. */
+static int bind_new_id(phev_store *s, sqlite3_stmt *st, int i, phev_id_kind kind,
+                       char out[PHEV_ID_MAX]) {
+    if (phev_id_new(out, kind)) {
+        snprintf(s->last_error, sizeof s->last_error, "the random number generator failed");
+        return -1;
+    }
+    sqlite3_bind_text(st, i, out, -1, SQLITE_TRANSIENT);
+    return 0;
+}
+
+int store_id_lookup(phev_store *s, phev_id_kind kind, const char *public_id, int64_t *id) {
+    sqlite3_stmt *st = q(s, Q_ID_FIRST + (int)kind);
     if (!st) return STORE_ERROR;
+    bind_text(st, 1, public_id);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) *id = sqlite3_column_int64(st, 0);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) log_db(s, sqlite3_sql(st));
+    done(st);
+    return rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+}
+
+int store_probe(phev_store *s) {
+    if (begin(s)) return STORE_ERROR;
+    int rc = simple(s, Q_PROBE);
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
+}
+
+int store_team_create(phev_store *s, const char *name, const char *token_prefix,
+                      const unsigned char hash[32], int64_t *id, char public_id[PHEV_ID_MAX]) {
+    sqlite3_stmt *st = q(s, Q_TEAM_INSERT);
+    if (!st || writable(s)) return STORE_ERROR;
     bind_text(st, 1, name);
     bind_text(st, 2, token_prefix);
     sqlite3_bind_blob(st, 3, hash, 32, SQLITE_TRANSIENT);
+    if (bind_new_id(s, st, 4, PHEV_ID_TEAM, public_id)) return done(st), STORE_ERROR;
     int rc = exec_stmt(s, st);
     if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
     return rc;
@@ -596,18 +787,24 @@ static void object_row(sqlite3_stmt *st, void *cb, void *ctx) {
                           col_text(st, 2),
                           col_text(st, 3),
                           col_text(st, 4),
-                          col_text(st, 5)};
+                          col_text(st, 5),
+                          col_text(st, 6)};
     ((store_object_cb)cb)(ctx, &r);
 }
 
+static const phev_id_kind object_id_kind[STORE_N_KINDS] = {PHEV_ID_VEHICLE, PHEV_ID_PRICES,
+                                                           PHEV_ID_CYCLE};
+
 int store_object_create(phev_store *s, store_kind kind, int64_t team, const char *name,
-                        const char *body, const char *info, int64_t *id) {
+                        const char *body, const char *info, int64_t *id,
+                        char public_id[PHEV_ID_MAX]) {
     sqlite3_stmt *st = q(s, OBJ_Q(kind, OBJ_INSERT));
-    if (!st) return STORE_ERROR;
+    if (!st || writable(s)) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, team);
     bind_text(st, 2, name);
     bind_text(st, 3, body);
     bind_text(st, 4, info);
+    if (bind_new_id(s, st, 5, object_id_kind[kind], public_id)) return done(st), STORE_ERROR;
     int rc = exec_stmt(s, st);
     if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
     return rc;
@@ -689,27 +886,55 @@ int store_object_delete(phev_store *s, store_kind kind, int64_t team, int64_t id
 /* Banks                                                                                      */
 
 static void bank_row(sqlite3_stmt *st, void *cb, void *ctx) {
-    store_bank_row r = {sqlite3_column_int64(st, 0),
-                        sqlite3_column_int64(st, 1),
-                        col_text(st, 2),
-                        col_text(st, 3),
-                        col_text(st, 4),
-                        col_text(st, 5),
-                        col_text(st, 6),
-                        col_text(st, 7),
-                        col_text(st, 8)};
+    store_bank_row r = {.id = sqlite3_column_int64(st, 0),
+                        .team_id = sqlite3_column_int64(st, 1),
+                        .name = col_text(st, 2),
+                        .status = col_text(st, 3),
+                        .params = col_text(st, 4),
+                        .error = col_text(st, 5),
+                        .created_at = col_text(st, 6),
+                        .finished_at = col_text(st, 7),
+                        .public_id = col_text(st, 8),
+                        .cancel_requested = sqlite3_column_int(st, 9),
+                        .body = col_text(st, 10)};
     ((store_bank_cb)cb)(ctx, &r);
 }
 
-int store_bank_create(phev_store *s, int64_t team, const char *name, const char *params,
-                      int64_t *id) {
-    sqlite3_stmt *st = q(s, Q_BANK_INSERT);
+/* The number of rows the statement (bound to the team) counts. */
+static int count_of(phev_store *s, int qid, int64_t team, long *n) {
+    sqlite3_stmt *st = q(s, qid);
     if (!st) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, team);
-    bind_text(st, 2, name);
-    bind_text(st, 3, params);
-    int rc = exec_stmt(s, st);
+    int rc = sqlite3_step(st);
+    *n = rc == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : 0;
+    if (rc != SQLITE_ROW) log_db(s, sqlite3_sql(st));
+    done(st);
+    return rc == SQLITE_ROW ? STORE_OK : STORE_ERROR;
+}
+
+/* STORE_LIMIT when the team has max_queued (> 0) rows queued by the counting statement. */
+static int under_limit(phev_store *s, int count_q, int64_t team, int max_queued) {
+    long n = 0;
+    int rc = count_of(s, count_q, team, &n);
+    return rc == STORE_OK && max_queued > 0 && n >= max_queued ? STORE_LIMIT : rc;
+}
+
+int store_bank_create(phev_store *s, int64_t team, const char *name, const char *params,
+                      int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]) {
+    if (begin(s)) return STORE_ERROR;
+    int rc = under_limit(s, Q_BANK_QUEUED_COUNT, team, max_queued);
+    sqlite3_stmt *st = rc == STORE_OK ? q(s, Q_BANK_INSERT) : NULL;
+    if (rc == STORE_OK && !st) rc = STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, team);
+        bind_text(st, 2, name);
+        bind_text(st, 3, params);
+        rc = bind_new_id(s, st, 4, PHEV_ID_BANK, public_id) ? (done(st), STORE_ERROR)
+                                                            : exec_stmt(s, st);
+    }
     if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
     return rc;
 }
 
@@ -736,42 +961,33 @@ int store_bank_delete(phev_store *s, int64_t team, int64_t id) {
     return delete_unless_used(s, Q_BANK_GET, Q_BANK_IN_USE, Q_BANK_DELETE, team, id);
 }
 
-int store_bank_claim(phev_store *s, int64_t *id, char **params) {
-    *params = NULL;
-    if (begin(s)) return STORE_ERROR;
-    sqlite3_stmt *st = q(s, Q_BANK_NEXT);
-    int rc = st ? sqlite3_step(st) : SQLITE_ERROR;
-    if (rc == SQLITE_ROW) {
-        *id = sqlite3_column_int64(st, 0);
-        const char *p = col_text(st, 1);
-        *params = strdup(p ? p : "{}");
-    }
-    if (st) done(st);
-    int out = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
-    if (out == STORE_OK) {
-        sqlite3_stmt *up = q(s, Q_BANK_START);
-        if (!up)
-            out = STORE_ERROR;
-        else {
-            sqlite3_bind_int64(up, 1, *id);
-            out = exec_stmt(s, up);
-        }
-    }
-    if (out == STORE_OK && commit(s)) out = STORE_ERROR;
-    if (out != STORE_OK) {
-        rollback(s);
-        free(*params);
-        *params = NULL;
-    }
-    return out;
+static int cancel_with(phev_store *s, int status_q, int queued_q, int running_q, int64_t team,
+                       int64_t id, const char **status);
+
+int store_bank_cancel(phev_store *s, int64_t team, int64_t id, const char **status) {
+    return cancel_with(s, Q_BANK_STATUS, Q_BANK_CANCEL_QUEUED, Q_BANK_CANCEL_RUNNING, team, id,
+                       status);
 }
 
-int store_bank_finish(phev_store *s, int64_t id, const char *body, const char *error) {
-    sqlite3_stmt *st = q(s, body ? Q_BANK_DONE : error ? Q_BANK_FAILED : Q_BANK_REQUEUE);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_int64(st, 1, id);
-    if (body || error) bind_text(st, 2, body ? body : error);
-    return exec_stmt(s, st);
+int store_bank_finish(phev_store *s, int64_t id, const char *status, const char *body,
+                      const char *error) {
+    int qid = !strcmp(status, "done")        ? Q_BANK_DONE
+              : !strcmp(status, "failed")    ? Q_BANK_FAILED
+              : !strcmp(status, "cancelled") ? Q_BANK_CANCELLED
+                                             : Q_BANK_REQUEUE;
+    if (begin(s)) return STORE_ERROR;
+    sqlite3_stmt *st = q(s, qid);
+    int rc = st ? STORE_OK : STORE_ERROR;
+    if (rc == STORE_OK) {
+        sqlite3_bind_int64(st, 1, id);
+        if (qid == Q_BANK_DONE || qid == Q_BANK_FAILED)
+            bind_text(st, 2, qid == Q_BANK_DONE ? body : error);
+        rc = exec_stmt(s, st);
+        if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
+    }
+    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
+    if (rc != STORE_OK) rollback(s);
+    return rc;
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -788,22 +1004,11 @@ static int insert_tags(phev_store *s, int64_t run, const char *const *tags, int 
     return STORE_OK;
 }
 
-static int queued_count(phev_store *s, int64_t team, long *n) {
-    sqlite3_stmt *st = q(s, Q_RUN_QUEUED_COUNT);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_int64(st, 1, team);
-    int rc = sqlite3_step(st);
-    *n = rc == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : 0;
-    done(st);
-    return rc == SQLITE_ROW ? STORE_OK : STORE_ERROR;
-}
-
 /* The limit check and the insert share the transaction, so concurrent posts cannot overshoot. */
-int store_run_create(phev_store *s, const store_run_new *r, int64_t *id) {
+int store_run_create(phev_store *s, const store_run_new *r, int64_t *id,
+                     char public_id[PHEV_ID_MAX]) {
     if (begin(s)) return STORE_ERROR;
-    long queued = 0;
-    int rc = queued_count(s, r->team_id, &queued);
-    if (rc == STORE_OK && r->max_queued > 0 && queued >= r->max_queued) rc = STORE_LIMIT;
+    int rc = under_limit(s, Q_RUN_QUEUED_COUNT, r->team_id, r->max_queued);
     sqlite3_stmt *st = rc == STORE_OK ? q(s, Q_RUN_INSERT) : NULL;
     if (rc == STORE_OK && !st) rc = STORE_ERROR;
     if (rc == STORE_OK) {
@@ -819,7 +1024,9 @@ int store_run_create(phev_store *s, const store_run_new *r, int64_t *id) {
         bind_id(st, 10, r->cycle_id);
         bind_id(st, 11, r->bank_id);
         sqlite3_bind_int(st, 12, r->max_days);
-        rc = exec_stmt(s, st);
+        sqlite3_bind_int(st, 14, r->share_snapshot);
+        rc = bind_new_id(s, st, 13, PHEV_ID_RUN, public_id) ? (done(st), STORE_ERROR)
+                                                            : exec_stmt(s, st);
     }
     if (rc == STORE_OK) {
         *id = sqlite3_last_insert_rowid(s->db);
@@ -861,7 +1068,10 @@ static void run_row(sqlite3_stmt *st, void *cb, void *ctx) {
         .started_at = col_text(st, 17),
         .finished_at = col_text(st, 18),
         .carry = has_carry ? carry : NULL,
-        .snapshot = col_text(st, 22),
+        .public_id = col_text(st, 22),
+        .team_public_id = col_text(st, 23),
+        .share_snapshot = sqlite3_column_int(st, 24),
+        .snapshot = col_text(st, 25),
     };
     ((store_run_cb)cb)(ctx, &r);
 }
@@ -891,7 +1101,8 @@ int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f
 }
 
 int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, int shared,
-                     const char *tags_json, const char *const *tags, int n_tags) {
+                     int share_snapshot, const char *tags_json, const char *const *tags,
+                     int n_tags) {
     if (begin(s)) return STORE_ERROR;
     sqlite3_stmt *st = q(s, Q_RUN_UPDATE);
     int rc = st ? STORE_OK : STORE_ERROR;
@@ -901,6 +1112,7 @@ int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, 
         bind_text(st, 3, name);
         sqlite3_bind_int(st, 4, shared);
         bind_text(st, 5, tags_json);
+        sqlite3_bind_int(st, 6, share_snapshot);
         rc = exec_stmt(s, st);
         if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
     }
@@ -926,10 +1138,13 @@ static const char *static_status(const char *st) {
     return "unknown";
 }
 
-int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **status) {
+/* A queued row becomes cancelled at once, a running one gets cancel_requested; *status is the
+ * status found. The statements: status by (id, team), cancel queued by id, flag running by id. */
+static int cancel_with(phev_store *s, int status_q, int queued_q, int running_q, int64_t team,
+                       int64_t id, const char **status) {
     *status = NULL;
     if (begin(s)) return STORE_ERROR;
-    sqlite3_stmt *st = q(s, Q_RUN_STATUS);
+    sqlite3_stmt *st = q(s, status_q);
     int rc = st ? STORE_OK : STORE_ERROR;
     if (rc == STORE_OK) {
         sqlite3_bind_int64(st, 1, id);
@@ -942,8 +1157,7 @@ int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **statu
         done(st);
     }
     if (rc == STORE_OK && (!strcmp(*status, "queued") || !strcmp(*status, "running"))) {
-        sqlite3_stmt *up =
-            q(s, !strcmp(*status, "queued") ? Q_RUN_CANCEL_QUEUED : Q_RUN_CANCEL_RUNNING);
+        sqlite3_stmt *up = q(s, !strcmp(*status, "queued") ? queued_q : running_q);
         if (!up)
             rc = STORE_ERROR;
         else {
@@ -956,9 +1170,14 @@ int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **statu
     return rc;
 }
 
+int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **status) {
+    return cancel_with(s, Q_RUN_STATUS, Q_RUN_CANCEL_QUEUED, Q_RUN_CANCEL_RUNNING, team, id,
+                       status);
+}
+
 int store_run_delete(phev_store *s, int64_t team, int64_t id) {
     sqlite3_stmt *st = q(s, Q_RUN_DELETE);
-    if (!st) return STORE_ERROR;
+    if (!st || writable(s)) return STORE_ERROR;
     sqlite3_bind_int64(st, 1, id);
     sqlite3_bind_int64(st, 2, team);
     int rc = exec_stmt(s, st);
@@ -1001,15 +1220,6 @@ void store_claim_free(store_claim *c) {
     memset(c, 0, sizeof *c);
 }
 
-static int next_queued(phev_store *s, int64_t *id) {
-    sqlite3_stmt *st = q(s, Q_RUN_NEXT);
-    if (!st) return STORE_ERROR;
-    int rc = sqlite3_step(st);
-    if (rc == SQLITE_ROW) *id = sqlite3_column_int64(st, 0);
-    done(st);
-    return rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
-}
-
 static int mark_started(phev_store *s, int64_t id) {
     sqlite3_stmt *st = q(s, Q_RUN_START);
     if (!st) return STORE_ERROR;
@@ -1040,16 +1250,60 @@ static int read_claimed(phev_store *s, store_claim *c) {
     return rc == SQLITE_ROW && c->snapshot ? STORE_OK : STORE_ERROR;
 }
 
-int store_run_claim(phev_store *s, store_claim *out) {
+void store_job_free(store_job *j) {
+    store_claim_free(&j->run);
+    free(j->bank_params);
+    memset(j, 0, sizeof *j);
+}
+
+static int next_job(phev_store *s, store_job_kind *kind, int64_t *id) {
+    sqlite3_stmt *st = q(s, Q_JOB_NEXT);
+    if (!st) return STORE_ERROR;
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        *kind = sqlite3_column_int(st, 0) ? STORE_JOB_BANK : STORE_JOB_RUN;
+        *id = sqlite3_column_int64(st, 1);
+    } else if (rc != SQLITE_DONE) {
+        log_db(s, sqlite3_sql(st));
+    }
+    done(st);
+    return rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+}
+
+static int claim_bank(phev_store *s, store_job *j) {
+    sqlite3_stmt *st = q(s, Q_BANK_START);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, j->bank_id);
+    int rc = exec_stmt(s, st);
+    if (rc != STORE_OK || !(st = q(s, Q_BANK_CLAIMED))) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, j->bank_id);
+    int r = sqlite3_step(st);
+    if (r == SQLITE_ROW) {
+        const char *p = col_text(st, 0);
+        j->bank_params = strdup(p ? p : "{}");
+        j->bank_cancelled = sqlite3_column_int(st, 1);
+    }
+    done(st);
+    return r == SQLITE_ROW && j->bank_params ? STORE_OK : STORE_ERROR;
+}
+
+int store_job_claim(phev_store *s, store_job *out) {
     memset(out, 0, sizeof *out);
     if (begin(s)) return STORE_ERROR;
-    int rc = next_queued(s, &out->id);
-    if (rc == STORE_OK) rc = mark_started(s, out->id);
-    if (rc == STORE_OK) rc = read_claimed(s, out);
+    int64_t id = 0;
+    int rc = next_job(s, &out->kind, &id);
+    if (rc == STORE_OK && out->kind == STORE_JOB_RUN) {
+        out->run.id = id;
+        rc = mark_started(s, id);
+        if (rc == STORE_OK) rc = read_claimed(s, &out->run);
+    } else if (rc == STORE_OK) {
+        out->bank_id = id;
+        rc = claim_bank(s, out);
+    }
     if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
     if (rc != STORE_OK) {
         rollback(s);
-        store_claim_free(out);
+        store_job_free(out);
     }
     return rc;
 }
@@ -1106,6 +1360,7 @@ int store_recover(phev_store *s, int *requeued) {
     int rc = simple(s, Q_RECOVER_CANCELLED);
     if (rc == STORE_OK) rc = simple(s, Q_RECOVER_RUNS);
     if (rc == STORE_OK) *requeued = sqlite3_changes(s->db);
+    if (rc == STORE_OK) rc = simple(s, Q_RECOVER_BANKS_CANCELLED);
     if (rc == STORE_OK) rc = simple(s, Q_RECOVER_BANKS);
     if (rc == STORE_OK) rc = recover_studies(s);
     if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
@@ -1173,28 +1428,18 @@ static void study_row(sqlite3_stmt *st, void *cb, void *ctx) {
         .started_at = col_text(st, 12),
         .finished_at = col_text(st, 13),
         .base = col_text(st, 14),
-        .snapshot = sqlite3_column_count(st) > 15 ? col_text(st, 15) : NULL,
+        .public_id = col_text(st, 15),
+        .snapshot = sqlite3_column_count(st) > 16 ? col_text(st, 16) : NULL,
     };
     ((store_study_cb)cb)(ctx, &r);
 }
 
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
                        const char *snapshot, const char *base, const char *spec, int items_total,
-                       int max_queued, int64_t *id) {
+                       int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]) {
     if (begin(s)) return STORE_ERROR;
-    int rc = STORE_OK;
-    sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_QUEUED_COUNT));
-    if (!st) rc = STORE_ERROR;
-    if (rc == STORE_OK) {
-        sqlite3_bind_int64(st, 1, team);
-        int r = sqlite3_step(st);
-        long n = r == SQLITE_ROW ? (long)sqlite3_column_int64(st, 0) : 0;
-        done(st);
-        if (r != SQLITE_ROW)
-            rc = STORE_ERROR;
-        else if (max_queued > 0 && n >= max_queued)
-            rc = STORE_LIMIT;
-    }
+    int rc = under_limit(s, STUDY_Q(kind, ST_QUEUED_COUNT), team, max_queued);
+    sqlite3_stmt *st = NULL;
     if (rc == STORE_OK && !(st = q(s, STUDY_Q(kind, ST_INSERT)))) rc = STORE_ERROR;
     if (rc == STORE_OK) {
         sqlite3_bind_int64(st, 1, team);
@@ -1203,7 +1448,9 @@ int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const
         bind_text(st, 4, spec);
         sqlite3_bind_int(st, 5, items_total);
         bind_text(st, 6, base);
-        rc = exec_stmt(s, st);
+        rc = bind_new_id(s, st, 7, kind == STORE_SWEEP ? PHEV_ID_SWEEP : PHEV_ID_REPLACE, public_id)
+                 ? (done(st), STORE_ERROR)
+                 : exec_stmt(s, st);
     }
     if (rc == STORE_OK) *id = sqlite3_last_insert_rowid(s->db);
     if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
@@ -1245,22 +1492,8 @@ static int study_status(phev_store *s, store_study_kind kind, int64_t team, int6
 
 int store_study_cancel(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
                        const char **status) {
-    *status = NULL;
-    if (begin(s)) return STORE_ERROR;
-    int rc = study_status(s, kind, team, id, status);
-    if (rc == STORE_OK && (!strcmp(*status, "queued") || !strcmp(*status, "running"))) {
-        sqlite3_stmt *up =
-            q(s, STUDY_Q(kind, !strcmp(*status, "queued") ? ST_CANCEL_QUEUED : ST_CANCEL_RUNNING));
-        if (!up)
-            rc = STORE_ERROR;
-        else {
-            sqlite3_bind_int64(up, 1, id);
-            rc = exec_stmt(s, up);
-        }
-    }
-    if (rc == STORE_OK && commit(s)) rc = STORE_ERROR;
-    if (rc != STORE_OK) rollback(s);
-    return rc;
+    return cancel_with(s, STUDY_Q(kind, ST_STATUS), STUDY_Q(kind, ST_CANCEL_QUEUED),
+                       STUDY_Q(kind, ST_CANCEL_RUNNING), team, id, status);
 }
 
 int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64_t id) {
@@ -1351,22 +1584,8 @@ static int claim_kind(phev_store *s, store_study_kind kind, store_study_claim *c
     return r == SQLITE_ROW && c->snapshot && c->spec ? STORE_OK : STORE_ERROR;
 }
 
-/* Whether the database has the sweep tables (a database held at an earlier migration has not;
- * the service then runs without sweeps). Checked once per connection: migrations only run at
- * start-up. */
-static int have_studies(phev_store *s) {
-    if (s->studies) return s->studies > 0;
-    sqlite3_stmt *st = q(s, Q_STUDY_TABLES);
-    if (!st) return 0;
-    int r = sqlite3_step(st);
-    if (r == SQLITE_ROW) s->studies = sqlite3_column_int(st, 0) == 4 ? 1 : -1;
-    done(st);
-    return s->studies > 0;
-}
-
 int store_study_claim_next(phev_store *s, store_study_claim *out) {
     memset(out, 0, sizeof *out);
-    if (!have_studies(s)) return STORE_NOT_FOUND;
     if (begin(s)) return STORE_ERROR;
     int rc = STORE_NOT_FOUND;
     for (int k = 0; k < STORE_N_STUDY_KINDS && rc == STORE_NOT_FOUND; k++)
@@ -1420,7 +1639,6 @@ int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled
 
 static int recover_studies(phev_store *s) {
     int rc = STORE_OK;
-    if (!have_studies(s)) return STORE_OK;
     for (int k = 0; k < STORE_N_STUDY_KINDS && rc == STORE_OK; k++) {
         rc = simple(s, STUDY_Q(k, ST_RECOVER_CANCELLED));
         if (rc == STORE_OK) rc = simple(s, STUDY_Q(k, ST_RECOVER));

@@ -11,6 +11,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ids.h"
+
 #define STORE_OK 0
 #define STORE_NOT_FOUND 1 /* no such row, or not visible to the team */
 #define STORE_CONFLICT 2  /* a unique name taken, or a resource used by an active run */
@@ -19,11 +21,35 @@
 
 typedef struct phev_store phev_store;
 
+/* The schema this program reads and writes (PRAGMA user_version after the migrations). */
+#define PHEV_STORE_SCHEMA 5
+
 /* Opens the database (creating it), sets WAL mode and applies every migrations/NNN_name.sql
  * newer than PRAGMA user_version in order, each in its own transaction. *created tells a new
- * database (user_version was 0). Must run before any other call. */
+ * database (user_version was 0). Refuses a read-only database and one left below
+ * PHEV_STORE_SCHEMA (an incomplete migrations/), with the reason in errbuf. Must run before any
+ * other call. */
 int phev_store_init(const char *db_path, const char *migrations_dir, int *created, char *errbuf,
                     size_t errlen);
+/* From now on every write checks first that the write-ahead log is still the file SQLite has
+ * open (same inode): a WAL deleted or replaced under the running server would lose every write
+ * since the last checkpoint at the next crash, so writes are then refused (STORE_ERROR, "the
+ * write-ahead log ... was deleted") until a restart, and what was committed is checkpointed into
+ * the database file at once. Call once the server holds a connection for its whole life. */
+void phev_store_watch_wal(void);
+
+/* Whether writes are failing: 0 when the last write (or probe) succeeded; else 1 with the
+ * reason ("database or disk is full", "the write-ahead log ... was deleted") in msg. */
+int phev_store_degraded(char *msg, size_t n);
+/* A one-row write that tells whether the store takes writes again (after a failure); updates
+ * the degraded state. STORE_OK or STORE_ERROR. */
+int store_probe(phev_store *s);
+/* The message of this connection's last failure ("" if none). */
+const char *store_last_error(const phev_store *s);
+
+/* The row behind a public id of that kind (any team's: callers check visibility with the row's
+ * team). STORE_NOT_FOUND when no row has it. */
+int store_id_lookup(phev_store *s, phev_id_kind kind, const char *public_id, int64_t *id);
 /* This thread's connection, opened on first use and closed when the thread exits. */
 phev_store *phev_store_thread(void);
 /* Closes this thread's connection now (the main thread at shutdown). */
@@ -34,11 +60,13 @@ typedef struct {
     int64_t id;
     const char *name, *token_prefix, *created_at;
     const void *token_hash; /* 32 bytes */
+    const char *public_id;
 } store_team_row;
 typedef void (*store_team_cb)(void *ctx, const store_team_row *row);
 
+/* New rows get a fresh public id, returned in public_id (all create functions). */
 int store_team_create(phev_store *s, const char *name, const char *token_prefix,
-                      const unsigned char hash[32], int64_t *id);
+                      const unsigned char hash[32], int64_t *id, char public_id[PHEV_ID_MAX]);
 int store_team_by_prefix(phev_store *s, const char *prefix, store_team_cb cb, void *ctx);
 int store_team_get(phev_store *s, int64_t id, store_team_cb cb, void *ctx);
 int store_team_list(phev_store *s, int64_t before_id, int limit, store_team_cb cb, void *ctx);
@@ -48,11 +76,13 @@ typedef enum { STORE_VEHICLES, STORE_PRICES, STORE_CYCLES, STORE_N_KINDS } store
 typedef struct {
     int64_t id, team_id;
     const char *name, *body, *info, *created_at; /* body NULL unless asked for */
+    const char *public_id;
 } store_object_row;
 typedef void (*store_object_cb)(void *ctx, const store_object_row *row);
 
 int store_object_create(phev_store *s, store_kind kind, int64_t team, const char *name,
-                        const char *body, const char *info, int64_t *id);
+                        const char *body, const char *info, int64_t *id,
+                        char public_id[PHEV_ID_MAX]);
 int store_object_get(phev_store *s, store_kind kind, int64_t team, int64_t id, int with_body,
                      store_object_cb cb, void *ctx);
 int store_object_list(phev_store *s, store_kind kind, int64_t team, int64_t before_id, int limit,
@@ -64,20 +94,25 @@ int store_object_delete(phev_store *s, store_kind kind, int64_t team, int64_t id
 typedef struct {
     int64_t id, team_id;
     const char *name, *status, *params, *body, *error, *created_at, *finished_at;
+    const char *public_id;
+    int cancel_requested;
 } store_bank_row;
 typedef void (*store_bank_cb)(void *ctx, const store_bank_row *row);
 
+/* STORE_LIMIT when the team has max_queued (> 0) banks queued. */
 int store_bank_create(phev_store *s, int64_t team, const char *name, const char *params,
-                      int64_t *id);
+                      int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]);
 int store_bank_get(phev_store *s, int64_t team, int64_t id, int with_body, store_bank_cb cb,
                    void *ctx);
 int store_bank_list(phev_store *s, int64_t team, int64_t before_id, int limit, store_bank_cb cb,
                     void *ctx);
 int store_bank_delete(phev_store *s, int64_t team, int64_t id);
-/* The oldest queued bank, now `running`: its id and params (malloc'd). STORE_NOT_FOUND if none. */
-int store_bank_claim(phev_store *s, int64_t *id, char **params);
-/* done with body, or failed with error (exactly one non-NULL); back to queued when both NULL. */
-int store_bank_finish(phev_store *s, int64_t id, const char *body, const char *error);
+/* As store_run_cancel: a queued bank is cancelled at once, a running one asked to stop. */
+int store_bank_cancel(phev_store *s, int64_t team, int64_t id, const char **status);
+/* The end of a running bank: "done" with body, "failed" with error, "cancelled", or "queued"
+ * (back to the queue: the server stops). STORE_NOT_FOUND when it is no longer running. */
+int store_bank_finish(phev_store *s, int64_t id, const char *status, const char *body,
+                      const char *error);
 
 /* ---- runs ---- */
 typedef struct {
@@ -85,7 +120,7 @@ typedef struct {
     const char *name, *strategy, *tags_json, *inputs, *snapshot;
     const char *const *tags;
     int n_tags;
-    int shared, max_days;
+    int shared, share_snapshot, max_days;
     int64_t vehicle_id, prices_id, cycle_id, bank_id; /* 0: none */
     int max_queued;                                   /* per team; STORE_LIMIT beyond */
 } store_run_new;
@@ -97,6 +132,8 @@ typedef struct {
     int shared, max_days, days_done, cancel_requested;
     double compute_s;
     const double *carry; /* soc, delta_b, delta_fc (for the progress estimate); NULL before day 1 */
+    const char *public_id, *team_public_id;
+    int share_snapshot;
 } store_run_row;
 typedef void (*store_run_cb)(void *ctx, const store_run_row *row);
 
@@ -106,15 +143,18 @@ typedef struct {
     int mine;                            /* -1 any, 1 the caller's only, 0 other teams' only */
 } store_run_filter;
 
-int store_run_create(phev_store *s, const store_run_new *r, int64_t *id);
+int store_run_create(phev_store *s, const store_run_new *r, int64_t *id,
+                     char public_id[PHEV_ID_MAX]);
 /* A run the team owns, or any team's shared run. */
 int store_run_get(phev_store *s, int64_t viewer_team, int64_t id, int with_snapshot,
                   store_run_cb cb, void *ctx);
 int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f, int64_t before_id,
                    int limit, store_run_cb cb, void *ctx);
-/* The owner's edit of name (NULL: keep), shared (-1: keep) and tags (NULL: keep). */
+/* The owner's edit of name (NULL: keep), shared and share_snapshot (-1: keep) and tags (NULL:
+ * keep). */
 int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, int shared,
-                     const char *tags_json, const char *const *tags, int n_tags);
+                     int share_snapshot, const char *tags_json, const char *const *tags,
+                     int n_tags);
 /* A queued run becomes cancelled at once; a running one gets cancel_requested (the worker stops
  * it). *status receives the status found ("queued", "running", ... static strings). */
 int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **status);
@@ -134,6 +174,7 @@ typedef struct {
     const char *name, *status, *spec, *bounds, *error, *created_at, *started_at, *finished_at;
     const char *base;     /* the base run for display (migration 004); NULL for older studies */
     const char *snapshot; /* only when asked for */
+    const char *public_id;
     int items_total, items_done, cancel_requested;
     double compute_s;
 } store_study_row;
@@ -144,7 +185,7 @@ typedef void (*store_item_cb)(void *ctx, int idx, const char *body, size_t len);
 /* STORE_LIMIT when the team has max_queued (> 0) of this kind queued. */
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
                        const char *snapshot, const char *base, const char *spec, int items_total,
-                       int max_queued, int64_t *id);
+                       int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]);
 int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
                     int with_snapshot, store_study_cb cb, void *ctx);
 /* Newest first, ids below before_id. */
@@ -204,9 +245,20 @@ typedef struct {
     size_t summary_state_len;
 } store_claim;
 void store_claim_free(store_claim *c);
-/* Takes the next queued run, fairly across teams (the team with the fewest running runs first,
- * then the oldest run), and marks it running. STORE_NOT_FOUND when the queue is empty. */
-int store_run_claim(phev_store *s, store_claim *out);
+
+/* The next queued run or bank, fairly across teams (the team with the fewest running runs and
+ * banks first, then the oldest job of either kind), now running. */
+typedef enum { STORE_JOB_RUN, STORE_JOB_BANK } store_job_kind;
+typedef struct {
+    store_job_kind kind;
+    store_claim run;    /* a run */
+    int64_t bank_id;    /* a bank */
+    char *bank_params;  /* malloc'd */
+    int bank_cancelled; /* the bank had a cancel request (it ends cancelled) */
+} store_job;
+void store_job_free(store_job *j);
+/* STORE_NOT_FOUND when nothing is queued. */
+int store_job_claim(phev_store *s, store_job *out);
 
 /* One batch of computed days and the run's state after the last of them, committed in one
  * transaction (so a crash loses at most the batch, never leaves a gap or a torn day). */
@@ -229,8 +281,9 @@ typedef struct {
  * written then. */
 int store_commit_batch(phev_store *s, const store_batch *b);
 
-/* At start-up: runs and banks left `running` by a crash go back to `queued` (their committed
- * days stay; the run resumes after them); runs with a cancel request become cancelled. */
+/* At start-up: runs, banks and studies left `running` by a crash go back to `queued` (their
+ * committed days and items stay; they resume after them); those with a cancel request become
+ * cancelled. */
 int store_recover(phev_store *s, int *requeued);
 
 /* ---- metrics ---- */

@@ -2,6 +2,7 @@
 
 #include <jansson.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,7 +28,17 @@ typedef struct {
     phev_sweep_params sweep;
     phev_sweep_spec spec;
     phev_replace_params replace;
+    /* asked by the engine between days: the server stops or the study halts (a cancel, a
+     * failure of another worker) */
+    phev_cancel cancel;
+    const phev_exec_control *ctl;
+    const atomic_int *halt;
 } study_state;
+
+static int study_halted(void *arg) {
+    const study_state *x = arg;
+    return (x->ctl && atomic_load(x->ctl->stop)) || (x->halt && atomic_load(x->halt));
+}
 
 typedef struct {
     int n;
@@ -75,6 +86,8 @@ static int prepare(study_state *x, store_study_kind kind, const char *snapshot, 
     x->has_inputs = 1;
     if (x->in.bank_json && !(x->bank = phev_bank_cache_get(x->in.bank_json, err))) return -1;
     x->base = phev_run_inputs_spec(&x->in, x->bank);
+    x->cancel = (phev_cancel){study_halted, x};
+    x->base.cancel = x->ctl || x->halt ? &x->cancel : NULL;
     if (kind == STORE_REPLACE) return phev_replace_params_from_json(x->spec_json, &x->replace, err);
     if (phev_sweep_params_from_json(x->spec_json, &x->sweep, err)) return -1;
     x->spec.base = x->base;
@@ -98,15 +111,16 @@ json_t *phev_study_cell_day(const char *snapshot, const char *spec, long index, 
 }
 
 /* The bounds, one per grid price (the grid axis, else the base price), as a JSON text. */
-static char *compute_bounds(study_state *x, const phev_exec_control *ctl, phev_error *err) {
+static char *compute_bounds(study_state *x, phev_error *err) {
     const phev_axis *grid = NULL;
     for (int a = 0; a < x->spec.n_axes; a++)
         if (x->spec.axes[a].kind == PHEV_AXIS_GRID) grid = &x->spec.axes[a];
     int ng = grid ? grid->n : 1;
     json_t *out = json_array();
     for (int g = 0; g < ng; g++) {
-        if (atomic_load(ctl->stop)) {
+        if (study_halted(x)) {
             json_decref(out);
+            phev_fail(err, PHEV_CANCELLED_FIELD, "stopped before grid price %d", g);
             return NULL;
         }
         phev_ratio_bounds b;
@@ -127,8 +141,19 @@ static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
     return rc == STORE_OK ? ok : rc == STORE_NOT_FOUND ? PHEV_EXEC_GONE : PHEV_EXEC_STORE_ERROR;
 }
 
+typedef struct {
+    store_study_batch batch;
+    int *cancelled;
+} study_write;
+
+static int write_study(phev_store *s, const void *arg) {
+    const study_write *w = arg;
+    return store_study_commit(s, &w->batch, w->cancelled);
+}
+
 static int commit(phev_store *s, const store_study_claim *c, study_batch *b, const char *bounds,
-                  const char *status, const char *error, int *cancelled) {
+                  const char *status, const char *error, int *cancelled,
+                  const phev_exec_control *ctl) {
     store_study_batch sb = {.kind = c->kind,
                             .id = c->id,
                             .n = b->n,
@@ -138,13 +163,9 @@ static int commit(phev_store *s, const store_study_claim *c, study_batch *b, con
                             .compute_s = b->compute_s,
                             .status = status,
                             .error = error};
-    int rc = store_study_commit(s, &sb, cancelled);
-    for (int attempt = 0; rc == STORE_ERROR && attempt < PHEV_EXEC_COMMIT_RETRIES; attempt++) {
-        struct timespec pause = {0, 100000000L << attempt};
-        while (pause.tv_nsec >= 1000000000L) pause.tv_sec++, pause.tv_nsec -= 1000000000L;
-        nanosleep(&pause, NULL);
-        rc = store_study_commit(s, &sb, cancelled);
-    }
+    study_write w = {sb, cancelled};
+    int rc = phev_exec_write(s, ctl, c->kind == STORE_SWEEP ? PHEV_JOB_SWEEP : PHEV_JOB_REPLACE,
+                             c->id, write_study, &w);
     batch_clear(b);
     return rc;
 }
@@ -165,6 +186,7 @@ typedef struct study_job {
     atomic_int next;        /* the next index to hand out */
     atomic_int halt;        /* a halt_reason */
     int workers;            /* guarded by jobs_mu */
+    int finishing;          /* its last worker is ending it; guarded by jobs_mu */
     char error[600];        /* the first failure; guarded by jobs_mu */
     struct study_job *link; /* guarded by jobs_mu */
     pthread_mutex_t horizon_mu;
@@ -222,7 +244,9 @@ static void job_publish(study_job *j) {
 /* A published job with items left to hand out; NULL if none (the caller holds jobs_mu). */
 static study_job *open_job(void) {
     study_job *j = jobs;
-    while (j && (atomic_load(&j->halt) || atomic_load(&j->next) >= j->c.items_total)) j = j->link;
+    while (j &&
+           (j->finishing || atomic_load(&j->halt) || atomic_load(&j->next) >= j->c.items_total))
+        j = j->link;
     return j;
 }
 
@@ -242,18 +266,24 @@ static study_job *job_join(void) {
     return j;
 }
 
-/* 1 when the caller was the job's last worker: the job is then unpublished, the caller's. */
+/* 1 when the caller was the job's last worker: it then ends the job, which nobody else joins,
+ * and unpublishes it (job_unpublish) once the end is recorded. */
 static int job_leave(study_job *j) {
     pthread_mutex_lock(&jobs_mu);
     int last = --j->workers == 0;
-    if (last)
-        for (study_job **p = &jobs; *p; p = &(*p)->link)
-            if (*p == j) {
-                *p = j->link;
-                break;
-            }
+    if (last) j->finishing = 1;
     pthread_mutex_unlock(&jobs_mu);
     return last;
+}
+
+static void job_unpublish(study_job *j) {
+    pthread_mutex_lock(&jobs_mu);
+    for (study_job **p = &jobs; *p; p = &(*p)->link)
+        if (*p == j) {
+            *p = j->link;
+            break;
+        }
+    pthread_mutex_unlock(&jobs_mu);
 }
 
 static void job_halt(study_job *j, halt_reason why, const phev_error *err) {
@@ -278,7 +308,7 @@ int phev_study_workers(store_study_kind kind, int64_t id) {
     pthread_mutex_lock(&jobs_mu);
     int n = 0;
     for (study_job *j = jobs; j; j = j->link)
-        if (j->c.kind == kind && j->c.id == id) n = j->workers;
+        if (j->c.kind == kind && j->c.id == id) n = j->workers + j->finishing;
     pthread_mutex_unlock(&jobs_mu);
     return n;
 }
@@ -313,9 +343,9 @@ static char *compute_item(study_state *x, study_job *j, int i, phev_error *err) 
 /* One worker's share, and the end                                                            */
 
 /* Commits the batch; a cancel request, a deleted study or a store failure halts the job. */
-static void flush(phev_store *s, study_job *j, study_batch *b) {
+static void flush(phev_store *s, study_job *j, study_batch *b, const phev_exec_control *ctl) {
     int cancelled = 0;
-    int rc = commit(s, &j->c, b, NULL, NULL, NULL, &cancelled);
+    int rc = commit(s, &j->c, b, NULL, NULL, NULL, &cancelled, ctl);
     if (rc == STORE_NOT_FOUND)
         job_halt(j, HALT_GONE, NULL);
     else if (rc != STORE_OK)
@@ -343,16 +373,17 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
         double t0 = now_s();
         char *body = compute_item(x, j, i, &err);
         if (!body) {
-            job_halt(j, HALT_FAILED, &err);
+            /* stopped within the item: it is not stored, so a resume computes it again */
+            if (strcmp(err.field, PHEV_CANCELLED_FIELD)) job_halt(j, HALT_FAILED, &err);
             break;
         }
         b.idx[b.n] = i;
         b.body[b.n++] = body;
         b.compute_s += now_s() - t0;
         if (b.n == PHEV_STUDY_BATCH_ITEMS || now_s() - b.started >= PHEV_EXEC_BATCH_S)
-            flush(s, j, &b);
+            flush(s, j, &b, ctl);
     }
-    if (b.n) flush(s, j, &b); /* flush empties the batch */
+    if (b.n) flush(s, j, &b, ctl); /* flush empties the batch */
 }
 
 /* The last worker out: the study failed, is cancelled or gone, goes back to the queue (the
@@ -364,10 +395,13 @@ static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
     int cancelled;
     switch ((halt_reason)atomic_load(&j->halt)) {
     case HALT_FAILED:
-        return outcome_of(commit(s, &j->c, &b, NULL, "failed", j->error, &cancelled),
+        return outcome_of(commit(s, &j->c, &b, NULL, "failed", j->error, &cancelled, ctl),
                           PHEV_EXEC_FAILED);
-    case HALT_CANCELLED:
-        return PHEV_EXEC_CANCELLED; /* the commit that saw the request cancelled it */
+    case HALT_CANCELLED: {
+        /* not found: a commit that saw the request already cancelled it */
+        int rc = commit(s, &j->c, &b, NULL, "cancelled", NULL, &cancelled, ctl);
+        return rc == STORE_ERROR ? PHEV_EXEC_STORE_ERROR : PHEV_EXEC_CANCELLED;
+    }
     case HALT_GONE:
         return PHEV_EXEC_GONE;
     case HALT_STORE:
@@ -376,23 +410,29 @@ static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
         break;
     }
     if (atomic_load(ctl->stop) || atomic_load(&j->next) < j->c.items_total)
-        return outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled),
+        return outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled, ctl),
                           PHEV_EXEC_REQUEUED);
     if (j->c.kind != STORE_SWEEP || !x->sweep.bounds || j->c.bounds)
-        return outcome_of(commit(s, &j->c, &b, NULL, "done", NULL, &cancelled), PHEV_EXEC_DONE);
+        return outcome_of(commit(s, &j->c, &b, NULL, "done", NULL, &cancelled, ctl),
+                          PHEV_EXEC_DONE);
     phev_error err = {{0}, {0}};
     double t0 = now_s();
-    char *bounds = compute_bounds(x, ctl, &err);
+    char *bounds = compute_bounds(x, &err);
     b.compute_s = now_s() - t0;
     phev_exec_outcome o;
     if (bounds)
-        o = outcome_of(commit(s, &j->c, &b, bounds, "done", NULL, &cancelled), PHEV_EXEC_DONE);
+        o = outcome_of(commit(s, &j->c, &b, bounds, "done", NULL, &cancelled, ctl), PHEV_EXEC_DONE);
     else if (atomic_load(ctl->stop))
-        o = outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled), PHEV_EXEC_REQUEUED);
-    else {
+        o = outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled, ctl),
+                       PHEV_EXEC_REQUEUED);
+    else if (atomic_load(&j->halt) == HALT_CANCELLED) {
+        int rc = commit(s, &j->c, &b, NULL, "cancelled", NULL, &cancelled, ctl);
+        o = rc == STORE_ERROR ? PHEV_EXEC_STORE_ERROR : PHEV_EXEC_CANCELLED;
+    } else {
         char msg[600];
         snprintf(msg, sizeof msg, "%s%s%s", err.field, *err.field ? ": " : "", err.message);
-        o = outcome_of(commit(s, &j->c, &b, NULL, "failed", msg, &cancelled), PHEV_EXEC_FAILED);
+        o = outcome_of(commit(s, &j->c, &b, NULL, "failed", msg, &cancelled, ctl),
+                       PHEV_EXEC_FAILED);
     }
     free(bounds);
     return o;
@@ -404,6 +444,8 @@ static phev_exec_outcome take_part(phev_store *s, study_job *j, const phev_exec_
     study_state x;
     memset(&x, 0, sizeof x);
     phev_error err = {{0}, {0}};
+    x.ctl = ctl;
+    x.halt = &j->halt;
     if (prepare(&x, j->c.kind, j->c.snapshot, j->c.spec, &err))
         job_halt(j, HALT_FAILED, &err);
     else
@@ -411,10 +453,21 @@ static phev_exec_outcome take_part(phev_store *s, study_job *j, const phev_exec_
     phev_exec_outcome o = PHEV_EXEC_DONE;
     if (job_leave(j)) {
         o = finish(s, j, &x, ctl);
+        job_unpublish(j);
         job_free(j);
     }
     state_free(&x);
     return o;
+}
+
+void phev_study_halt(store_study_kind kind, int64_t id) {
+    pthread_mutex_lock(&jobs_mu);
+    for (study_job *j = jobs; j; j = j->link)
+        if (j->c.kind == kind && j->c.id == id) {
+            int none = HALT_NONE;
+            atomic_compare_exchange_strong(&j->halt, &none, HALT_CANCELLED);
+        }
+    pthread_mutex_unlock(&jobs_mu);
 }
 
 phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
@@ -423,7 +476,7 @@ phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
         study_batch b;
         batch_init(&b);
         int cancelled;
-        return outcome_of(commit(s, c, &b, NULL, "cancelled", NULL, &cancelled),
+        return outcome_of(commit(s, c, &b, NULL, "cancelled", NULL, &cancelled, ctl),
                           PHEV_EXEC_CANCELLED);
     }
     study_job *j = job_new(s, c);

@@ -5,10 +5,12 @@
  * the next item not yet stored from a shared counter and committing its items in batches
  * (store_study_commit). Every item is computed from (spec, index) alone, so the items are the
  * same with any number of workers, and a restart resumes with the items not yet stored. A batch
- * closes every PHEV_STUDY_BATCH_ITEMS items or PHEV_EXEC_BATCH_S seconds; a cancel request is
- * seen at each commit, a server stop after the current item, and a helper goes back to the
- * queue when new work is posted. The last worker to leave ends the study: a sweep's ratio
- * bounds, when asked for, are computed then, after its cells. */
+ * closes every PHEV_STUDY_BATCH_ITEMS items or PHEV_EXEC_BATCH_S seconds. A cancel request
+ * (phev_study_halt, and at each commit) and a server stop are seen before the next simulated
+ * day of any worker: the item being computed is dropped and computed again at resume (items
+ * are deterministic), the items computed before it are committed; a helper goes back to the
+ * queue when new work is posted, after its current item. The last worker to leave ends the study: a
+ * sweep's ratio bounds, when asked for, are computed then, after its cells. */
 #ifndef PHEV_STUDY_EXEC_H
 #define PHEV_STUDY_EXEC_H
 
@@ -31,6 +33,9 @@ int phev_study_open(void);
 int phev_study_help(phev_store *s, const phev_exec_control *ctl);
 /* Workers computing the study now (0 when none). */
 int phev_study_workers(store_study_kind kind, int64_t id);
+/* Makes the workers on the study stop it before their next simulated day (the store must
+ * already hold the cancel request); the last to leave records it cancelled. */
+void phev_study_halt(store_study_kind kind, int64_t id);
 
 /* The first day of sweep cell `index` with its profile, as a day of `phevlife run --profile`,
  * recomputed from the sweep's frozen snapshot and spec texts (deterministic: the day the cell

@@ -201,3 +201,8 @@ export function assertProblem(r, status, { pointer, parameter } = {}) {
   if (pointer !== undefined) assert.equal(r.json.pointer, pointer, r.text);
   if (parameter !== undefined) assert.equal(r.json.parameter, parameter, r.text);
 }
+
+// A public id of that kind (issue 15): the prefix and 22 random base64url characters.
+export function idPattern(prefix) {
+  return new RegExp(`^${prefix}_[A-Za-z0-9_-]{22}$`);
+}

@@ -4,7 +4,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { Server, assertProblem, cli, cliRun, assertSameDays, assertSameObject, tempDir } from './helpers.mjs';
+import { Server, assertProblem, cli, cliRun, assertSameDays, assertSameObject, tempDir, idPattern } from './helpers.mjs';
 
 let srv, other;
 
@@ -18,7 +18,7 @@ test('vehicles: create from a preset base, list, get, isolation, delete', { time
   const body = { base: 'sedan-lfp', name: 'four strings', battery: { n_parallel: 4 } };
   const r = await srv.post('/api/v1/vehicles', body);
   assert.equal(r.status, 201, r.text);
-  assert.match(r.json.id, /^veh_\d+$/);
+  assert.match(r.json.id, idPattern('veh'));
   assert.equal(r.headers.get('location'), `/api/v1/vehicles/${r.json.id}`);
   assert.equal(r.json.name, 'four strings');
   assert.equal(r.json.n_parallel, 4);
@@ -63,7 +63,7 @@ test('vehicles: every bad body is a 422 naming the field', async () => {
 test('prices: partial bodies over a base, named by ?name=, validated', async () => {
   const r = await srv.call('POST', '/api/v1/prices?name=euro', { body: { base: 'paper1', currency: 'EUR', h2_per_kg: 9 } });
   assert.equal(r.status, 201, r.text);
-  assert.match(r.json.id, /^prc_\d+$/);
+  assert.match(r.json.id, idPattern('prc'));
   assert.equal(r.json.name, 'euro');
   assert.deepEqual(r.json.prices, { h2_per_kg: 9, battery_per_kwh: 500, grid_per_kwh: 0.1, fc_per_kw: 55, currency: 'EUR' });
   assertProblem(await srv.post('/api/v1/prices', { h2_per_kg: -1 }), 422, { pointer: '/h2_per_kg' });
@@ -91,7 +91,7 @@ test('cycles: built-ins listed first, JSON and CSV uploads, samples, errors', { 
   const speeds = [0, 10, 20, 30, 30, 20, 10, 0];
   const j = await srv.post('/api/v1/cycles', { name: 'ramp', speed_kmh: speeds });
   assert.equal(j.status, 201, j.text);
-  assert.match(j.json.id, /^cyc_\d+$/);
+  assert.match(j.json.id, idPattern('cyc'));
   assert.equal(j.json.samples, 8);
   assert.equal(j.json.driving_s, 7);
   // distance by the trapezoid rule: sum of (v_k + v_k+1)/2 over 1 s steps, in km
@@ -167,7 +167,7 @@ test('banks: generated on a worker, equal to `phevlife bank`, cycles as JSON and
   const params = { name: 'small', seed_cycle: 'hwfet', count: 6, target_km: 40, seed: 7 };
   const r = await srv.post('/api/v1/banks', params);
   assert.equal(r.status, 202, r.text);
-  assert.match(r.json.id, /^bank_\d+$/);
+  assert.match(r.json.id, idPattern('bank'));
   assert.equal(r.headers.get('location'), `/api/v1/banks/${r.json.id}`);
   assert.ok(['queued', 'running', 'done'].includes(r.json.status));
   let bank;

@@ -1,11 +1,14 @@
 // Schema migrations: applied in order at start-up, tracked by PRAGMA user_version, each in a
-// transaction. A database made by the first migration only is upgraded with its data kept; a
-// failing migration stops the start-up and leaves the database at the previous version.
+// transaction. A database of the first schema, and one of the schema before public ids
+// (migration 005), are upgraded with their data and their old ids kept (issue 15); a failing
+// migration stops the start-up and leaves the database at the previous version; a server whose
+// migrations/ stops short of its schema refuses to start.
 import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdirSync, readdirSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
+import { spawnSync } from 'node:child_process';
+import { copyFileSync, mkdirSync, readdirSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { Server, ROOT, tempDir, cliRun, assertSameDays } from './helpers.mjs';
+import { Server, ROOT, tempDir, waitFor, assertProblem, idPattern } from './helpers.mjs';
 
 const dirs = [];
 after(() => { for (const d of dirs) rmSync(d, { recursive: true, force: true }); });
@@ -29,28 +32,131 @@ async function startFails(opts) {
   return s;
 }
 
-test('a database of the first migration is upgraded in order, its runs and days kept', { timeout: 60000 }, async () => {
-  const data = tempDir();
-  dirs.push(data);
-  const first = rootWith(1);
-  let srv = await new Server({ dir: data, root: first.dir, workers: 1 }).start();
-  const run = await srv.run({ vehicle: 'sedan-lfp', cycle: 'udds', strategy: 'sr', max_days: 30 });
-  await srv.waitRun(run.id);
-  const before = await srv.days(run.id);
-  await srv.stop();
+// A database of an earlier schema, as an earlier phevlife left it: the tables of the first
+// `upTo` migrations, holding the rows the current server wrote into `source` (the columns both
+// schemas have, ids kept), and its token files. Written with Python's sqlite3 (the build does not
+// need a sqlite3 program).
+function olderDatabase(source, upTo) {
+  const dir = tempDir('phevlife-old-');
+  dirs.push(dir);
+  const files = readdirSync(join(ROOT, 'migrations')).filter((f) => /^\d{3}_.*\.sql$/.test(f)).sort().slice(0, upTo);
+  const script = `
+import sqlite3, sys, json
+src, dst, files = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+d = sqlite3.connect(dst)
+for i, f in enumerate(files):
+    d.executescript(open(f).read())
+    d.execute('PRAGMA user_version = %d' % (i + 1))
+s = sqlite3.connect(src)
+tables = ['teams', 'vehicles', 'prices', 'cycles', 'banks', 'runs', 'run_tags', 'days',
+          'sweeps', 'sweep_cells', 'replace_studies', 'replace_rows']
+for t in tables:
+    have = [r[1] for r in d.execute('PRAGMA table_info(%s)' % t)]
+    if not have: continue
+    cols = [c for c in (r[1] for r in s.execute('PRAGMA table_info(%s)' % t)) if c in have]
+    rows = s.execute('SELECT %s FROM %s' % (', '.join(cols), t)).fetchall()
+    d.executemany('INSERT INTO %s (%s) VALUES (%s)' % (t, ', '.join(cols), ', '.join('?' * len(cols))), rows)
+d.commit()
+d.execute('PRAGMA journal_mode = WAL')
+d.close()
+`;
+  const r = spawnSync('python3', ['-c', script, join(source, 'phevlife.db'), join(dir, 'phevlife.db'),
+    JSON.stringify(files.map((f) => join(ROOT, 'migrations', f)))], { encoding: 'utf8' });
+  assert.equal(r.status, 0, r.stderr);
+  for (const f of ['default.token', 'admin.token']) copyFileSync(join(source, f), join(dir, f));
+  return dir;
+}
 
-  const all = rootWith(99);
-  assert.ok(all.count >= 2, 'there is a later migration to apply');
-  srv = await new Server({ dir: data, root: all.dir, workers: 1 }).start();
-  assert.deepEqual(await srv.days(run.id), before, 'days survive the upgrade');
-  const ref = await cliRun(['--vehicle', 'sedan-lfp', '--cycle', 'udds', '--strategy', 'sr', '--days', '30']);
-  assertSameDays(before, ref.days, 'after upgrade');
-  // the upgraded store takes new runs
-  const again = await srv.run({ vehicle: 'sedan-lfp', cycle: 'udds', strategy: 'sr', max_days: 30 });
-  await srv.waitRun(again.id);
-  assertSameDays(await srv.days(again.id), ref.days, 'new run');
+// The resources of every kind, made by the current server, finished; the run's days are the
+// CLI's.
+async function populate() {
+  const source = tempDir();
+  dirs.push(source);
+  const srv = await new Server({ dir: source, workers: 2 }).start();
+  const made = {};
+  made.team = (await srv.get('/api/v1/team')).json;
+  made.vehicle = (await srv.post('/api/v1/vehicles', { base: 'sedan-lfp', name: 'four', battery: { n_parallel: 4 } })).json;
+  made.prices = (await srv.post('/api/v1/prices?name=dear', { h2_per_kg: 9 })).json;
+  made.cycle = (await srv.post('/api/v1/cycles', { name: 'trip', speed_kmh: [0, 10, 20, 20, 10, 0] })).json;
+  const bank = (await srv.post('/api/v1/banks', { seed_cycle: 'hwfet', count: 3, target_km: 20, seed: 4 })).json;
+  const run = await srv.run({ vehicle: made.vehicle.id, cycle: 'udds', strategy: 'sr', max_days: 30, tags: ['old'] });
+  const sweep = (await srv.post('/api/v1/sweeps', { vehicle: 'lsv-leadacid', cycle: 'nycc', dp: { soc_points: 21, u_points: 4 }, strategies: ['cdcs'], axes: { h2: [2, 6] } })).json;
+  const study = (await srv.post('/api/v1/replace-studies', { vehicle: 'lsv-leadacid', cycle: 'nycc', strategy: 'cdcs', thresholds: [0.8, 1], horizon_days: 40 })).json;
+  for (const [kind, id] of [['banks', bank.id], ['runs', run.id], ['sweeps', sweep.id], ['replace-studies', study.id]])
+    made[kind] = await waitFor(`${kind} ${id}`, async () => {
+      const x = (await srv.get(`/api/v1/${kind}/${id}`)).json;
+      return x.status === 'done' && x;
+    }, 60000);
+  made.days = await srv.days(run.id);
+  made.cells = (await srv.get(`/api/v1/sweeps/${sweep.id}/cells`)).json.cells;
   await srv.stop();
-});
+  return { source, made };
+}
+
+// What a resource's id was before migration 005 gave random ones: its kind and row number (the
+// resources above are the first of each kind, row 1).
+const OLD = { team: 'team_1', vehicle: 'veh_1', prices: 'prc_1', cycle: 'cyc_1', banks: 'bank_1', runs: 'run_1', sweeps: 'swp_1', 'replace-studies': 'rps_1' };
+const PATHS = { team: '/api/v1/team', vehicle: '/api/v1/vehicles/veh_1', prices: '/api/v1/prices/prc_1', cycle: '/api/v1/cycles/cyc_1', banks: '/api/v1/banks/bank_1', runs: '/api/v1/runs/run_1', sweeps: '/api/v1/sweeps/swp_1', 'replace-studies': '/api/v1/replace-studies/rps_1' };
+const NEW_KIND = { team: 'team', vehicle: 'veh', prices: 'prc', cycle: 'cyc', banks: 'bank', runs: 'run', sweeps: 'swp', 'replace-studies': 'rps' };
+
+// Equal but for the id (and the run's team id, which is the old id too) and the clock fields.
+function sameButIds(upgraded, made, label) {
+  const skip = new Set(['id', 'team', 'workers']);
+  for (const k of new Set([...Object.keys(upgraded), ...Object.keys(made)]))
+    if (!skip.has(k)) assert.deepStrictEqual(upgraded[k], made[k], `${label}: ${k}`);
+}
+
+let populated;
+for (const upTo of [1, 4]) {
+  test(`a database at schema ${upTo} is upgraded in order: its data and its old ids stay, new ids are random`, { timeout: 180000 }, async () => {
+    populated = populated || await populate();
+    const { source, made } = populated;
+    const data = olderDatabase(source, upTo);
+    const srv = await new Server({ dir: data, workers: 1 }).start();
+    try {
+      for (const kind of Object.keys(OLD)) {
+        if (upTo < 3 && (kind === 'sweeps' || kind === 'replace-studies')) continue; // no tables yet
+        const r = await srv.get(PATHS[kind]);
+        assert.equal(r.status, 200, `${kind}: ${r.text}`);
+        assert.equal(r.json.id, OLD[kind], kind);
+        if (kind !== 'sweeps' && kind !== 'replace-studies' || upTo >= 4) sameButIds(r.json, made[kind], kind);
+      }
+      const run = (await srv.get('/api/v1/runs/run_1')).json;
+      assert.equal(run.team, 'team_1');
+      assert.deepEqual(await srv.days('run_1'), made.days, 'days survive the upgrade');
+      assert.equal(made.days.length, 30);
+      if (upTo >= 3) assert.deepEqual((await srv.get('/api/v1/sweeps/swp_1/cells')).json.cells, made.cells);
+      assert.deepEqual((await srv.get('/api/v1/runs?tag=old')).json.items.map((x) => x.id), ['run_1']);
+      // the upgraded store takes new resources, with random ids, resolving old references
+      const again = await srv.run({ vehicle: 'veh_1', prices: 'prc_1', cycle: 'cyc_1', strategy: 'cdcs', max_days: 3 });
+      assert.match(again.id, idPattern('run'));
+      assert.deepEqual(again.inputs, { vehicle: 'veh_1', prices: 'prc_1', cycle: 'cyc_1' });
+      assert.equal((await srv.waitRun(again.id)).days_done, 3);
+      const onBank = await srv.run({ vehicle: 'sedan-lfp', bank: 'bank_1', strategy: 'cdcs', max_days: 2 });
+      assert.equal((await srv.waitRun(onBank.id)).days_done, 2);
+      for (const [kind, body] of [['vehicles', { base: 'sedan-lfp' }], ['cycles', { name: 't2', speed_kmh: [0, 5, 0] }]]) {
+        const r = await srv.post(`/api/v1/${kind}`, body);
+        assert.equal(r.status, 201, r.text);
+        assert.match(r.json.id, idPattern(kind === 'vehicles' ? 'veh' : 'cyc'));
+      }
+      const team = await srv.newTeam('after');
+      assert.match((await srv.get('/api/v1/team', { token: team })).json.id, idPattern('team'));
+      // pages run across old and new rows, their cursor the last item's id
+      const page = await srv.get('/api/v1/runs?limit=1');
+      assert.equal(page.json.items[0].id, onBank.id);
+      assert.equal(page.json.next, onBank.id);
+      const rest = await srv.get(`/api/v1/runs?limit=5&next=${page.json.next}`);
+      assert.deepEqual(rest.json.items.map((x) => x.id), [again.id, 'run_1']);
+      // an old cursor (a row number) still reads
+      assert.deepEqual((await srv.get('/api/v1/runs?next=2')).json.items.map((x) => x.id), ['run_1']);
+      // guessing the next old id finds nothing of the new rows
+      assertProblem(await srv.get('/api/v1/runs/run_2'), 404);
+      assertProblem(await srv.get('/api/v1/runs/run_3'), 404);
+    } finally {
+      await srv.stop();
+    }
+  });
+}
 
 test('a failing migration stops the start and rolls back; a gap in the numbering is refused', { timeout: 60000 }, async () => {
   const data = tempDir();
@@ -82,4 +188,10 @@ test('a failing migration stops the start and rolls back; a gap in the numbering
   const older = rootWith(1);
   const newer = await startFails({ dir: data, root: older.dir, workers: 1 });
   assert.match(newer.err, /written by a newer phevlife/);
+
+  // migrations/ short of the schema this program needs: refused, not run half-upgraded
+  const fresh = tempDir();
+  dirs.push(fresh);
+  const short = await startFails({ dir: fresh, root: rootWith(4).dir, workers: 1 });
+  assert.match(short.err, /the database is at schema version 4; this phevlife needs 5/);
 });

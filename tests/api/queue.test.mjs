@@ -46,7 +46,7 @@ test('20 runs queued on 2 workers all complete, fairly across two teams', { time
     // oldest first within a team
     const aOrder = runsA.map((r) => Date.parse(r.started_at));
     for (let i = 1; i < aOrder.length; i++) assert.ok(aOrder[i] >= aOrder[i - 1], 'a oldest first');
-    const m = (await srv.get('/metrics', { token: null })).text;
+    const m = (await srv.get('/metrics', { token: srv.admin })).text;
     assert.match(m, /^phevlife_runs\{status="done"\} 20$/m);
     assert.match(m, /^phevlife_days_computed_total 3000$/m);
     assert.match(m, /^phevlife_runs_finished_total\{status="done"\} 20$/m);

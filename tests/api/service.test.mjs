@@ -4,7 +4,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, statSync } from 'node:fs';
 import { join } from 'node:path';
-import { Server, makeRoot, assertProblem, ROOT } from './helpers.mjs';
+import { Server, makeRoot, assertProblem, ROOT, idPattern } from './helpers.mjs';
 
 let srv;
 const INDEX = '<!doctype html><title>phevlife</title>';
@@ -19,7 +19,7 @@ after(async () => srv && srv.cleanup());
 test('GET /healthz needs no token and reports the workers', { timeout: 10000 }, async () => {
   const r = await srv.get('/healthz', { token: null });
   assert.equal(r.status, 200);
-  assert.deepEqual(r.json, { status: 'ok', database: true, workers: 2 });
+  assert.deepEqual(r.json, { status: 'ok', database: true, writable: true, store_error: null, workers: 2 });
 });
 
 test('token files are private and the dashboard URL carries the team token', async () => {
@@ -31,7 +31,7 @@ test('token files are private and the dashboard URL carries the team token', asy
 
 test('GET /metrics is Prometheus text with runs, queue and request counters', async () => {
   await srv.get('/healthz', { token: null });
-  const r = await srv.get('/metrics', { token: null });
+  const r = await srv.get('/metrics', { token: srv.admin });
   assert.equal(r.status, 200);
   assert.match(r.headers.get('content-type'), /^text\/plain; version=0\.0\.4/);
   for (const s of ['queued', 'running', 'done', 'failed', 'cancelled'])
@@ -121,7 +121,7 @@ test('auth: missing, malformed and unknown tokens are 401; the admin token is fo
   const me = await srv.get('/api/v1/team');
   assert.equal(me.status, 200);
   assert.equal(me.json.name, 'default');
-  assert.equal(me.json.id, 'team_1');
+  assert.match(me.json.id, idPattern('team'));
 });
 
 test('teams: the admin creates one (token shown once), names are unique and checked', async () => {

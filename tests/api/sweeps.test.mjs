@@ -266,8 +266,11 @@ test('a run posted while two workers share a sweep is taken by the helper at onc
     const sweep = (await srv.get(`/api/v1/sweeps/${s.id}`)).json;
     assert.equal(sweep.status, 'running', 'the run finished while the sweep still computed');
     assert.equal(run.days_done, 20);
-    assert.equal((await srv.post(`/api/v1/sweeps/${s.id}/cancel`)).status, 202);
-    await waitFor('cancelled', async () => (await srv.get(`/api/v1/sweeps/${s.id}`)).json.status === 'cancelled');
+    // the workers stop within a simulated day (issue 15): the answer is the cancelled sweep
+    const c = await srv.post(`/api/v1/sweeps/${s.id}/cancel`);
+    assert.equal(c.status, 200, c.text);
+    assert.equal(c.json.status, 'cancelled');
+    assert.equal(c.json.workers, 0);
   } finally {
     await srv.cleanup();
   }

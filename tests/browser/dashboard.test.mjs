@@ -142,8 +142,8 @@ test('a run created from the form is shown progressing live, then finished', asy
   await page.fill('#run-tags', 'browser, ddp');
   await page.check('#run-shared');
   await page.click('#run-submit');
-  await page.waitForFunction(() => /^#\/runs\/run_\d+/.test(location.hash));
-  formRun = /#\/runs\/(run_\d+)/.exec(page.url())[1];
+  await page.waitForFunction(() => /^#\/runs\/run_[A-Za-z0-9_-]+/.test(location.hash));
+  formRun = /#\/runs\/(run_[A-Za-z0-9_-]+)/.exec(page.url())[1];
   const created = await call('GET', `/runs/${formRun}`);
   assert.equal(created.name, 'ddp from the form');
   assert.equal(created.strategy, 'ddp');
