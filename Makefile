@@ -19,6 +19,7 @@ HDRS := $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h)
 include server/server.mk
 FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
 	$(SERVER_SRC) tests/bench/bench.c
+include tests/fuzz/fuzz.mk
 
 REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
@@ -59,7 +60,7 @@ deps:
 	@sh tools/install-deps.sh
 
 test: deps
-	@$(MAKE) --no-print-directory check-format unit cli-test api-test browser-test
+	@$(MAKE) --no-print-directory check-format unit cli-test api-test fuzz-test browser-test
 
 unit: $(UNIT_BIN) build/san/phevlife
 	@sh tests/run-unit.sh $(UNIT_BIN)

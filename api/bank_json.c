@@ -417,11 +417,28 @@ static void shortest(char *buf, size_t size, double v) {
     }
 }
 
+/* The km/h value that reads back (cycle.c: kmh * (1 / 3.6)) as exactly v m/s. v * 3.6 rounded
+ * may miss it by an ulp or two, so its neighbours are tried; every speed that came from km/h (a
+ * CSV or JSON upload, a built-in cycle) has one. Found by fuzzing (issue 15): a cycle written
+ * and read back came back different in its last bits. */
+static double kmh_of(double v) {
+    const double to_ms = 1.0 / 3.6;
+    double k = v * MS_TO_KMH;
+    double up = k, down = k;
+    for (int step = 0; step < 4; step++) {
+        if (up * to_ms == v) return up;
+        if (down * to_ms == v) return down;
+        up = nextafter(up, INFINITY);
+        down = nextafter(down, -INFINITY);
+    }
+    return k; /* a speed no km/h value gives: the nearest */
+}
+
 int phev_cycle_write_csv(const phev_cycle *c, FILE *f, phev_error *err) {
     if (fputs("time_s,speed_kmh\n", f) < 0) return phev_fail(err, "/cycle", "write error");
     for (int k = 0; k < c->n; k++) {
         char num[32];
-        shortest(num, sizeof num, c->speed_ms[k] * MS_TO_KMH);
+        shortest(num, sizeof num, kmh_of(c->speed_ms[k]));
         if (fprintf(f, "%d,%s\n", k, num) < 0) return phev_fail(err, "/cycle", "write error");
     }
     return ferror(f) ? phev_fail(err, "/cycle", "write error") : 0;

@@ -107,16 +107,28 @@ static int build_preset(const void *arg, phev_bank *out, phev_error *err) {
     return phev_bank_preset(arg, out, err);
 }
 
-const phev_bank *phev_bank_cache_get(const json_t *definition, phev_error *err) {
+/* The cache key of a definition: the SHA-256 of its compact text; -1 when out of memory. */
+static int definition_key(const json_t *definition, char key[80]) {
     char *text = json_dumps(definition, PHEV_BANK_JSON_FLAGS | JSON_SORT_KEYS);
-    if (!text) {
+    if (!text) return -1;
+    snprintf(key, 80, "def:");
+    phev_sha256_hex(text, strlen(text), key + 4);
+    free(text);
+    return 0;
+}
+
+const phev_bank *phev_bank_cache_get(const json_t *definition, phev_error *err) {
+    char key[80];
+    if (definition_key(definition, key)) {
         phev_fail(err, "/bank", "out of memory");
         return NULL;
     }
-    char key[80] = "def:";
-    phev_sha256_hex(text, strlen(text), key + 4);
-    free(text);
     return get(key, build_json, definition, err);
+}
+
+const phev_bank *phev_bank_cache_find(const json_t *definition) {
+    char key[80];
+    return definition_key(definition, key) ? NULL : lookup(key);
 }
 
 const phev_bank *phev_bank_cache_preset(const char *name, phev_error *err) {

@@ -16,6 +16,8 @@
 /* The bank of a definition (api/bank_json.h), keyed by the SHA-256 of its compact text. Release
  * it with phev_bank_cache_release. NULL on error (err filled). */
 const phev_bank *phev_bank_cache_get(const json_t *definition, phev_error *err);
+/* The cached bank of a definition, or NULL when it is not cached (nothing is built). */
+const phev_bank *phev_bank_cache_find(const json_t *definition);
 /* A preset bank by name. */
 const phev_bank *phev_bank_cache_preset(const char *name, phev_error *err);
 void phev_bank_cache_release(const phev_bank *b);

@@ -313,7 +313,13 @@ static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
     if (!bc.body)
         return phev_reply_problem(rs, 409, NULL, "bank '%s' is %s, not done", id, bc.status), NULL;
     json_object_del(bc.body, "stats"); /* the same cache entry as runs on this bank */
-    const phev_bank *b = phev_bank_cache_get(bc.body, &err);
+    /* not cached: regenerating its cycles takes up to seconds on this HTTP thread */
+    const phev_bank *b = phev_bank_cache_find(bc.body);
+    if (!b && phev_heavy_begin(rs, "banks regenerated")) return json_decref(bc.body), NULL;
+    if (!b) {
+        b = phev_bank_cache_get(bc.body, &err);
+        phev_heavy_end();
+    }
     json_decref(bc.body);
     if (!b) phev_reply_problem(rs, 500, NULL, "the stored bank is unreadable: %s", err.message);
     return b;

@@ -437,10 +437,6 @@ void phev_h_sweep_cells(phev_request *rq, phev_response *rs) {
     reply_study(&sweep_type, rq, rs, id, 200, 1);
 }
 
-/* Cell days being recomputed now, over all requests: each is one optimised day on an HTTP
- * thread, so a burst of clicks cannot take every thread. */
-static atomic_int cell_days_running;
-
 static void on_one_item(void *ctx, int idx, const char *body, size_t len) {
     (void)idx;
     json_t **out = ctx;
@@ -464,17 +460,14 @@ void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
     phev_store *s = phev_store_thread();
     int rc = s ? store_study_item(s, STORE_SWEEP, id, (int)index, on_one_item, &cell) : STORE_ERROR;
     if (rc != STORE_OK && rc != STORE_NOT_FOUND) return view_free(&v), phev_reply_store_error(rs);
-    if (atomic_fetch_add(&cell_days_running, 1) >= PHEV_CELL_DAYS_MAX) {
-        atomic_fetch_sub(&cell_days_running, 1);
+    /* one optimised day on this HTTP thread */
+    if (phev_heavy_begin(rs, "cell days")) {
         json_decref(cell);
-        view_free(&v);
-        phev_reply_problem(rs, 503, NULL, "%d cell days are being computed; retry",
-                           PHEV_CELL_DAYS_MAX);
-        return phev_add_header(rs, "Retry-After", "1");
+        return view_free(&v);
     }
     phev_error err = {{0}, {0}};
     json_t *day = phev_study_cell_day(v.snapshot, v.spec, index, &err);
-    atomic_fetch_sub(&cell_days_running, 1);
+    phev_heavy_end();
     if (!day) {
         json_decref(cell);
         view_free(&v);

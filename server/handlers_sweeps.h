@@ -9,9 +9,6 @@
 
 #include "http.h"
 
-/* Cell days recomputed at once over all requests; beyond, 503 with Retry-After. */
-#define PHEV_CELL_DAYS_MAX 2
-
 void phev_h_sweep_create(phev_request *rq, phev_response *rs);
 void phev_h_sweep_list(phev_request *rq, phev_response *rs);
 void phev_h_sweep_get(phev_request *rq, phev_response *rs);

@@ -246,6 +246,22 @@ void phev_request_each(const phev_request *rq, int kind,
                               &e);
 }
 
+static atomic_int g_heavy;
+
+int phev_heavy_begin(phev_response *rs, const char *what) {
+    if (atomic_fetch_add(&g_heavy, 1) < PHEV_HEAVY_MAX) return 0;
+    atomic_fetch_sub(&g_heavy, 1);
+    phev_reply_problem(rs, 503, NULL,
+                       "%d requests that compute (%s and the like) are running; retry shortly",
+                       PHEV_HEAVY_MAX, what);
+    phev_add_header(rs, "Retry-After", "1");
+    return -1;
+}
+
+void phev_heavy_end(void) {
+    atomic_fetch_sub(&g_heavy, 1);
+}
+
 json_t *phev_body_json(const phev_request *rq, phev_response *rs) {
     if (rq->body_len == 0) {
         phev_reply_problem(rs, 400, "", "the request needs a JSON body");
@@ -833,13 +849,17 @@ int phev_http_start(phev_server *srv, struct MHD_Daemon **out) {
         return -1;
     }
     int files = raise_file_limit(srv->cfg.max_connections + REFUSE_HEADROOM + FILES_RESERVED);
-    if (files < 0 || srv->cfg.max_connections + REFUSE_HEADROOM + FILES_RESERVED > files) {
-        fprintf(stderr,
-                "phevlife serve: --max-connections %d needs %d open files; the limit is %d "
-                "(ulimit -n)\n",
-                srv->cfg.max_connections,
-                srv->cfg.max_connections + REFUSE_HEADROOM + FILES_RESERVED, files);
+    int fit = files - REFUSE_HEADROOM - FILES_RESERVED;
+    if (fit < 1) {
+        fprintf(stderr, "phevlife serve: only %d open files allowed (ulimit -n): too few\n", files);
         return -1;
+    }
+    if (srv->cfg.max_connections > fit) {
+        fprintf(stderr,
+                "phevlife serve: --max-connections %d lowered to %d: the open-file limit is %d "
+                "(ulimit -n)\n",
+                srv->cfg.max_connections, fit, files);
+        srv->cfg.max_connections = fit;
     }
     if (limits_init(&srv->cfg)) return -1;
     unsigned flags = MHD_USE_AUTO_INTERNAL_THREAD | MHD_USE_ERROR_LOG;

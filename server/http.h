@@ -93,6 +93,14 @@ void phev_reply_invalid(phev_response *rs, const phev_error *err);
 void phev_reply_store_error(phev_response *rs);
 void phev_add_header(phev_response *rs, const char *name, const char *value);
 
+/* Work of up to seconds on an HTTP thread (a sweep cell's day recomputed, a bank regenerated
+ * into the cache): at most PHEV_HEAVY_MAX at once over all requests, so that a burst cannot take
+ * every HTTP thread. 0 when admitted (then call phev_heavy_end), else -1 after a 503 with
+ * Retry-After naming `what`. */
+#define PHEV_HEAVY_MAX 2
+int phev_heavy_begin(phev_response *rs, const char *what);
+void phev_heavy_end(void);
+
 /* The body parsed as JSON (duplicate keys refused); NULL after replying 400. */
 json_t *phev_body_json(const phev_request *rq, phev_response *rs);
 

@@ -331,6 +331,12 @@ static int lock_database(const char *db) {
     char path[PHEV_PATH_MAX + 8];
     snprintf(path, sizeof path, "%s.lock", db);
     int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    if (fd < 0 && (errno == EROFS || errno == EACCES || errno == EPERM))
+        return fprintf(stderr,
+                       "phevlife serve: the database %s is read-only (cannot open %s: %s): the "
+                       "service needs to write it\n",
+                       db, path, strerror(errno)),
+               -1;
     if (fd < 0)
         return fprintf(stderr, "phevlife serve: cannot open %s: %s\n", path, strerror(errno)), -1;
     if (flock(fd, LOCK_EX | LOCK_NB)) {

@@ -8,7 +8,9 @@
 # service links: libmicrohttpd, SQLite and OpenSSL's libcrypto (SHA-256, CSPRNG, constant-time
 # comparison). Targets:
 #   make api-test    the API tests (Node's test runner) against the sanitizer build
-#   make api-bench   the service figures (tests/api/bench.sh, needs wrk and curl)
+#   make api-bench   the service figures (tests/api/bench.sh, needs wrk and curl) and the time
+#                    from SIGTERM to exit and from cancel to cancelled per job kind
+#                    (tests/api/bench_exit.mjs)
 SERVER_SRC := $(sort $(wildcard server/*.c))
 LIB_SRC += $(SERVER_SRC)
 HDRS += $(wildcard server/*.h)
@@ -23,3 +25,5 @@ api-test: build/san/phevlife
 
 api-bench: build/phevlife
 	@PHEVLIFE_BIN=build/phevlife sh tests/api/bench.sh
+	@echo "stopping and cancelling while a job computes (issue 15), 2 workers:"
+	@PHEVLIFE_BIN=build/phevlife node tests/api/bench_exit.mjs

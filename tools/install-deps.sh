@@ -2,7 +2,7 @@
 # Installs the Debian packages the build and the tests need, only when one is missing
 # (idempotent: a machine that has them all returns at once without touching apt).
 set -e
-PKGS="build-essential clang-format libjansson-dev libcmocka-dev libmicrohttpd-dev libsqlite3-dev libssl-dev chromium curl wrk"
+PKGS="build-essential clang-format clang libclang-rt-14-dev libjansson-dev libcmocka-dev libmicrohttpd-dev libsqlite3-dev libssl-dev chromium curl wrk"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

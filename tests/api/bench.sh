@@ -142,7 +142,8 @@ set -- $(wrk_figures "$URL/healthz")
 H_RPS=$1 H_P99=$2 H_ERR=$3
 set -- $(wrk_figures "$URL/api/v1/runs/$RUN2000" "$AUTH")
 R_RPS=$1 R_P99=$2 R_ERR=$3
-BUSY=$(curl -sf "$URL/metrics" | awk '/^phevlife_workers_busy/ {print $2}')
+BUSY=$(curl -sf -H "Authorization: Bearer $(cat "$TMP/admin.token")" "$URL/metrics" |
+    awk '/^phevlife_workers_busy/ {print $2}')
 for id in $BUSY1 $BUSY2; do curl -s -X POST -H "$AUTH" "$URL/api/v1/runs/$id/cancel" >/dev/null; done
 
 cat <<EOF

@@ -574,6 +574,34 @@ static void test_csv(void **state) {
     phev_cycle_free(&back);
 }
 
+/* A cycle read from km/h (a CSV file, an upload, a built-in) writes out as CSV and reads back
+ * bit-identical (issue 15, found by fuzzing: 1.5 and 12.25 km/h came back an ulp off). */
+static void test_csv_round_trip_is_exact(void **state) {
+    (void)state;
+    phev_error err = {0};
+    phev_cycle c, back;
+    assert_int_equal(
+        phev_cycle_from_csv("time_s,speed_kmh\n0,0\n1,1.5\n2,12.25\n3,0.1\n4,0\n", "t", &c, &err),
+        0);
+    phev_cycle built;
+    assert_int_equal(phev_cycle_builtin("us06", &built, &err), 0);
+    const phev_cycle *cycles[2] = {&c, &built};
+    for (int i = 0; i < 2; i++) {
+        char *text = NULL;
+        size_t len = 0;
+        FILE *f = open_memstream(&text, &len);
+        assert_int_equal(phev_cycle_write_csv(cycles[i], f, &err), 0);
+        fclose(f);
+        assert_int_equal(phev_cycle_from_csv(text, "back", &back, &err), 0);
+        assert_int_equal(back.n, cycles[i]->n);
+        assert_memory_equal(back.speed_ms, cycles[i]->speed_ms, (size_t)back.n * sizeof(double));
+        phev_cycle_free(&back);
+        free(text);
+    }
+    phev_cycle_free(&c);
+    phev_cycle_free(&built);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_rows_sum_to_one),
@@ -591,6 +619,7 @@ int main(void) {
         cmocka_unit_test(test_json_round_trip),
         cmocka_unit_test(test_json_errors),
         cmocka_unit_test(test_csv),
+        cmocka_unit_test(test_csv_round_trip_is_exact),
     };
     return cmocka_run_group_tests(tests, setup_preset, teardown_preset);
 }

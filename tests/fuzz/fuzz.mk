@@ -1,0 +1,59 @@
+# libFuzzer harnesses (issue 15), included from the Makefile after server/server.mk. Every parser
+# of outside input has one (tests/fuzz/README.md): the bodies of the endpoints and whole requests
+# through the service's own request path, vehicle and price JSON, cycles (CSV and JSON), bank
+# files and the CLI's option values. Built with clang and -fsanitize=fuzzer,address,undefined.
+#   make fuzz        each harness for FUZZ_SECONDS (default 60), one after the other, niced;
+#                    the corpus grows in build/fuzz/corpus, crashes land in build/fuzz/artifacts
+#   make fuzz-test   (part of make test) each harness replays tests/fuzz/corpus/NAME (the
+#                    seeds and every crash found, minimised) and fuzzes FUZZ_TEST_SECONDS more
+FUZZ_CC ?= $(shell command -v clang-14 || command -v clang)
+FUZZ_SECONDS ?= 60
+FUZZ_TEST_SECONDS ?= 3
+FUZZ_JOBS_NICE ?= 19
+FUZZ_HARNESSES := body_runs body_sweeps body_replace body_banks body_library request \
+	vehicle_json cycle bank_json cli_options
+FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined
+FUZZ_CFLAGS := $(CSTD) -Iserver -Itests/fuzz $(WARN) -Wno-unused-function -O1 -g \
+	-fno-omit-frame-pointer -fno-math-errno -pthread $(FUZZ_SAN) -DFUZZ_ROOT='"$(CURDIR)"'
+FUZZ_OBJ := $(patsubst %.c,build/fuzz/obj/%.o,$(LIB_SRC))
+# the CLI harness compiles these files itself, to reach their static parsers
+FUZZ_CLI_OWN := build/fuzz/obj/cli/bank_cmd.o build/fuzz/obj/cli/sweep_cmd.o \
+	build/fuzz/obj/server/serve.o
+FUZZ_BIN := $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_HARNESSES))
+FUZZ_FIXTURE := build/fuzz/obj/tests/fuzz/server_fixture.o
+FORMATTED += $(wildcard tests/fuzz/*.c tests/fuzz/*.h)
+
+.PHONY: fuzz fuzz-build fuzz-test
+
+build/fuzz/obj/%.o: %.c $(HDRS) $(wildcard tests/fuzz/*.h)
+	@mkdir -p $(dir $@)
+	@echo "CC (fuzz) $<"
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+
+build/fuzz/fuzz_body_%: tests/fuzz/fuzz_body.c $(FUZZ_OBJ) $(FUZZ_FIXTURE)
+	@echo "LD $@"
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer \
+		-DENDPOINT=ENDPOINT_$(shell echo $* | tr a-z A-Z) $< $(FUZZ_FIXTURE) $(FUZZ_OBJ) \
+		-o $@ $(LIBS)
+
+build/fuzz/fuzz_request: tests/fuzz/fuzz_request.c $(FUZZ_OBJ) $(FUZZ_FIXTURE)
+	@echo "LD $@"
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_FIXTURE) $(FUZZ_OBJ) -o $@ $(LIBS)
+
+build/fuzz/fuzz_cli_options: tests/fuzz/fuzz_cli_options.c cli/bank_cmd.c cli/sweep_cmd.c \
+		server/serve.c $(FUZZ_OBJ)
+	@echo "LD $@"
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(filter-out $(FUZZ_CLI_OWN),$(FUZZ_OBJ)) \
+		-o $@ $(LIBS)
+
+build/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_OBJ)
+	@echo "LD $@"
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_OBJ) -o $@ $(LIBS)
+
+fuzz-build: $(FUZZ_BIN)
+
+fuzz: deps fuzz-build
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_NICE=$(FUZZ_JOBS_NICE) sh tests/fuzz/run.sh long $(FUZZ_HARNESSES)
+
+fuzz-test: fuzz-build
+	@FUZZ_SECONDS=$(FUZZ_TEST_SECONDS) FUZZ_NICE=0 sh tests/fuzz/run.sh replay $(FUZZ_HARNESSES)
