@@ -2,12 +2,14 @@
 # of outside input has one (tests/fuzz/README.md): the bodies of the endpoints and whole requests
 # through the service's own request path, vehicle and price JSON, cycles (CSV and JSON), bank
 # files and the CLI's option values. Built with clang and -fsanitize=fuzzer,address,undefined.
-#   make fuzz        each harness for FUZZ_SECONDS (default 60), one after the other, niced;
+#   make fuzz        each harness for FUZZ_SECONDS (default 60; or FUZZ_RUNS executions, if
+#                    sooner), one after the other, niced; FUZZ_ONLY="cycle request" for some;
 #                    the corpus grows in build/fuzz/corpus, crashes land in build/fuzz/artifacts
 #   make fuzz-test   (part of make test) each harness replays tests/fuzz/corpus/NAME (the
 #                    seeds and every crash found, minimised) and fuzzes FUZZ_TEST_SECONDS more
 FUZZ_CC ?= $(shell command -v clang-14 || command -v clang)
 FUZZ_SECONDS ?= 60
+FUZZ_RUNS ?=
 FUZZ_TEST_SECONDS ?= 3
 FUZZ_JOBS_NICE ?= 19
 FUZZ_HARNESSES := body_runs body_sweeps body_replace body_banks body_library request \
@@ -52,8 +54,48 @@ build/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_OBJ)
 
 fuzz-build: $(FUZZ_BIN)
 
+FUZZ_ONLY ?= $(FUZZ_HARNESSES)
+
 fuzz: deps fuzz-build
-	@FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_NICE=$(FUZZ_JOBS_NICE) sh tests/fuzz/run.sh long $(FUZZ_HARNESSES)
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_RUNS=$(FUZZ_RUNS) FUZZ_NICE=$(FUZZ_JOBS_NICE) \
+		sh tests/fuzz/run.sh long $(FUZZ_ONLY)
 
 fuzz-test: fuzz-build
 	@FUZZ_SECONDS=$(FUZZ_TEST_SECONDS) FUZZ_NICE=0 sh tests/fuzz/run.sh replay $(FUZZ_HARNESSES)
+
+# Line coverage of the corpus (the grown one in build/fuzz/corpus and the seeds): each harness
+# rebuilt with clang's source-based coverage, its corpus replayed once, and llvm-cov's report of
+# the files it reaches.   make fuzz-coverage   (after make fuzz)
+FUZZ_COV_CFLAGS := $(CSTD) -Iserver -Itests/fuzz -O0 -g -pthread -fprofile-instr-generate \
+	-fcoverage-mapping -DFUZZ_ROOT='"$(CURDIR)"'
+FUZZ_COV_OBJ := $(patsubst %.c,build/fuzz/cov/obj/%.o,$(LIB_SRC))
+LLVM_PROFDATA ?= $(shell command -v llvm-profdata-14 || command -v llvm-profdata)
+LLVM_COV ?= $(shell command -v llvm-cov-14 || command -v llvm-cov)
+
+build/fuzz/cov/obj/%.o: %.c $(HDRS)
+	@mkdir -p $(dir $@)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -c $< -o $@
+
+build/fuzz/cov/fuzz_body_%: tests/fuzz/fuzz_body.c tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ)
+	@mkdir -p $(dir $@)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer -DENDPOINT=ENDPOINT_$(shell echo $* | tr a-z A-Z) \
+		$< tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ) -o $@ $(LIBS)
+
+build/fuzz/cov/fuzz_request: tests/fuzz/fuzz_request.c tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ)
+	@mkdir -p $(dir $@)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ) \
+		-o $@ $(LIBS)
+
+build/fuzz/cov/fuzz_cli_options: tests/fuzz/fuzz_cli_options.c $(FUZZ_COV_OBJ)
+	@mkdir -p $(dir $@)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< \
+		$(filter-out $(subst build/fuzz/obj,build/fuzz/cov/obj,$(FUZZ_CLI_OWN)),$(FUZZ_COV_OBJ)) \
+		-o $@ $(LIBS)
+
+build/fuzz/cov/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_COV_OBJ)
+	@mkdir -p $(dir $@)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_COV_OBJ) -o $@ $(LIBS)
+
+.PHONY: fuzz-coverage
+fuzz-coverage: $(patsubst %,build/fuzz/cov/fuzz_%,$(FUZZ_HARNESSES))
+	@LLVM_PROFDATA=$(LLVM_PROFDATA) LLVM_COV=$(LLVM_COV) sh tests/fuzz/coverage.sh $(FUZZ_HARNESSES)

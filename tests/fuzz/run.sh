@@ -2,9 +2,10 @@
 # Runs the libFuzzer harnesses (tests/fuzz/fuzz.mk), one after the other.
 #   run.sh replay NAME...   replay tests/fuzz/corpus/NAME, then fuzz FUZZ_SECONDS into a scratch
 #                           corpus (what make test does: a regression catches at once)
-#   run.sh long NAME...     fuzz FUZZ_SECONDS each into build/fuzz/corpus/NAME, seeded from
-#                           tests/fuzz/corpus/NAME, niced (FUZZ_NICE); crashes in
-#                           build/fuzz/artifacts; the stats of each run in build/fuzz/NAME.log
+#   run.sh long NAME...     fuzz FUZZ_SECONDS (or FUZZ_RUNS executions, whichever comes first)
+#                           each into build/fuzz/corpus/NAME, seeded from tests/fuzz/corpus/NAME,
+#                           niced (FUZZ_NICE); crashes in build/fuzz/artifacts; the stats of each
+#                           run in build/fuzz/NAME.log
 # Exits non-zero at the first harness that finds a crash, a leak or a time-out.
 set -u
 mode=$1
@@ -25,7 +26,9 @@ for h in "$@"; do
     log=build/fuzz/$h.log
     # -timeout: one input may take at most this long (a hang is a finding too);
     # -rss_limit_mb: a runaway allocation is one as well
-    nice -n "$nice_level" build/fuzz/fuzz_"$h" -max_total_time="$secs" -timeout=10 \
+    # FUZZ_RUNS: stop after that many executions instead (whichever comes first)
+    runs=${FUZZ_RUNS:+-runs=$FUZZ_RUNS}
+    nice -n "$nice_level" build/fuzz/fuzz_"$h" -max_total_time="$secs" $runs -timeout=10 \
         -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix=build/fuzz/artifacts/"$h"- \
         "$work" "$seeds" >"$log" 2>&1
     rc=$?
