@@ -595,19 +595,22 @@ static char g_refused[sizeof refused_response + 16];
 static size_t g_refused_len;
 
 /* Sent on the raw socket as the connection opens: the client gets its answer at once, before it
- * sent anything, and the connection goes after a second whatever the client does. */
+ * sent anything. Both directions are then shut, so that libmicrohttpd reads the end of the
+ * stream at its next poll and frees the connection at once, whatever the client does (a refused
+ * connection that lingered would itself hold a place); the timeout is the fallback. */
 static void refuse(struct MHD_Connection *c) {
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
     if (ci) {
         ssize_t sent = send(ci->connect_fd, g_refused, g_refused_len, MSG_NOSIGNAL | MSG_DONTWAIT);
         (void)sent;
-        shutdown(ci->connect_fd, SHUT_WR);
+        shutdown(ci->connect_fd, SHUT_RDWR);
     }
     MHD_set_connection_option(c, MHD_CONNECTION_OPTION_TIMEOUT, (unsigned)REFUSED_TIMEOUT_S);
 }
 
-/* socket_context: NULL for a connection within the limits, this address for a refused one. */
+/* socket_context: NULL for a connection within the limits (counted), this address for a refused
+ * one (not counted: it goes at once). */
 static int refused_marker;
 
 static void on_connection(void *cls, struct MHD_Connection *c, void **socket_context,
@@ -615,25 +618,29 @@ static void on_connection(void *cls, struct MHD_Connection *c, void **socket_con
     (void)cls;
     uint32_t addr;
     int has_addr = conn_addr(c, &addr) == 0;
+    if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
+        if (*socket_context == &refused_marker) return;
+        pthread_mutex_lock(&g_conn_mu);
+        g_open--;
+        if (has_addr) ip_release(addr);
+        pthread_mutex_unlock(&g_conn_mu);
+        return;
+    }
     pthread_mutex_lock(&g_conn_mu);
-    if (code == MHD_CONNECTION_NOTIFY_STARTED) {
-        ip_slot *s = has_addr ? ip_find(addr) : NULL;
-        int over = g_open >= g_limit || (s && s->count >= g_per_ip);
+    ip_slot *s = has_addr ? ip_find(addr) : NULL;
+    int over = g_open >= g_limit || (s && s->count >= g_per_ip);
+    if (!over) {
         g_open++;
         if (s) {
             s->addr = addr;
             s->count++;
         }
-        pthread_mutex_unlock(&g_conn_mu);
-        if (over) {
-            *socket_context = &refused_marker;
-            refuse(c);
-        }
-        return;
     }
-    g_open--;
-    if (has_addr) ip_release(addr);
     pthread_mutex_unlock(&g_conn_mu);
+    if (over) {
+        *socket_context = &refused_marker;
+        refuse(c);
+    }
 }
 
 static int limits_init(const phev_config *cfg) {
@@ -652,7 +659,9 @@ static int limits_init(const phev_config *cfg) {
 /* ------------------------------------------------------------------------------------------ */
 /* MHD glue                                                                                   */
 
-static struct MHD_Response *mhd_response(phev_response *rs) {
+/* keep_alive_s: the idle time after which the connection is closed (--header-timeout), told to
+ * the client so that it does not send its next request on a connection the server is closing. */
+static struct MHD_Response *mhd_response(phev_response *rs, int keep_alive_s) {
     struct MHD_Response *m;
     if (rs->fd >= 0) {
         m = MHD_create_response_from_fd(rs->fd_len, rs->fd);
@@ -671,14 +680,18 @@ static struct MHD_Response *mhd_response(phev_response *rs) {
     }
     if (!has_cache) MHD_add_response_header(m, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     MHD_add_response_header(m, "X-Content-Type-Options", "nosniff");
+    char keep[32];
+    snprintf(keep, sizeof keep, "timeout=%d", keep_alive_s);
+    MHD_add_response_header(m, MHD_HTTP_HEADER_KEEP_ALIVE, keep);
     return m;
 }
 
-static enum MHD_Result send_response(struct MHD_Connection *c, const char *route,
-                                     const char *method, double t0, phev_response *rs) {
+static enum MHD_Result send_response(struct MHD_Connection *c, const phev_server *srv,
+                                     const char *route, const char *method, double t0,
+                                     phev_response *rs) {
     /* counted before the answer leaves, so that a client's next request sees it counted */
     phev_metrics_request(route, method, rs->status, now_s() - t0);
-    struct MHD_Response *m = mhd_response(rs);
+    struct MHD_Response *m = mhd_response(rs, srv->cfg.header_timeout_s);
     enum MHD_Result ok = m ? MHD_queue_response(c, (unsigned)rs->status, m) : MHD_NO;
     if (m) MHD_destroy_response(m);
     phev_response_free(rs);
@@ -707,7 +720,7 @@ static enum MHD_Result respond(struct MHD_Connection *c, phev_server *srv, const
     rs.fd = -1;
     dispatch(&rq, st->too_large, &rs);
     if (rs.status == 0) phev_reply_problem(&rs, 500, NULL, "the handler gave no answer");
-    return send_response(c, rq.route, method, st->t0, &rs);
+    return send_response(c, srv, rq.route, method, st->t0, &rs);
 }
 
 /* Appends a piece of the body; past max_body it only counts, so that the 413 goes out after the
@@ -751,7 +764,7 @@ static enum MHD_Result on_headers(struct MHD_Connection *c, phev_server *srv, co
     memset(&rs, 0, sizeof rs);
     rs.fd = -1;
     if (check_framing(&rq, l.len, hi ? hi->header_size : 0, &rs))
-        return send_response(c, "unmatched", method, st->t0, &rs);
+        return send_response(c, srv, "unmatched", method, st->t0, &rs);
     MHD_set_connection_option(c, MHD_CONNECTION_OPTION_TIMEOUT, (unsigned)srv->cfg.body_timeout_s);
     const char *cl =
         MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_CONTENT_LENGTH);

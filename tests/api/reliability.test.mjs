@@ -49,8 +49,12 @@ function assertRawProblem(text, status) {
 
 // GET /healthz answered, from 127.0.0.1, within `ms` (a liveness probe, not a timing figure).
 async function healthy(srv, ms = 5000) {
-  const res = await fetch(`${srv.url}/healthz`, { signal: AbortSignal.timeout(ms) });
-  return res.status;
+  try {
+    const res = await fetch(`${srv.url}/healthz`, { signal: AbortSignal.timeout(ms) });
+    return res.status;
+  } catch (e) {
+    throw new Error(`GET /healthz: ${e.message} (${e.cause && (e.cause.code || e.cause.message)})`);
+  }
 }
 
 // Connections that send half a request and then nothing, from `localAddress`.
