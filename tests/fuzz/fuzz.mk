@@ -23,6 +23,8 @@ FUZZ_CLI_OWN := build/fuzz/obj/cli/bank_cmd.o build/fuzz/obj/cli/sweep_cmd.o \
 	build/fuzz/obj/server/serve.o
 FUZZ_BIN := $(patsubst %,build/fuzz/fuzz_%,$(FUZZ_HARNESSES))
 FUZZ_FIXTURE := build/fuzz/obj/tests/fuzz/server_fixture.o
+# binaries are linked under a temporary name and renamed: a harness may be running (make fuzz
+# while make test rebuilds), and an executable in use cannot be written over
 FORMATTED += $(wildcard tests/fuzz/*.c tests/fuzz/*.h)
 
 .PHONY: fuzz fuzz-build fuzz-test
@@ -36,21 +38,21 @@ build/fuzz/fuzz_body_%: tests/fuzz/fuzz_body.c $(FUZZ_OBJ) $(FUZZ_FIXTURE)
 	@echo "LD $@"
 	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer \
 		-DENDPOINT=ENDPOINT_$(shell echo $* | tr a-z A-Z) $< $(FUZZ_FIXTURE) $(FUZZ_OBJ) \
-		-o $@ $(LIBS)
+		-o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/fuzz_request: tests/fuzz/fuzz_request.c $(FUZZ_OBJ) $(FUZZ_FIXTURE)
 	@echo "LD $@"
-	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_FIXTURE) $(FUZZ_OBJ) -o $@ $(LIBS)
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_FIXTURE) $(FUZZ_OBJ) -o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/fuzz_cli_options: tests/fuzz/fuzz_cli_options.c cli/bank_cmd.c cli/sweep_cmd.c \
 		server/serve.c $(FUZZ_OBJ)
 	@echo "LD $@"
 	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(filter-out $(FUZZ_CLI_OWN),$(FUZZ_OBJ)) \
-		-o $@ $(LIBS)
+		-o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_OBJ)
 	@echo "LD $@"
-	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_OBJ) -o $@ $(LIBS)
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_OBJ) -o $@.tmp $(LIBS) && mv $@.tmp $@
 
 fuzz-build: $(FUZZ_BIN)
 
@@ -79,22 +81,22 @@ build/fuzz/cov/obj/%.o: %.c $(HDRS)
 build/fuzz/cov/fuzz_body_%: tests/fuzz/fuzz_body.c tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ)
 	@mkdir -p $(dir $@)
 	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer -DENDPOINT=ENDPOINT_$(shell echo $* | tr a-z A-Z) \
-		$< tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ) -o $@ $(LIBS)
+		$< tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ) -o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/cov/fuzz_request: tests/fuzz/fuzz_request.c tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ)
 	@mkdir -p $(dir $@)
 	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< tests/fuzz/server_fixture.c $(FUZZ_COV_OBJ) \
-		-o $@ $(LIBS)
+		-o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/cov/fuzz_cli_options: tests/fuzz/fuzz_cli_options.c $(FUZZ_COV_OBJ)
 	@mkdir -p $(dir $@)
 	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< \
 		$(filter-out $(subst build/fuzz/obj,build/fuzz/cov/obj,$(FUZZ_CLI_OWN)),$(FUZZ_COV_OBJ)) \
-		-o $@ $(LIBS)
+		-o $@.tmp $(LIBS) && mv $@.tmp $@
 
 build/fuzz/cov/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_COV_OBJ)
 	@mkdir -p $(dir $@)
-	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_COV_OBJ) -o $@ $(LIBS)
+	@$(FUZZ_CC) $(FUZZ_COV_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_COV_OBJ) -o $@.tmp $(LIBS) && mv $@.tmp $@
 
 .PHONY: fuzz-coverage
 fuzz-coverage: $(patsubst %,build/fuzz/cov/fuzz_%,$(FUZZ_HARNESSES))

@@ -23,7 +23,8 @@ for h in "$@"; do
         work=$(mktemp -d)
     fi
     mkdir -p "$work"
-    log=build/fuzz/$h.log
+    # the long run's statistics stay apart from a replay's (make test may run during make fuzz)
+    if [ "$mode" = long ]; then log=build/fuzz/$h.log; else mkdir -p build/fuzz/replay; log=build/fuzz/replay/$h.log; fi
     # -timeout: one input may take at most this long (a hang is a finding too);
     # -rss_limit_mb: a runaway allocation is one as well
     # FUZZ_RUNS: stop after that many executions instead (whichever comes first)
