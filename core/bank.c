@@ -395,14 +395,18 @@ const char *const *phev_bank_preset_names(void) {
     return preset_names;
 }
 
-int phev_bank_preset(const char *name, phev_bank *out, phev_error *err) {
-    memset(out, 0, sizeof *out);
+int phev_bank_preset_params(const char *name, phev_bank_params *p, phev_error *err) {
+    phev_bank_params_default(p);
     if (!name || strcmp(name, "hwfet-161"))
         return phev_fail(err, "/bank", "unknown bank preset '%s' (known: hwfet-161)",
                          name ? name : "");
+    return phev_cycle_builtin("hwfet", &p->seed_cycle, err);
+}
+
+int phev_bank_preset(const char *name, phev_bank *out, phev_error *err) {
+    memset(out, 0, sizeof *out);
     phev_bank_params p;
-    phev_bank_params_default(&p);
-    if (phev_cycle_builtin("hwfet", &p.seed_cycle, err)) return -1;
+    if (phev_bank_preset_params(name, &p, err)) return -1;
     int rc = phev_bank_generate(&p, out, err);
     phev_cycle_free(&p.seed_cycle);
     return rc;

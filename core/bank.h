@@ -127,6 +127,8 @@ void phev_bank_free(phev_bank *b);
 /* Presets, NULL-terminated: "hwfet-161" (HWFET seed, 1000 cycles, 161 km, seed 1, defaults). */
 const char *const *phev_bank_preset_names(void);
 int phev_bank_preset(const char *name, phev_bank *out, phev_error *err);
+/* A preset's parameters, without generating it (its seed cycle is the caller's to free). */
+int phev_bank_preset_params(const char *name, phev_bank_params *p, phev_error *err);
 
 /* Figures of any 1 Hz trace, its freq_distance measured against the bank's seed. */
 int phev_bank_trace_stats(const phev_bank *b, const double *speed_ms, int n, phev_cycle_stats *out,

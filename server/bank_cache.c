@@ -131,10 +131,20 @@ const phev_bank *phev_bank_cache_find(const json_t *definition) {
     return definition_key(definition, key) ? NULL : lookup(key);
 }
 
+static void preset_key(const char *name, char key[80]) {
+    snprintf(key, 80, "preset:%.60s", name);
+}
+
 const phev_bank *phev_bank_cache_preset(const char *name, phev_error *err) {
     char key[80];
-    snprintf(key, sizeof key, "preset:%.60s", name);
+    preset_key(name, key);
     return get(key, build_preset, name, err);
+}
+
+const phev_bank *phev_bank_cache_preset_find(const char *name) {
+    char key[80];
+    preset_key(name, key);
+    return lookup(key);
 }
 
 void phev_bank_cache_release(const phev_bank *b) {

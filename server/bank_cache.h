@@ -20,6 +20,8 @@ const phev_bank *phev_bank_cache_get(const json_t *definition, phev_error *err);
 const phev_bank *phev_bank_cache_find(const json_t *definition);
 /* A preset bank by name. */
 const phev_bank *phev_bank_cache_preset(const char *name, phev_error *err);
+/* The cached preset bank, or NULL when it is not cached (nothing is built). */
+const phev_bank *phev_bank_cache_preset_find(const char *name);
 void phev_bank_cache_release(const phev_bank *b);
 /* Frees every entry (at shutdown, when no bank is in use). */
 void phev_bank_cache_clear(void);

@@ -198,18 +198,41 @@ static int path_bank_id(phev_request *rq, phev_response *rs, int64_t *id) {
     return -1;
 }
 
-static json_t *preset_json(const char *name, int with_stats, int cycles, phev_error *err) {
-    const phev_bank *b = phev_bank_cache_preset(name, err);
-    if (!b) return NULL;
-    json_t *o = json_object(), *full = phev_bank_to_json(b);
+/* A preset bank, generated (about 0.3 s for hwfet-161) unless cached: the generation counts as
+ * heavy work on this HTTP thread. NULL after replying (503 when too much such work runs). */
+static const phev_bank *gated_preset(const char *name, phev_response *rs) {
+    const phev_bank *b = phev_bank_cache_preset_find(name);
+    if (b) return b;
+    if (phev_heavy_begin(rs, "banks generated")) return NULL;
+    phev_error err = {{0}, {0}};
+    b = phev_bank_cache_preset(name, &err);
+    phev_heavy_end();
+    if (!b) phev_reply_problem(rs, 500, NULL, "%s", err.message);
+    return b;
+}
+
+/* A preset's object: its parameters (known without generating it) and, with_stats, its
+ * figures (which need the bank). NULL after replying. */
+static json_t *preset_json(const char *name, int with_stats, int cycles, phev_response *rs) {
+    phev_bank_params p;
+    phev_error err = {{0}, {0}};
+    if (phev_bank_preset_params(name, &p, &err)) {
+        phev_reply_problem(rs, 500, NULL, "%s", err.message);
+        return NULL;
+    }
+    json_t *o = json_object();
     json_object_set_new(o, "id", json_string(name));
     json_object_set_new(o, "name", json_string(name));
     json_object_set_new(o, "builtin", json_true());
     json_object_set_new(o, "status", json_string("done"));
-    json_object_set_new(o, "seed_cycle", json_string(b->params.seed_cycle.name));
-    json_t *p = phev_bank_params_to_json(&b->params);
-    json_object_set_new(o, "params", p);
-    if (with_stats) json_object_set_new(o, "stats", stats_of(full, cycles));
+    json_object_set_new(o, "seed_cycle", json_string(p.seed_cycle.name));
+    json_object_set_new(o, "params", phev_bank_params_to_json(&p));
+    phev_cycle_free(&p.seed_cycle);
+    if (!with_stats) return o;
+    const phev_bank *b = gated_preset(name, rs);
+    if (!b) return json_decref(o), NULL;
+    json_t *full = phev_bank_to_json(b);
+    json_object_set_new(o, "stats", stats_of(full, cycles));
     json_decref(full);
     phev_bank_cache_release(b);
     return o;
@@ -228,10 +251,10 @@ static void on_page(void *ctx, const store_bank_row *r) {
 void phev_h_bank_list(phev_request *rq, phev_response *rs) {
     bank_page b = {.q = rq->srv->queue};
     if (phev_page_begin(rq, rs, PHEV_ID_BANK, &b.page)) return;
-    phev_error err;
     for (const char *const *n = phev_bank_preset_names(); *n && b.page.first; n++) {
-        json_t *o = preset_json(*n, 0, 0, &err);
-        if (o) json_array_append_new(b.page.items, o);
+        json_t *o = preset_json(*n, 0, 0, rs);
+        if (!o) return json_decref(phev_page_end(&b.page));
+        json_array_append_new(b.page.items, o);
     }
     b.page.limit += (int)json_array_size(b.page.items);
     phev_store *s = phev_store_thread();
@@ -248,10 +271,9 @@ void phev_h_bank_get(phev_request *rq, phev_response *rs) {
     if (is_preset(id)) {
         int cycles = 0;
         if (phev_query_bool(rq, rs, "cycles", &cycles)) return;
-        phev_error err;
-        json_t *o = preset_json(id, 1, cycles, &err);
-        if (!o) return phev_reply_problem(rs, 500, NULL, "%s", err.message);
-        return phev_reply_json(rs, 200, o);
+        json_t *o = preset_json(id, 1, cycles, rs);
+        if (o) phev_reply_json(rs, 200, o);
+        return;
     }
     int64_t n;
     if (path_bank_id(rq, rs, &n)) return;
@@ -298,11 +320,7 @@ static void on_body(void *ctx, const store_bank_row *r) {
 static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
     const char *id = rq->params[0];
     phev_error err = {{0}, {0}};
-    if (is_preset(id)) {
-        const phev_bank *b = phev_bank_cache_preset(id, &err);
-        if (!b) phev_reply_problem(rs, 500, NULL, "%s", err.message);
-        return b;
-    }
+    if (is_preset(id)) return gated_preset(id, rs);
     int64_t n = 0;
     body_ctx bc = {NULL, ""};
     phev_store *s = phev_store_thread();

@@ -9,7 +9,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "bank_cache.h"
 #include "bank_json.h"
 #include "cycle_json.h"
 #include "metrics.h"
@@ -112,20 +111,22 @@ static json_t *cycle_presets(void) {
     return a;
 }
 
+/* The presets' parameters, known without generating them: this endpoint needs no token, and
+ * generating a bank here would be work of seconds on an HTTP thread. */
 static json_t *bank_presets(void) {
     json_t *a = json_array();
     for (const char *const *n = phev_bank_preset_names(); *n; n++) {
         phev_error err;
-        const phev_bank *b = phev_bank_cache_preset(*n, &err);
-        if (!b) continue;
+        phev_bank_params p;
+        if (phev_bank_preset_params(*n, &p, &err)) continue;
         json_t *o = json_object();
         json_object_set_new(o, "name", json_string(*n));
-        json_object_set_new(o, "seed_cycle", json_string(b->params.seed_cycle.name));
-        json_object_set_new(o, "count", json_integer(b->params.count));
-        json_object_set_new(o, "target_km", json_real(b->params.target_km));
-        json_object_set_new(o, "seed", json_integer((json_int_t)b->params.seed));
+        json_object_set_new(o, "seed_cycle", json_string(p.seed_cycle.name));
+        json_object_set_new(o, "count", json_integer(p.count));
+        json_object_set_new(o, "target_km", json_real(p.target_km));
+        json_object_set_new(o, "seed", json_integer((json_int_t)p.seed));
         json_array_append_new(a, o);
-        phev_bank_cache_release(b);
+        phev_cycle_free(&p.seed_cycle);
     }
     return a;
 }

@@ -25,11 +25,12 @@ for h in "$@"; do
     mkdir -p "$work"
     # the long run's statistics stay apart from a replay's (make test may run during make fuzz)
     if [ "$mode" = long ]; then log=build/fuzz/$h.log; else mkdir -p build/fuzz/replay; log=build/fuzz/replay/$h.log; fi
-    # -timeout: one input may take at most this long (a hang is a finding too);
+    # -timeout: one input may take at most this long, wall clock (a hang is a finding too; the
+    # first use of the preset bank generates it, seconds under the sanitizers on a busy machine);
     # -rss_limit_mb: a runaway allocation is one as well
     # FUZZ_RUNS: stop after that many executions instead (whichever comes first)
     runs=${FUZZ_RUNS:+-runs=$FUZZ_RUNS}
-    nice -n "$nice_level" build/fuzz/fuzz_"$h" -max_total_time="$secs" $runs -timeout=10 \
+    nice -n "$nice_level" build/fuzz/fuzz_"$h" -max_total_time="$secs" $runs -timeout=60 \
         -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix=build/fuzz/artifacts/"$h"- \
         "$work" "$seeds" >"$log" 2>&1
     rc=$?
