@@ -114,7 +114,7 @@ void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     json_decref(params);
     phev_resolved_free(&seed);
     json_decref(body);
-    if (!ok && status == 503) return phev_reply_store_error(rs);
+    if (!ok && status == 503) return phev_reply_unavailable(rs, &err);
     if (!ok && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
     if (!ok) return phev_reply_invalid(rs, &err);
     if (rc == STORE_LIMIT) return too_many_queued(rq, rs, "banks");

@@ -145,7 +145,7 @@ void phev_h_run_create(phev_request *rq, phev_response *rs) {
     int status = 422;
     int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, &r, &status, &err);
     json_decref(body);
-    if (rc && status == 503) return phev_reply_store_error(rs);
+    if (rc && status == 503) return phev_reply_unavailable(rs, &err);
     if (rc && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
     if (rc && status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message);
     if (rc) return phev_reply_invalid(rs, &err);

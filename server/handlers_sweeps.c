@@ -201,7 +201,7 @@ static int base_run(phev_request *rq, phev_response *rs, phev_store *s, const js
     int status = 422;
     int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, r, &status, &err);
     if (!rc) return 0;
-    if (status == 503) return phev_reply_store_error(rs), -1;
+    if (status == 503) return phev_reply_unavailable(rs, &err), -1;
     if (status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message), -1;
     if (status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message), -1;
     return phev_reply_invalid(rs, &err), -1;

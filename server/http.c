@@ -185,6 +185,12 @@ void phev_reply_store_error(phev_response *rs) {
     phev_add_header(rs, "Retry-After", "1");
 }
 
+void phev_reply_unavailable(phev_response *rs, const phev_error *err) {
+    if (!err->message[0]) return phev_reply_store_error(rs);
+    phev_reply_problem(rs, 503, NULL, "%s", err->message);
+    phev_add_header(rs, "Retry-After", "1");
+}
+
 void phev_add_header(phev_response *rs, const char *name, const char *value) {
     if (rs->n_headers == PHEV_MAX_HEADERS) return;
     rs->header_name[rs->n_headers] = strdup(name);
@@ -248,9 +254,14 @@ void phev_request_each(const phev_request *rq, int kind,
 
 static atomic_int g_heavy;
 
-int phev_heavy_begin(phev_response *rs, const char *what) {
+int phev_heavy_try(void) {
     if (atomic_fetch_add(&g_heavy, 1) < PHEV_HEAVY_MAX) return 0;
     atomic_fetch_sub(&g_heavy, 1);
+    return -1;
+}
+
+int phev_heavy_begin(phev_response *rs, const char *what) {
+    if (!phev_heavy_try()) return 0;
     phev_reply_problem(rs, 503, NULL,
                        "%d requests that compute (%s and the like) are running; retry shortly",
                        PHEV_HEAVY_MAX, what);

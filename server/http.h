@@ -91,6 +91,9 @@ void phev_reply_bad_param(phev_response *rs, const char *param, const char *fmt,
 /* 422 with the engine's error: its field is the pointer. */
 void phev_reply_invalid(phev_response *rs, const phev_error *err);
 void phev_reply_store_error(phev_response *rs);
+/* 503 for a reader's failure (resolve.h): its message when it has one (the server is busy), else
+ * the store's. */
+void phev_reply_unavailable(phev_response *rs, const phev_error *err);
 void phev_add_header(phev_response *rs, const char *name, const char *value);
 
 /* Work of up to seconds on an HTTP thread (a sweep cell's day recomputed, a bank regenerated
@@ -99,6 +102,8 @@ void phev_add_header(phev_response *rs, const char *name, const char *value);
  * Retry-After naming `what`. */
 #define PHEV_HEAVY_MAX 2
 int phev_heavy_begin(phev_response *rs, const char *what);
+/* The same without replying: 0 when admitted. */
+int phev_heavy_try(void);
 void phev_heavy_end(void);
 
 /* The body parsed as JSON (duplicate keys refused); NULL after replying 400. */

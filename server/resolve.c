@@ -6,6 +6,7 @@
 #include "bank_cache.h"
 #include "bank_json.h"
 #include "cycle_json.h"
+#include "http.h"
 #include "vehicle_json.h"
 
 void phev_resolved_free(phev_resolved *r) {
@@ -57,7 +58,7 @@ static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk
     if (rc != STORE_OK || !b.body) {
         json_decref(b.body);
         *status = 503;
-        return phev_fail(err, ptr, "the store failed");
+        return phev_fail(err, ptr, "%s", ""); /* the store's own message is given */
     }
     out->json = b.body;
     out->id = id;
@@ -163,6 +164,12 @@ static void on_bank(void *ctx, const store_bank_row *r) {
     snprintf(b->status, sizeof b->status, "%s", r->status);
 }
 
+static int known_preset(const char *name) {
+    for (const char *const *n = phev_bank_preset_names(); *n; n++)
+        if (!strcmp(*n, name)) return 1;
+    return 0;
+}
+
 int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
                       phev_resolved *out, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
@@ -172,7 +179,15 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
     const char *text = text_of(ref);
     snprintf(out->label, sizeof out->label, "%s", text);
     if (!phev_id_looks_like(text, PHEV_ID_BANK)) {
-        const phev_bank *b = phev_bank_cache_preset(text, err);
+        /* a preset not generated yet is generated here, once (0.3 s for hwfet-161): heavy work
+         * on the HTTP thread, so it waits for a place among those */
+        const phev_bank *b = phev_bank_cache_preset_find(text);
+        int gated = !b && known_preset(text);
+        if (gated && phev_heavy_try())
+            return fail(status, 503, err, ptr,
+                        "the server is busy generating banks; retry shortly (preset '%s')", text);
+        if (!b) b = phev_bank_cache_preset(text, err);
+        if (gated) phev_heavy_end();
         if (!b) return snprintf(err->field, sizeof err->field, "%s", ptr), -1;
         out->json = phev_bank_to_json(b);
         phev_bank_cache_release(b);
@@ -183,7 +198,7 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
         if (rc == STORE_OK) rc = store_bank_get(s, team, id, 1, on_bank, &b);
         if (rc == STORE_NOT_FOUND)
             return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
-        if (rc != STORE_OK) return fail(status, 503, err, ptr, "the store failed%s", "");
+        if (rc != STORE_OK) return fail(status, 503, err, ptr, "%s", "");
         if (!b.body) {
             *status = 409;
             return phev_fail(err, ptr, "bank '%s' is %s, not done", text, b.status);
