@@ -1,24 +1,39 @@
 #!/bin/sh
-# Replays each harness's corpus through its coverage build (tests/fuzz/fuzz.mk, fuzz-coverage)
-# and prints the line coverage of the project's files it reaches: one line per harness (the
-# files of core/, api/, cli/ and server/ it executes at least once), then the union over all.
+# Replays each harness's corpus (the grown one in build/fuzz/corpus and the seeds) through its
+# coverage build (tests/fuzz/fuzz.mk, make fuzz-coverage) and prints, per harness, the line
+# coverage of the files it is there to exercise, then of the API and server files over the
+# service harnesses together.
 set -eu
 out=build/fuzz/cov
 rm -f "$out"/*.profraw "$out"/*.profdata
-objects=""
+targets() {
+    case $1 in
+    body_* | request) echo api/*.c server/http.c server/routes.c server/handlers_*.c \
+        server/resolve.c server/run_request.c server/listing.c server/utf8.c server/ids.c ;;
+    vehicle_json) echo api/vehicle_json.c ;;
+    cycle) echo core/cycle.c api/cycle_json.c ;;
+    bank_json) echo api/bank_json.c core/bank.c core/markov.c ;;
+    cli_options) echo cli/options.c cli/sweep_cmd.c cli/bank_cmd.c server/serve.c ;;
+    esac
+}
+service=""
 for h in "$@"; do
     corpus=build/fuzz/corpus/$h
     [ -d "$corpus" ] || corpus=""
     LLVM_PROFILE_FILE="$out/$h.profraw" "$out/fuzz_$h" -runs=0 $corpus tests/fuzz/corpus/"$h" \
         >"$out/$h.log" 2>&1 || { echo "coverage: $h failed (see $out/$h.log)" >&2; exit 1; }
     "$LLVM_PROFDATA" merge -sparse "$out/$h.profraw" -o "$out/$h.profdata"
-    line=$("$LLVM_COV" report "$out/fuzz_$h" -instr-profile="$out/$h.profdata" \
-        -ignore-filename-regex='tests/|/usr/' 2>/dev/null | awk '/^TOTAL/ {print $8, $9, $10}')
-    echo "coverage $h: lines, missed, line coverage: $line"
-    objects="$objects -object $out/fuzz_$h"
+    line=$("$LLVM_COV" report "$out/fuzz_$h" -instr-profile="$out/$h.profdata" $(targets "$h") |
+        awk '/^TOTAL/ {print $8 " lines, " $9 " missed: " $10 " of lines, " $4 " of regions"}')
+    echo "coverage $h ($(targets "$h" | wc -w) files): $line"
+    case $h in body_* | request) service="$service $h" ;; esac
 done
-"$LLVM_PROFDATA" merge -sparse "$out"/*.profraw -o "$out/all.profdata"
-first=$(echo "$objects" | awk '{print $2}')
-rest=$(echo "$objects" | cut -d' ' -f4-)
-"$LLVM_COV" report "$first" $rest -instr-profile="$out/all.profdata" \
-    -ignore-filename-regex='tests/|/usr/' | awk 'NR <= 2 || /^(api|server|cli)\// || /^TOTAL/'
+if [ -n "$service" ]; then
+    profiles=""
+    for h in $service; do profiles="$profiles $out/$h.profraw"; done
+    "$LLVM_PROFDATA" merge -sparse $profiles -o "$out/service.profdata"
+    first=$(echo $service | awk '{print $1}')
+    echo "the service harnesses together, per file (lines, missed, cover):"
+    "$LLVM_COV" report "$out/fuzz_$first" -instr-profile="$out/service.profdata" \
+        $(targets request) | awk 'NR > 2 && NF > 9 {printf "  %-28s %6s %6s %8s\n", $1, $8, $9, $10}'
+fi
