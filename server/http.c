@@ -31,8 +31,9 @@
 /* How long a connection refused with the canned 503 may linger, and when it may come back. */
 #define REFUSED_TIMEOUT_S 1
 #define REFUSED_RETRY_S 2
-/* libmicrohttpd's own connection limit sits this far above ours, so that the connections we
- * refuse with a 503 can be accepted first. */
+/* libmicrohttpd's own limits (all connections, and per client address) sit this far above ours,
+ * so that the connections we refuse with a 503 can be accepted first; beyond them, it closes new
+ * connections without a word (a burst from one address still cannot fill every place). */
 #define REFUSE_HEADROOM 64
 
 /* One request's state across the calls MHD makes while the body arrives. */
@@ -895,10 +896,11 @@ int phev_http_start(phev_server *srv, struct MHD_Daemon **out) {
         on_mhd_log, NULL, MHD_OPTION_SOCK_ADDR, &addr, MHD_OPTION_THREAD_POOL_SIZE,
         (unsigned)srv->cfg.http_threads, MHD_OPTION_CONNECTION_TIMEOUT,
         (unsigned)srv->cfg.header_timeout_s, MHD_OPTION_CONNECTION_LIMIT,
-        (unsigned)(srv->cfg.max_connections + REFUSE_HEADROOM), MHD_OPTION_LISTEN_BACKLOG_SIZE,
-        backlog, MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)MHD_POOL_BYTES,
-        MHD_OPTION_NOTIFY_CONNECTION, on_connection, NULL, MHD_OPTION_NOTIFY_COMPLETED,
-        on_completed, srv, MHD_OPTION_END);
+        (unsigned)(srv->cfg.max_connections + REFUSE_HEADROOM), MHD_OPTION_PER_IP_CONNECTION_LIMIT,
+        (unsigned)(srv->cfg.max_connections_per_ip + REFUSE_HEADROOM),
+        MHD_OPTION_LISTEN_BACKLOG_SIZE, backlog, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+        (size_t)MHD_POOL_BYTES, MHD_OPTION_NOTIFY_CONNECTION, on_connection, NULL,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, srv, MHD_OPTION_END);
     if (!d) {
         fprintf(stderr, "phevlife serve: cannot listen on %s:%d\n", srv->cfg.bind, srv->cfg.port);
         return -1;
