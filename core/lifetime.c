@@ -207,6 +207,10 @@ int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_
     int rc;
     phev_day_result d;
     do {
+        if (phev_cancel_requested(spec->cancel)) {
+            rc = phev_fail(err, PHEV_CANCELLED_FIELD, "stopped after day %d", sum->days);
+            break;
+        }
         rc = phev_run_next(run, &d, pp, err);
         if (rc < 0) break;
         phev_summary_add(sum, &d);

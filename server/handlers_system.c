@@ -1,6 +1,7 @@
 #include "handlers_system.h"
 
 #include <fcntl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,7 +9,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "bank_cache.h"
 #include "bank_json.h"
 #include "cycle_json.h"
 #include "metrics.h"
@@ -18,13 +18,30 @@
 
 #define STATIC_PATH_MAX 512
 
+/* While writes fail, whether they work again is probed with a one-row write, at most once a
+ * second over all requests (the workers' retries find out too). */
+static int store_writable(phev_store *s, char *why, size_t n) {
+    static atomic_long last_probe;
+    if (!phev_store_degraded(why, n)) return 1;
+    long now = (long)time(NULL), before = atomic_load(&last_probe);
+    if (s && now != before && atomic_compare_exchange_strong(&last_probe, &before, now))
+        store_probe(s);
+    return !phev_store_degraded(why, n);
+}
+
 void phev_h_healthz(phev_request *rq, phev_response *rs) {
     json_t *o = json_object();
-    int db = phev_store_thread() != NULL;
-    json_object_set_new(o, "status", json_string(db ? "ok" : "degraded"));
+    phev_store *s = phev_store_thread();
+    char why[512] = "";
+    int db = s != NULL, writable = db && store_writable(s, why, sizeof why);
+    int stopping = atomic_load(&rq->srv->draining);
+    const char *status = stopping ? "stopping" : db && writable ? "ok" : "degraded";
+    json_object_set_new(o, "status", json_string(status));
     json_object_set_new(o, "database", json_boolean(db));
+    json_object_set_new(o, "writable", json_boolean(writable));
+    json_object_set_new(o, "store_error", why[0] ? json_string(why) : json_null());
     json_object_set_new(o, "workers", json_integer(phev_queue_workers(rq->srv->queue)));
-    phev_reply_json(rs, db ? 200 : 503, o);
+    phev_reply_json(rs, strcmp(status, "ok") ? 503 : 200, o);
 }
 
 void phev_h_metrics(phev_request *rq, phev_response *rs) {
@@ -94,20 +111,22 @@ static json_t *cycle_presets(void) {
     return a;
 }
 
+/* The presets' parameters, known without generating them: this endpoint needs no token, and
+ * generating a bank here would be work of seconds on an HTTP thread. */
 static json_t *bank_presets(void) {
     json_t *a = json_array();
     for (const char *const *n = phev_bank_preset_names(); *n; n++) {
         phev_error err;
-        const phev_bank *b = phev_bank_cache_preset(*n, &err);
-        if (!b) continue;
+        phev_bank_params p;
+        if (phev_bank_preset_params(*n, &p, &err)) continue;
         json_t *o = json_object();
         json_object_set_new(o, "name", json_string(*n));
-        json_object_set_new(o, "seed_cycle", json_string(b->params.seed_cycle.name));
-        json_object_set_new(o, "count", json_integer(b->params.count));
-        json_object_set_new(o, "target_km", json_real(b->params.target_km));
-        json_object_set_new(o, "seed", json_integer((json_int_t)b->params.seed));
+        json_object_set_new(o, "seed_cycle", json_string(p.seed_cycle.name));
+        json_object_set_new(o, "count", json_integer(p.count));
+        json_object_set_new(o, "target_km", json_real(p.target_km));
+        json_object_set_new(o, "seed", json_integer((json_int_t)p.seed));
         json_array_append_new(a, o);
-        phev_bank_cache_release(b);
+        phev_cycle_free(&p.seed_cycle);
     }
     return a;
 }

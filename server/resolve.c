@@ -6,12 +6,17 @@
 #include "bank_cache.h"
 #include "bank_json.h"
 #include "cycle_json.h"
-#include "ids.h"
+#include "http.h"
 #include "vehicle_json.h"
 
 void phev_resolved_free(phev_resolved *r) {
     json_decref(r->json);
     memset(r, 0, sizeof *r);
+}
+
+int phev_resolve_id(phev_store *s, phev_id_kind kind, const char *text, int64_t *id) {
+    if (!text || !phev_id_valid(text, kind)) return STORE_NOT_FOUND;
+    return s ? store_id_lookup(s, kind, text, id) : STORE_ERROR;
 }
 
 static int fail(int *status, int code, phev_error *err, const char *ptr, const char *fmt,
@@ -42,10 +47,10 @@ static void on_object(void *ctx, const store_object_row *r) {
 static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk, const char *text,
                   const char *ptr, const char *noun, phev_resolved *out, int *status,
                   phev_error *err) {
-    int64_t id;
-    if (phev_id_parse(text, idk, &id)) return fail(status, 422, err, ptr, "no %s", text);
+    int64_t id = 0;
     body_ctx b = {NULL, ""};
-    int rc = store_object_get(s, kind, team, id, 1, on_object, &b);
+    int rc = phev_resolve_id(s, idk, text, &id);
+    if (rc == STORE_OK) rc = store_object_get(s, kind, team, id, 1, on_object, &b);
     if (rc == STORE_NOT_FOUND) {
         *status = 422;
         return phev_fail(err, ptr, "your team has no %s '%s'", noun, text);
@@ -53,7 +58,7 @@ static int stored(phev_store *s, int64_t team, store_kind kind, phev_id_kind idk
     if (rc != STORE_OK || !b.body) {
         json_decref(b.body);
         *status = 503;
-        return phev_fail(err, ptr, "the store failed");
+        return phev_fail(err, ptr, "%s", ""); /* the store's own message is given */
     }
     out->json = b.body;
     out->id = id;
@@ -159,6 +164,12 @@ static void on_bank(void *ctx, const store_bank_row *r) {
     snprintf(b->status, sizeof b->status, "%s", r->status);
 }
 
+static int known_preset(const char *name) {
+    for (const char *const *n = phev_bank_preset_names(); *n; n++)
+        if (!strcmp(*n, name)) return 1;
+    return 0;
+}
+
 int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
                       phev_resolved *out, int *status, phev_error *err) {
     memset(out, 0, sizeof *out);
@@ -168,19 +179,26 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
     const char *text = text_of(ref);
     snprintf(out->label, sizeof out->label, "%s", text);
     if (!phev_id_looks_like(text, PHEV_ID_BANK)) {
-        const phev_bank *b = phev_bank_cache_preset(text, err);
+        /* a preset not generated yet is generated here, once (0.3 s for hwfet-161): heavy work
+         * on the HTTP thread, so it waits for a place among those */
+        const phev_bank *b = phev_bank_cache_preset_find(text);
+        int gated = !b && known_preset(text);
+        if (gated && phev_heavy_try())
+            return fail(status, 503, err, ptr,
+                        "the server is busy generating banks; retry shortly (preset '%s')", text);
+        if (!b) b = phev_bank_cache_preset(text, err);
+        if (gated) phev_heavy_end();
         if (!b) return snprintf(err->field, sizeof err->field, "%s", ptr), -1;
         out->json = phev_bank_to_json(b);
         phev_bank_cache_release(b);
     } else {
-        int64_t id;
+        int64_t id = 0;
         bank_ctx b = {NULL, ""};
-        int rc = phev_id_parse(text, PHEV_ID_BANK, &id)
-                     ? STORE_NOT_FOUND
-                     : store_bank_get(s, team, id, 1, on_bank, &b);
+        int rc = phev_resolve_id(s, PHEV_ID_BANK, text, &id);
+        if (rc == STORE_OK) rc = store_bank_get(s, team, id, 1, on_bank, &b);
         if (rc == STORE_NOT_FOUND)
             return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
-        if (rc != STORE_OK) return fail(status, 503, err, ptr, "the store failed%s", "");
+        if (rc != STORE_OK) return fail(status, 503, err, ptr, "%s", "");
         if (!b.body) {
             *status = 409;
             return phev_fail(err, ptr, "bank '%s' is %s, not done", text, b.status);
