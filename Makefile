@@ -5,8 +5,8 @@ CC ?= cc
 CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli
 WARN := -Wall -Wextra -Werror
 OPT ?= -O2 -g
-CFLAGS_REL := $(CSTD) $(WARN) $(OPT) -fno-math-errno -pthread
-CFLAGS_SAN := $(CSTD) $(WARN) -O1 -g -fno-math-errno -fno-omit-frame-pointer -fsanitize=address,undefined \
+CFLAGS_REL := $(CSTD) $(WARN) $(OPT) -fno-math-errno -ffp-contract=off -pthread
+CFLAGS_SAN := $(CSTD) $(WARN) -O1 -g -fno-math-errno -ffp-contract=off -fno-omit-frame-pointer -fsanitize=address,undefined \
 	-fno-sanitize-recover=all -pthread
 LIBS := -ljansson -lm -pthread
 

@@ -104,6 +104,7 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
             o->dp.u_points = iv;
         return 0;
     }
+    if (!strcmp(k, "kernel")) return phev_kernel_parse(v, field, &o->dp.kernel, err);
     if (parse_double(v, &dv)) return phev_fail(err, field, "'%s' is not a number", v);
     if (!strcmp(k, "soc_grid_min"))
         o->dp.soc_grid_min = dv;
@@ -116,7 +117,8 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
     else
         return phev_fail(err, field,
                          "unknown or out-of-range DP parameter (decision_s, soc_points, u_points, "
-                         "soc_grid_min, soc_grid_max, soft_weight >= 0, soft_width > 0)");
+                         "soc_grid_min, soc_grid_max, soft_weight >= 0, soft_width > 0, "
+                         "kernel)");
     return 0;
 }
 

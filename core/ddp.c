@@ -6,15 +6,7 @@
 #include <string.h>
 
 #define J_PER_KWH 3.6e6
-#define BLOCK 8        /* grid points stepped together: independent chains hide the sqrt latency */
 #define GRID_SNAP 1e-9 /* a SOC this close (in grid cells) to a grid point is on it */
-
-/* One day's problem as the workers see it. */
-typedef struct {
-    const phev_day_env *env;
-    const phev_pack_day *pack;
-    const phev_objective *obj;
-} day_job;
 
 struct phev_dp {
     phev_dp_params p;
@@ -24,6 +16,7 @@ struct phev_dp {
     double gmin, dx;
     double *grid;                 /* soc_points */
     double *fc_bus_w, *u;         /* u_points */
+    double *fc_rep;               /* [level][point]: fc_bus_w[level] repeated */
     double *c_h2, *c_fc_fixed;    /* [stage][level], money */
     double *soc_end, *wear, *pen; /* [stage][level][point] */
     double *cost_to_go;           /* [stage + 1][prev][point] */
@@ -36,11 +29,15 @@ struct phev_dp {
     pthread_t *threads;
     pthread_barrier_t start, done;
     int quit;
-    day_job job;
+    /* the day's stepping problem */
+    phev_kernel_fn kernel;
+    phev_kernel_tables *tables;
+    phev_kernel_job job;
+    int n_steps;
 };
 
 phev_dp_params phev_dp_params_default(void) {
-    phev_dp_params p = {200, 101, 11, NAN, NAN, 1};
+    phev_dp_params p = {200, 101, 11, NAN, NAN, 1, PHEV_KERNEL_AUTO};
     return p;
 }
 
@@ -58,6 +55,9 @@ int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
     if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
         return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
                          p->u_points);
+    if (!phev_kernel_available(p->kernel))
+        return phev_fail(err, "/dp/kernel", "the %s path is not supported by this processor",
+                         phev_kernel_name(p->kernel));
     if (p->threads < 1 || p->threads > PHEV_DP_MAX_THREADS)
         return phev_fail(err, "/dp/threads", "must be 1 to %d, got %d", PHEV_DP_MAX_THREADS,
                          p->threads);
@@ -89,66 +89,19 @@ static size_t ctg(const phev_dp *dp, int s, int prev, int i) {
     return ((size_t)s * dp->n_prev + (size_t)prev) * dp->p.soc_points + (size_t)i;
 }
 
-/* One second of the pack from the optimiser's side: a broken hard limit sets *bad (and the
- * second runs at zero power so the chain stays finite; the point is discarded). */
-static inline double dp_second(const phev_pack_day *pk, double soc, double p, double regen,
-                               double *wear, int *bad) {
-    double f, cur;
-    const phev_lut_row *r = phev_pack_row(pk, soc, &f);
-    double p_max = soc <= pk->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
-    double p_min = soc >= pk->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
-    if (p < p_min) p += regen < p_min - p ? regen : p_min - p;
-    if (p > p_max || p < p_min) {
-        *bad = 1;
-        p = 0.0;
-    }
-    return phev_pack_step_at(pk, r, f, soc, p, wear, wear, &cur);
-}
-
-/* Simulates one stage with constant fuel-cell bus power from `n` start SOCs (n <= BLOCK).
- * A broken hard limit makes the point infeasible: its end SOC becomes NAN. */
-static void simulate_block(const day_job *job, int k0, int k1, double p_fc_bus, const double *soc0,
-                           int n, double *soc_out, double *wear_out, double *pen_out) {
-    const phev_pack_day *pk = job->pack;
-    const phev_demand *d = job->env->demand;
-    const phev_cycle *c = job->env->cycle;
-    const phev_battery *b = &job->env->vehicle->battery;
-    const phev_objective *o = job->obj;
-    double soc[BLOCK], wear[BLOCK], pen[BLOCK];
-    int bad[BLOCK];
-    for (int q = 0; q < n; q++) {
-        soc[q] = soc0[q];
-        wear[q] = pen[q] = 0.0;
-        bad[q] = 0;
-    }
-    int pause = 0;
-    while (pause < c->n_pauses && c->pauses[pause].at < k0) pause++;
-    for (int k = k0; k < k1; k++) {
-        for (; pause < c->n_pauses && c->pauses[pause].at == k; pause++)
-            for (int q = 0; q < n; q++)
-                wear[q] += phev_pack_calendar_rate(pk, soc[q]) * c->pauses[pause].duration_s;
-        const double p = d->bus_w[k] - p_fc_bus, regen = d->regen_w[k];
-        for (int q = 0; q < n; q++) {
-            if (soc[q] < b->soc_min || soc[q] > b->soc_max)
-                pen[q] += phev_soft_penalty(o, b->soc_min, b->soc_max, soc[q]);
-            soc[q] = dp_second(pk, soc[q], p, regen, &wear[q], &bad[q]);
-        }
-    }
-    for (int q = 0; q < n; q++) {
-        bad[q] |= soc[q] < b->soc_hard_min || soc[q] > b->soc_hard_max;
-        soc_out[q] = bad[q] ? NAN : soc[q];
-        wear_out[q] = wear[q];
-        pen_out[q] = pen[q];
-    }
-}
-
-void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
-                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
-                            const double *soc0, int n, double *soc_end, double *wear, double *pen) {
-    day_job job = {env, pack, obj};
-    for (int i = 0; i < n; i += BLOCK)
-        simulate_block(&job, k0, k1, p_fc_bus, soc0 + i, n - i < BLOCK ? n - i : BLOCK, soc_end + i,
-                       wear + i, pen + i);
+void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phev_pack_day *pack,
+                        const phev_kernel_tables *tables, const phev_objective *obj) {
+    const phev_battery *b = &env->vehicle->battery;
+    job->pack = pack;
+    job->tables = tables;
+    job->bus_w = env->demand->bus_w;
+    job->regen_w = env->demand->regen_w;
+    job->pauses = env->cycle->pauses;
+    job->n_pauses = env->cycle->n_pauses;
+    job->soc_min = b->soc_min;
+    job->soc_max = b->soc_max;
+    job->soft_weight = obj->soft_weight;
+    job->soft_width = obj->soft_width;
 }
 
 static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
@@ -160,15 +113,13 @@ static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1
 /* All grid points of one (stage, level) task. */
 static void run_task(phev_dp *dp, int task) {
     int s = task / dp->p.u_points, j = task % dp->p.u_points, k0, k1;
-    stage_bounds(dp, s, dp->job.env->demand->n_steps, &k0, &k1);
+    stage_bounds(dp, s, dp->n_steps, &k0, &k1);
     for (int i = 0; i < dp->i_lo[s]; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
     for (int i = dp->i_hi[s] + 1; i < dp->p.soc_points; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
-    for (int i = dp->i_lo[s]; i <= dp->i_hi[s]; i += BLOCK) {
-        int n = dp->i_hi[s] + 1 - i < BLOCK ? dp->i_hi[s] + 1 - i : BLOCK;
-        size_t c = cell(dp, s, j, i);
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &dp->grid[i], n, &dp->soc_end[c],
-                       &dp->wear[c], &dp->pen[c]);
-    }
+    int lo = dp->i_lo[s], n = dp->i_hi[s] + 1 - lo;
+    size_t c = cell(dp, s, j, lo);
+    dp->kernel(&dp->job, k0, k1, &dp->fc_rep[(size_t)j * dp->p.soc_points + (size_t)lo],
+               &dp->grid[lo], n, &dp->soc_end[c], &dp->wear[c], &dp->pen[c]);
 }
 
 static void run_share(phev_dp *dp, int worker) {
@@ -198,6 +149,8 @@ static int alloc_all(phev_dp *dp) {
     dp->grid = calloc((size_t)ns, sizeof(double));
     dp->fc_bus_w = calloc((size_t)nu, sizeof(double));
     dp->u = calloc((size_t)nu, sizeof(double));
+    dp->fc_rep = calloc((size_t)nu * ns, sizeof(double));
+    dp->tables = aligned_alloc(64, sizeof *dp->tables);
     dp->c_h2 = calloc((size_t)st * nu, sizeof(double));
     dp->c_fc_fixed = calloc((size_t)st * nu, sizeof(double));
     dp->soc_end = calloc(cells, sizeof(double));
@@ -210,9 +163,10 @@ static int alloc_all(phev_dp *dp) {
     dp->trace_soc = calloc(PHEV_DAY_S + 1, sizeof(double));
     dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
     dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
-    return dp->grid && dp->fc_bus_w && dp->u && dp->c_h2 && dp->c_fc_fixed && dp->soc_end &&
-                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
-                   dp->trace_soc && dp->trace_wall && dp->trace_cal
+    return dp->grid && dp->fc_bus_w && dp->u && dp->fc_rep && dp->tables && dp->c_h2 &&
+                   dp->c_fc_fixed && dp->soc_end && dp->wear && dp->pen && dp->cost_to_go &&
+                   dp->schedule && dp->i_lo && dp->i_hi && dp->trace_soc && dp->trace_wall &&
+                   dp->trace_cal
                ? 0
                : -1;
 }
@@ -221,6 +175,8 @@ static void free_all(phev_dp *dp) {
     free(dp->grid);
     free(dp->fc_bus_w);
     free(dp->u);
+    free(dp->fc_rep);
+    free(dp->tables);
     free(dp->c_h2);
     free(dp->c_fc_fixed);
     free(dp->soc_end);
@@ -241,6 +197,7 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
     phev_dp *dp = calloc(1, sizeof *dp);
     if (!dp) return phev_fail(err, "/dp", "out of memory");
     dp->p = *p;
+    dp->kernel = phev_kernel_get(p->kernel);
     dp->max_steps = max_steps;
     dp->max_stages = n_stages_for(max_steps, p->decision_s);
     if (alloc_all(dp)) {
@@ -329,6 +286,8 @@ static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *
     for (int j = 0; j < dp->p.u_points; j++) {
         dp->u[j] = (double)j / (dp->p.u_points - 1);
         dp->fc_bus_w[j] = phev_fc_bus_w(fc, dp->u[j]);
+        for (int i = 0; i < dp->p.soc_points; i++)
+            dp->fc_rep[(size_t)j * dp->p.soc_points + (size_t)i] = dp->fc_bus_w[j];
     }
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
@@ -435,14 +394,16 @@ static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carr
         if (pause_at(env->cycle, k0)) prev = 0;
         double best = INFINITY, best_soc = soc;
         int best_j = dp->p.u_points - 1; /* nothing feasible: the most fuel-cell support */
+        double from[PHEV_DP_MAX_U_POINTS], e[PHEV_DP_MAX_U_POINTS], w[PHEV_DP_MAX_U_POINTS],
+            pn[PHEV_DP_MAX_U_POINTS];
+        for (int j = 0; j < dp->p.u_points; j++) from[j] = soc;
+        dp->kernel(&dp->job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
         for (int j = 0; j < dp->p.u_points; j++) {
-            double e, w, pn;
-            simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &soc, 1, &e, &w, &pn);
-            double v = choice_value(dp, env, obj, s, prev, j, e, w, pn);
+            double v = choice_value(dp, env, obj, s, prev, j, e[j], w[j], pn[j]);
             if (v < best) {
                 best = v;
                 best_j = j;
-                best_soc = e;
+                best_soc = e[j];
             }
         }
         dp->schedule[s] = dp->u[best_j];
@@ -471,12 +432,13 @@ static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
         dp->i_hi[s] = b;
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
-        double lo, hi, w, pn;
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[0], &dp->grid[a], 1, &lo, &w, &pn);
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[dp->p.u_points - 1], &dp->grid[b], 1, &hi, &w,
-                       &pn);
-        a = isnan(lo) ? 0 : grid_index(dp, lo, 0);
-        b = isnan(hi) ? last : grid_index(dp, hi, 1);
+        /* the lowest point under u = 0 and the highest under u = 1, side by side */
+        double from[2] = {dp->grid[a], dp->grid[b]},
+               p_fc[2] = {dp->fc_bus_w[0], dp->fc_bus_w[dp->p.u_points - 1]};
+        double end[2], w[2], pn[2];
+        dp->kernel(&dp->job, k0, k1, p_fc, from, 2, end, w, pn);
+        a = isnan(end[0]) ? 0 : grid_index(dp, end[0], 0);
+        b = isnan(end[1]) ? last : grid_index(dp, end[1], 1);
         if (a > b) a = b;
     }
 }
@@ -489,7 +451,9 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
         return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
                          dp->max_steps);
     prepare_day(dp, env, carry);
-    dp->job = (day_job){env, pack, obj};
+    dp->n_steps = n_steps;
+    phev_kernel_tables_build(pack, dp->tables);
+    phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     reachable_range(dp, env, carry->soc);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
     run_share(dp, 0);

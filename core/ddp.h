@@ -16,6 +16,7 @@
 #define PHEV_DDP_H
 
 #include "day.h"
+#include "ddp_kernel.h"
 #include "error.h"
 
 #define PHEV_DP_MAX_SOC_POINTS 1001
@@ -33,6 +34,7 @@ typedef struct {
     int u_points;
     double soc_grid_min, soc_grid_max; /* NAN: the battery's hard limits */
     int threads;
+    phev_kernel_kind kernel; /* the stepping path (AUTO: the widest this processor has) */
 } phev_dp_params;
 
 phev_dp_params phev_dp_params_default(void);
@@ -55,11 +57,10 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
 /* The commands of the last solved day, one per decision interval. */
 const double *phev_dp_schedule(const phev_dp *dp, int *n);
 
-/* The optimiser's hot loop, exposed for the benchmark: steps k0..k1-1 of the day at constant
- * fuel-cell bus power from n start SOCs; infeasible points end at NAN. */
-void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
-                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
-                            const double *soc0, int n, double *soc_end, double *wear, double *pen);
+/* The day's stepping problem for the kernel (ddp_kernel.h), `tables` built from `pack`: the
+ * optimiser's hot loop, exposed for the benchmark and the tests. */
+void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phev_pack_day *pack,
+                        const phev_kernel_tables *tables, const phev_objective *obj);
 
 /* State-seconds simulated by the last solved day (for the benchmark's throughput figure). */
 double phev_dp_state_seconds(const phev_dp *dp);

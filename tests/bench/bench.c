@@ -72,23 +72,31 @@ static void bench_day_simulation(setup *s) {
            median(t, 41) * 1e3);
 }
 
-static void bench_interval_kernel(setup *s) {
-    double soc0[100], end[100], wear[100], pen[100];
-    for (int i = 0; i < 100; i++) soc0[i] = 0.05 + 0.9 * i / 99.0;
+static void bench_interval_kernel(setup *s, phev_kernel_kind kind) {
+    if (!phev_kernel_available(kind)) return;
+    enum { N = 100 };
+    double soc0[N], end[N], wear[N], pen[N], p_fc[N];
+    phev_kernel_tables *tables = aligned_alloc(64, sizeof *tables);
+    phev_kernel_tables_build(&s->pack, tables);
+    phev_kernel_job job;
+    phev_dp_kernel_job(&job, &s->env, &s->pack, tables, &s->obj);
+    phev_kernel_fn step = phev_kernel_get(kind);
+    for (int i = 0; i < N; i++) {
+        soc0[i] = 0.05 + 0.9 * i / (N - 1.0);
+        p_fc[i] = phev_fc_bus_w(&s->vehicle.fuelcell, 0.3);
+    }
     double t[41];
     const int k0 = 1000, k1 = 1200; /* a 200 s decision interval inside UDDS out */
-    double p_fc = phev_fc_bus_w(&s->vehicle.fuelcell, 0.3);
     for (int r = 0; r < 41; r++) {
         double t0 = now_s();
-        for (int rep = 0; rep < 50; rep++)
-            phev_dp_simulate_stage(&s->env, &s->pack, &s->obj, k0, k1, p_fc, soc0, 100, end, wear,
-                                   pen);
+        for (int rep = 0; rep < 50; rep++) step(&job, k0, k1, p_fc, soc0, N, end, wear, pen);
         t[r] = (now_s() - t0) / 50;
     }
     double m = median(t, 41);
-    printf("one 200 s decision interval over 100 SOC points: median %.1f us = %.2f ns per "
+    printf("one 200 s decision interval over %d SOC points (%s path): median %.1f us = %.2f ns per "
            "state-second\n",
-           m * 1e6, m * 1e9 / (200 * 100));
+           N, phev_kernel_name(phev_kernel_resolve(kind)), m * 1e6, m * 1e9 / (200 * N));
+    free(tables);
 }
 
 static void bench_ddp_day(setup *s, int threads) {
@@ -173,7 +181,9 @@ int main(int argc, char **argv) {
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
     setup *s = setup_new("sedan-lfp", "commute");
     bench_day_simulation(s);
-    bench_interval_kernel(s);
+    bench_interval_kernel(s, PHEV_KERNEL_SCALAR);
+    bench_interval_kernel(s, PHEV_KERNEL_AVX2);
+    bench_interval_kernel(s, PHEV_KERNEL_AVX512);
     bench_ddp_day(s, 1);
     bench_ddp_day(s, 2);
     setup_free(s);

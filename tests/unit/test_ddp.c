@@ -41,7 +41,7 @@ static best_schedule brute_force(fixture *f, int n_int, int n_u, int decision_s,
     return best;
 }
 
-static phev_day_result ddp_day(fixture *f, phev_dp_params p, double soc) {
+static phev_day_result ddp_day_on(fixture *f, phev_dp_params p, double soc) {
     phev_dp *dp;
     phev_error err;
     assert_int_equal(phev_dp_create(&p, f->demand.n_steps, &dp, &err), 0);
@@ -49,6 +49,21 @@ static phev_day_result ddp_day(fixture *f, phev_dp_params p, double soc) {
     phev_day_result d;
     assert_int_equal(phev_dp_day(dp, &f->env, &f->pack, &c, &f->obj, &d, NULL, &err), 0);
     phev_dp_destroy(dp);
+    return d;
+}
+
+static const phev_kernel_kind vector_kernels[] = {PHEV_KERNEL_AVX2, PHEV_KERNEL_AVX512};
+
+/* The day on the scalar path; every vector path this processor has must give the very same
+ * day, bit for bit. */
+static phev_day_result ddp_day(fixture *f, phev_dp_params p, double soc) {
+    p.kernel = PHEV_KERNEL_SCALAR;
+    phev_day_result d = ddp_day_on(f, p, soc);
+    for (size_t k = 0; k < sizeof vector_kernels / sizeof vector_kernels[0]; k++) {
+        if (!phev_kernel_available(vector_kernels[k])) continue;
+        p.kernel = vector_kernels[k];
+        assert_days_identical(d, ddp_day_on(f, p, soc));
+    }
     return d;
 }
 
@@ -172,6 +187,51 @@ static void quadratic_objective_is_minimised_too(void **state) {
     fixture_free(f);
 }
 
+/* The vector paths step exactly like the scalar one from any state: random SOCs (grid edges,
+ * hard limits and beyond included), fuel-cell powers from none to beyond the demand (charging
+ * at the pack's limit), stages across pauses, on both presets (lead-acid's rate-dependent
+ * capacity too), every count of states. */
+static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
+    (void)state;
+    const char *cases[][2] = {
+        {"sedan-lfp", "us06"}, {"sedan-lfp", "commute"}, {"lsv-leadacid", "udds-lsv"}};
+    unsigned long long rng = 12345;
+    enum { N = 300 };
+    double soc0[N], p_fc[N], e0[N], w0[N], pn0[N], e1[N], w1[N], pn1[N];
+    for (int c = 0; c < 3; c++) {
+        fixture *f = fixture_new(cases[c][0], cases[c][1], 0);
+        fixture_refresh(f, 0.4);
+        phev_kernel_tables *tables = aligned_alloc(64, sizeof *tables);
+        phev_kernel_tables_build(&f->pack, tables);
+        phev_kernel_job job;
+        phev_dp_kernel_job(&job, &f->env, &f->pack, tables, &f->obj);
+        const double edges[] = {0.0, 1.0, 0.05, 0.95, -1e-3, 1.001, 0.5};
+        double fc_max = phev_fc_bus_w(&f->vehicle.fuelcell, 1.0);
+        for (int round = 0; round < 12; round++) {
+            int n = 1 + (int)(rng % N), steps = f->demand.n_steps;
+            for (int q = 0; q < n; q++) {
+                rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+                double r = (double)(rng >> 11) / 9007199254740992.0;
+                soc0[q] = q < 7 && round % 2 ? edges[q] : r;
+                p_fc[q] = (round % 3 == 0 ? 1.0 : (double)(q % 11) / 10.0) * fc_max *
+                          (round % 4 == 1 ? 3.0 : 1.0);
+            }
+            int k0 = (int)(rng % (unsigned)steps), len = 50 + round * 150;
+            int k1 = k0 + len > steps ? steps : k0 + len;
+            phev_kernel_scalar(&job, k0, k1, p_fc, soc0, n, e0, w0, pn0);
+            for (size_t k = 0; k < sizeof vector_kernels / sizeof vector_kernels[0]; k++) {
+                if (!phev_kernel_available(vector_kernels[k])) continue;
+                phev_kernel_get(vector_kernels[k])(&job, k0, k1, p_fc, soc0, n, e1, w1, pn1);
+                assert_memory_equal(e0, e1, (size_t)n * sizeof *e0);
+                assert_memory_equal(w0, w1, (size_t)n * sizeof *w0);
+                assert_memory_equal(pn0, pn1, (size_t)n * sizeof *pn0);
+            }
+        }
+        free(tables);
+        fixture_free(f);
+    }
+}
+
 static void grids_beyond_the_limits_are_refused(void **state) {
     (void)state;
     phev_error err;
@@ -212,6 +272,7 @@ int main(void) {
         cmocka_unit_test(ddp_never_worse_than_nodeg_and_equal_without_wear_price),
         cmocka_unit_test(results_identical_for_any_thread_count),
         cmocka_unit_test(quadratic_objective_is_minimised_too),
+        cmocka_unit_test(vector_paths_step_exactly_like_the_scalar_one),
         cmocka_unit_test(grids_beyond_the_limits_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

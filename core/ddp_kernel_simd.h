@@ -1,0 +1,173 @@
+/* The vector paths' body, written once over the operations each path defines (ddp_kernel_avx2.c,
+ * ddp_kernel_avx512.c) and included by both: VW lanes of VD doubles, VM lane masks, VI 32-bit
+ * row indices. Every lane performs the operations of ddp_kernel.c's dp_second() and battery.h's
+ * phev_pack_step_at() in their order; the comments name the scalar line each step mirrors.
+ *
+ * The states are stepped second-major (every vector through second k, then second k + 1), so
+ * the independent chains of a whole grid keep the divider and square-root units busy; a
+ * second's power limits are read only when its power is close enough to them to matter. */
+#ifndef KERNEL_NAME
+#error "define the path's operations before including ddp_kernel_simd.h"
+#endif
+
+#include <math.h>
+
+#define MAX_VECTORS (PHEV_KERNEL_MAX_STATES / VW)
+
+KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
+                                  const double *soc0, int n, double *soc_end, double *wear_out,
+                                  double *pen_out) {
+    const phev_pack_day *pk = job->pack;
+    const phev_kernel_tables *tb = job->tables;
+    const int nv = (n + VW - 1) / VW;
+    _Alignas(64) double S[PHEV_KERNEL_MAX_STATES], W[PHEV_KERNEL_MAX_STATES];
+    _Alignas(64) double PN[PHEV_KERNEL_MAX_STATES], PF[PHEV_KERNEL_MAX_STATES];
+    VM BAD[MAX_VECTORS];
+    double pf_min = INFINITY, pf_max = -INFINITY;
+    for (int q = 0; q < nv * VW; q++) {
+        int from = q < n ? q : n - 1; /* padding lanes repeat the last state */
+        S[q] = soc0[from];
+        PF[q] = p_fc[from];
+        W[q] = PN[q] = 0.0;
+        pf_min = fmin(pf_min, PF[q]);
+        pf_max = fmax(pf_max, PF[q]);
+    }
+    for (int v = 0; v < nv; v++) BAD[v] = M_NONE;
+    const VD zero = V_SET1(0.0), two = V_SET1(2.0), four = V_SET1(4.0);
+    const VD n_lut = V_SET1(PHEV_LUT_N), lut_top = V_SET1(PHEV_LUT_N - 1e-9);
+    const VD n_rate = V_SET1(PHEV_RATE_LUT_N), rate_top = V_SET1(PHEV_RATE_LUT_N - 1e-9);
+    const VD rate_scale = V_SET1(pk->rate_scale), inv_cap = V_SET1(pk->inv_capacity_as);
+    const VD inv_kmax = V_SET1(pk->inv_kmax_as);
+    const VD hard_min = V_SET1(pk->soc_hard_min), hard_max = V_SET1(pk->soc_hard_max);
+    const VD soft_min = V_SET1(job->soc_min), soft_max = V_SET1(job->soc_max);
+    const VD weight = V_SET1(job->soft_weight), width = V_SET1(job->soft_width);
+    const VD pinf = V_SET1(INFINITY), ninf = V_SET1(-INFINITY);
+    const int has_rate = pk->has_rate;
+    const char *rows = (const char *)tb->row, *lims = (const char *)tb->lim;
+    const char *rates = (const char *)tb->rate;
+    const long long charge_rows = (long long)sizeof tb->row[0];
+    int pause = 0;
+    while (pause < job->n_pauses && job->pauses[pause].at < k0) pause++;
+    for (int k = k0; k < k1; k++) {
+        for (; pause < job->n_pauses && job->pauses[pause].at == k; pause++)
+            for (int q = 0; q < nv * VW; q++)
+                W[q] += phev_pack_calendar_rate(pk, S[q]) * job->pauses[pause].duration_s;
+        const double bus = job->bus_w[k];
+        /* every lane's power within the bounds: no interpolated limit can be broken */
+        const int safe = bus - pf_min <= tb->p_dis_floor && bus - pf_max >= tb->p_chg_ceil;
+        const VD v_bus = V_SET1(bus), regen = V_SET1(job->regen_w[k]);
+        /* Each step is cut in two halves: the first (penalty, limits, the table row, up to the
+         * discriminant) mostly loads and shuffles, the second (square root, division, charge and
+         * wear) mostly waits for the divider. Vector v's first half runs beside vector v - 1's
+         * second half, handed over in registers, so the two kinds of work overlap. */
+        VD h_s = zero, h_w = zero, h_em = zero, h_disc = zero, h_two_p = zero, h_x = zero;
+        VM h_dis = M_NONE;
+        for (int v = 0; v <= nv; v++) {
+            VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
+            VM n_dis = M_NONE;
+            if (v < nv) {
+                const int o = v * VW;
+                VD s = V_LOAD(S + o);
+                VD p = V_SUB(v_bus, V_LOAD(PF + o)); /* bus_w[k] - p_fc */
+                /* if (soc < soc_min || soc > soc_max) pen += phev_soft_penalty(...) */
+                VM below = V_LT(s, soft_min), outside = M_OR(below, V_GT(s, soft_max));
+                if (M_ANY(outside)) {
+                    VD x = V_BLEND(below, V_SUB(s, soft_max), V_SUB(soft_min, s));
+                    x = V_DIV(x, width);
+                    VD pen = V_LOAD(PN + o);
+                    V_STORE(PN + o, V_MASK_ADD(pen, outside, pen, V_MUL(V_MUL(weight, x), x)));
+                }
+                /* phev_pack_row: t = soc * N held in [0, N - 1e-9], i = (int)t, f = t - i */
+                VD t = V_MUL(s, n_lut);
+                t = V_BLEND(V_LE(t, zero), t, zero);
+                t = V_BLEND(V_GE(t, n_lut), t, lut_top);
+                VI row = V_TRUNC(t);
+                VD f = V_SUB(t, V_FROM_INT(row));
+                long long off[VW];
+                /* p_max = soc <= soc_hard_min ? 0 : LERP(p_dis_max); p_min likewise. Far from
+                 * every limit (safe) and off the hard SOC limits, nothing below can trigger. */
+                VM at_min = V_LE(s, hard_min), at_max = V_GE(s, hard_max);
+                if (!safe || M_ANY(M_OR(at_min, at_max))) {
+                    VD p_max, p_min;
+                    if (safe) {
+                        p_max = V_BLEND(at_min, pinf, zero);
+                        p_min = V_BLEND(at_max, ninf, zero);
+                    } else {
+                        VD dis_max, chg_min;
+                        OFFSETS(row, 5, off);
+                        LERP_LIMITS(lims, off, f, &dis_max, &chg_min);
+                        p_max = V_BLEND(at_min, dis_max, zero);
+                        p_min = V_BLEND(at_max, chg_min, zero);
+                    }
+                    /* if (p < p_min) p += regen < p_min - p ? regen : p_min - p */
+                    VM lift = V_LT(p, p_min);
+                    if (M_ANY(lift)) p = V_MASK_ADD(p, lift, p, V_MIN(regen, V_SUB(p_min, p)));
+                    /* if (p > p_max || p < p_min) { bad = 1; p = 0; } */
+                    VM broken = M_OR(V_GT(p, p_max), V_LT(p, p_min));
+                    if (M_ANY(broken)) {
+                        BAD[v] = M_OR(BAD[v], broken);
+                        p = V_BLEND(broken, p, zero);
+                    }
+                }
+                /* phev_pack_step_at: the discharging (p >= 0) or the charging row */
+                n_dis = V_GE(p, zero);
+                ROW_OFFSETS(row, n_dis, charge_rows, off);
+                VD res, cal;
+                LERP_ROW(rows, off, f, &n_em, &res, &n_x, &cal);
+                n_s = s;
+                n_w = V_ADD(V_LOAD(W + o), cal); /* *wear_cal += LERP(cal) */
+                /* disc = em * em - 4.0 * res * p_w, held at 0 (a no-op when charging, where
+                 * p_w < 0 makes it exceed em * em) */
+                n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(V_MUL(four, res), p)), zero);
+                n_two_p = V_MUL(two, p);
+            }
+            if (v > 0) { /* the second half of vector v - 1 */
+                const int o = (v - 1) * VW;
+                /* i = 2.0 * p_w / (em + sqrt(disc)) */
+                VD i = V_DIV(h_two_p, V_ADD(h_em, V_SQRT(h_disc)));
+                VD dq_dis = i;
+                if (has_rate) { /* dq = i * LERP(inv_rate at t = i * rate_scale) */
+                    long long off[VW];
+                    VD tr = V_BLEND(h_dis, zero, V_MUL(i, rate_scale));
+                    tr = V_BLEND(V_GE(tr, n_rate), tr, rate_top);
+                    VI k_rate = V_TRUNC(tr);
+                    VD g = V_SUB(tr, V_FROM_INT(k_rate)), inv_rate;
+                    OFFSETS(k_rate, 4, off);
+                    LERP_RATE(rates, off, g, &inv_rate);
+                    dq_dis = V_MUL(i, inv_rate);
+                }
+                VD dq = V_BLEND(h_dis, V_MUL(h_x, i), dq_dis); /* charging: LERP(eps) * i */
+                /* *wear_cyc += i * LERP(phi) * inv_kmax_as, discharging only */
+                V_STORE(W + o, V_MASK_ADD(h_w, h_dis, h_w, V_MUL(V_MUL(i, h_x), inv_kmax)));
+                V_STORE(S + o, V_SUB(h_s, V_MUL(dq, inv_cap))); /* soc - dq * inv_cap */
+            }
+            h_s = n_s;
+            h_w = n_w;
+            h_em = n_em;
+            h_disc = n_disc;
+            h_two_p = n_two_p;
+            h_x = n_x;
+            h_dis = n_dis;
+        }
+    }
+    const VD nan = V_SET1(NAN);
+    for (int v = 0; v < nv; v++) {
+        VD s = V_LOAD(S + v * VW);
+        VM bad = M_OR(BAD[v], M_OR(V_LT(s, hard_min), V_GT(s, hard_max)));
+        V_STORE(S + v * VW, V_BLEND(bad, s, nan));
+    }
+    for (int q = 0; q < n; q++) {
+        soc_end[q] = S[q];
+        wear_out[q] = W[q];
+        pen_out[q] = PN[q];
+    }
+}
+
+KERNEL_ATTR void KERNEL_NAME(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
+                             const double *soc0, int n, double *soc_end, double *wear,
+                             double *pen) {
+    for (int i = 0; i < n; i += PHEV_KERNEL_MAX_STATES) {
+        int m = n - i < PHEV_KERNEL_MAX_STATES ? n - i : PHEV_KERNEL_MAX_STATES;
+        run_chunk(job, k0, k1, p_fc + i, soc0 + i, m, soc_end + i, wear + i, pen + i);
+    }
+}
