@@ -24,16 +24,13 @@ static double wall_for_dc(const phev_charger *c, double p_dc) {
     return p_wall;
 }
 
-/* DC power into the pack this second: the CC power at the wall limit, lowered to hold the CV
- * voltage, the battery's own charge limit, and nothing above soc_hard_max. */
+/* DC power into the pack this second on its table row: the CC power at the wall limit
+ * (p_cc_w), lowered to hold the CV voltage, the battery's own charge limit, and nothing above
+ * soc_hard_max. */
 static double charge_power_w(const phev_charger *c, const phev_battery *b, const phev_pack_day *p,
-                             double soc) {
-    double p_dc = c->power_max_w * phev_table_eval(&c->efficiency, 1.0);
-    double p_max, p_min;
-    phev_pack_limits(p, soc, &p_max, &p_min);
-    p_dc = fmin(p_dc, -p_min);
-    double f;
-    const phev_lut_row *r = phev_pack_row(p, soc, &f);
+                             const phev_lut_row *r, double f, double soc, double p_cc_w) {
+    double p_min = soc >= p->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
+    double p_dc = fmin(p_cc_w, -p_min);
     double em = PHEV_LERP(r, em, f), res = PHEV_LERP(r, r_chg, f);
     double v_cv = c->v_cell_cv * b->n_series;
     double i_cv = (v_cv - em) / res; /* charge current that puts the terminal at v_cv */
@@ -41,33 +38,39 @@ static double charge_power_w(const phev_charger *c, const phev_battery *b, const
     return fmax(fmin(p_dc, p_cv), 0.0);
 }
 
+static void trace_add(phev_charge_trace *trace, double soc, const phev_charge_result *out) {
+    if (!trace || trace->n >= trace->cap) return;
+    trace->soc[trace->n] = soc;
+    trace->wall_j[trace->n] = out->wall_j;
+    trace->wear_cal[trace->n] = out->wear_cal;
+    trace->n++;
+}
+
 void phev_charge(const phev_charger *c, const phev_battery *b, const phev_pack_day *p, double soc,
                  double max_s, phev_charge_result *out, phev_charge_trace *trace) {
     memset(out, 0, sizeof *out);
     double cutoff_a = c->cutoff_c_rate * phev_battery_capacity_ah(b);
+    double p_cc_w = c->power_max_w * phev_table_eval(&c->efficiency, 1.0);
+    double last_dc = NAN, last_wall = 0.0; /* the CC phase asks the same wall power every second */
     if (trace) trace->n = 0;
     while (soc < b->soc_full && out->time_s < max_s) {
-        if (trace && trace->n < trace->cap) {
-            trace->soc[trace->n] = soc;
-            trace->wall_j[trace->n] = out->wall_j;
-            trace->wear_cal[trace->n] = out->wear_cal;
-            trace->n++;
-        }
-        double p_dc = charge_power_w(c, b, p, soc);
+        trace_add(trace, soc, out);
+        double f;
+        const phev_lut_row *r = phev_pack_row(p, soc, &f);
+        double p_dc = charge_power_w(c, b, p, r, f, soc, p_cc_w);
         double cyc = 0.0, current = 0.0;
-        double next = phev_pack_step(p, soc, -p_dc, &cyc, &out->wear_cal, &current);
+        double next = phev_pack_step_at(p, r, f, soc, -p_dc, &cyc, &out->wear_cal, &current);
         if (p_dc <= 0.0 || -current < cutoff_a) break;
-        out->wall_j += wall_for_dc(c, p_dc);
+        if (!(p_dc == last_dc && signbit(p_dc) == signbit(last_dc))) {
+            last_dc = p_dc;
+            last_wall = wall_for_dc(c, p_dc);
+        }
+        out->wall_j += last_wall;
         out->stored_j += p_dc;
         out->time_s += 1.0;
         soc = next;
     }
-    if (trace && trace->n < trace->cap) {
-        trace->soc[trace->n] = soc;
-        trace->wall_j[trace->n] = out->wall_j;
-        trace->wear_cal[trace->n] = out->wear_cal;
-        trace->n++;
-    }
+    trace_add(trace, soc, out);
     out->soc_end = soc;
     out->reached_full = soc >= b->soc_full;
 }

@@ -76,6 +76,33 @@ static double interval_square(const phev_day_env *env, const phev_objective *obj
     return c_h2 * c_h2 + c_b * c_b + c_fc * c_fc;
 }
 
+/* The fuel cell's hydrogen flow and bus power at the last command asked for: a schedule holds
+ * its command for a whole decision interval, so most seconds ask again for the same one (the
+ * same bits: -0 and +0 give differently signed powers). */
+typedef struct {
+    double u_h2, h2, u_bus, bus;
+} fc_memo;
+
+static int same_bits(double a, double b) {
+    return memcmp(&a, &b, sizeof a) == 0;
+}
+
+static double memo_h2(fc_memo *m, const phev_fuelcell *fc, double u, double delta_fc) {
+    if (!same_bits(u, m->u_h2)) {
+        m->u_h2 = u;
+        m->h2 = phev_fc_h2_kg_s(fc, u, delta_fc);
+    }
+    return m->h2;
+}
+
+static double memo_bus(fc_memo *m, const phev_fuelcell *fc, double u) {
+    if (!same_bits(u, m->u_bus)) {
+        m->u_bus = u;
+        m->bus = phev_fc_bus_w(fc, u);
+    }
+    return m->bus;
+}
+
 static double command_at(const phev_strategy *s, phev_rule_state *rs, int k, double soc,
                          double bus_w, const phev_vehicle *v) {
     if (s->kind == PHEV_STRATEGY_SCHEDULE || s->kind == PHEV_STRATEGY_DDP ||
@@ -141,6 +168,7 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     const phev_demand *d = env->demand;
     double soc = carry->soc, u_prev = 0.0;
     phev_rule_state rs = {0};
+    fc_memo memo = {NAN, 0.0, NAN, 0.0};
     int next_pause = 0;
     out->soc_min = soc;
     for (int k = 0; k < d->n_steps; k++) {
@@ -152,14 +180,14 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         }
         double bus = d->bus_w[k];
         double u = command_at(s, &rs, k, soc, bus, v);
-        if (sum->h2_kg + phev_fc_h2_kg_s(fc, u, carry->delta_fc) > fc->h2_tank_kg) {
+        if (sum->h2_kg + memo_h2(&memo, fc, u, carry->delta_fc) > fc->h2_tank_kg) {
             u = 0.0;
             out->curtailed_s++;
         }
-        double p_fc_bus = phev_fc_bus_w(fc, u);
+        double p_fc_bus = memo_bus(&memo, fc, u);
         double p_batt = bus - p_fc_bus;
         u = enforce_limits(env, pack, k, soc, u, &p_batt, &p_fc_bus, out);
-        double h2 = phev_fc_h2_kg_s(fc, u, carry->delta_fc);
+        double h2 = memo_h2(&memo, fc, u, carry->delta_fc);
         double uv = phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
         if (u_prev <= 0.0 && u > 0.0) out->fc_starts++;
         if (u > 0.0) sum->fc_on_s += 1.0;

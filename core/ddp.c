@@ -18,6 +18,8 @@ struct phev_dp {
     double *fc_bus_w, *u;         /* u_points */
     double *fc_rep;               /* [level][point]: fc_bus_w[level] repeated */
     double *c_h2, *c_fc_fixed;    /* [stage][level], money */
+    double *c_fc_change;          /* [from level][level]: the command change's fuel-cell money */
+    double *base, *ctg_end;       /* [level][point]: a stage's terms independent of the entry */
     double *soc_end, *wear, *pen; /* [stage][level][point] */
     double *cost_to_go;           /* [stage + 1][prev][point] */
     double *schedule;             /* max_stages */
@@ -153,6 +155,9 @@ static int alloc_all(phev_dp *dp) {
     dp->tables = aligned_alloc(64, sizeof *dp->tables);
     dp->c_h2 = calloc((size_t)st * nu, sizeof(double));
     dp->c_fc_fixed = calloc((size_t)st * nu, sizeof(double));
+    dp->c_fc_change = calloc((size_t)nu * nu, sizeof(double));
+    dp->base = calloc((size_t)nu * ns, sizeof(double));
+    dp->ctg_end = calloc((size_t)nu * ns, sizeof(double));
     dp->soc_end = calloc(cells, sizeof(double));
     dp->wear = calloc(cells, sizeof(double));
     dp->pen = calloc(cells, sizeof(double));
@@ -164,9 +169,9 @@ static int alloc_all(phev_dp *dp) {
     dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
     dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
     return dp->grid && dp->fc_bus_w && dp->u && dp->fc_rep && dp->tables && dp->c_h2 &&
-                   dp->c_fc_fixed && dp->soc_end && dp->wear && dp->pen && dp->cost_to_go &&
-                   dp->schedule && dp->i_lo && dp->i_hi && dp->trace_soc && dp->trace_wall &&
-                   dp->trace_cal
+                   dp->c_fc_fixed && dp->c_fc_change && dp->base && dp->ctg_end && dp->soc_end &&
+                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
+                   dp->trace_soc && dp->trace_wall && dp->trace_cal
                ? 0
                : -1;
 }
@@ -179,6 +184,9 @@ static void free_all(phev_dp *dp) {
     free(dp->tables);
     free(dp->c_h2);
     free(dp->c_fc_fixed);
+    free(dp->c_fc_change);
+    free(dp->base);
+    free(dp->ctg_end);
     free(dp->soc_end);
     free(dp->wear);
     free(dp->pen);
@@ -235,10 +243,15 @@ void phev_dp_destroy(phev_dp *dp) {
     free(dp);
 }
 
-static double stage_objective(const phev_objective *o, double c_h2, double c_b, double c_fc,
-                              double pen) {
-    if (o->kind == PHEV_OBJECTIVE_LINEAR) return c_h2 + c_b + c_fc + pen;
-    return c_h2 * c_h2 + c_b * c_b + c_fc * c_fc + pen;
+/* A stage's objective c_h2 + c_b + c_fc + pen (or the sum of squares), in two parts: the
+ * hydrogen and wear terms, then the fuel-cell money (which depends on the level the stage is
+ * entered from) and the penalty, added in the same order as one expression would. */
+static double stage_base(const phev_objective *o, double c_h2, double c_b) {
+    return o->kind == PHEV_OBJECTIVE_LINEAR ? c_h2 + c_b : c_h2 * c_h2 + c_b * c_b;
+}
+
+static double stage_with_fc(const phev_objective *o, double base, double c_fc, double pen) {
+    return o->kind == PHEV_OBJECTIVE_LINEAR ? base + c_fc + pen : base + c_fc * c_fc + pen;
 }
 
 /* Cost-to-go of level j's table at a SOC, linear between grid points; +inf off the grid. A SOC
@@ -289,6 +302,11 @@ static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *
         for (int i = 0; i < dp->p.soc_points; i++)
             dp->fc_rep[(size_t)j * dp->p.soc_points + (size_t)i] = dp->fc_bus_w[j];
     }
+    for (int a = 0; a < dp->p.u_points; a++)
+        for (int j = 0; j < dp->p.u_points; j++)
+            dp->c_fc_change[a * dp->p.u_points + j] =
+                env->fc_cost *
+                phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[a], dp->u[j]));
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
@@ -351,33 +369,51 @@ static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_
 static double choice_value(const phev_dp *dp, const phev_day_env *env, const phev_objective *obj,
                            int s, int prev, int j, double soc_end, double wear, double pen) {
     if (isnan(soc_end)) return INFINITY;
-    const phev_fuelcell *fc = &env->vehicle->fuelcell;
     double c_fc = dp->c_fc_fixed[s * dp->p.u_points + j];
-    if (dp->n_prev > 1)
-        c_fc += env->fc_cost *
-                phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[prev], dp->u[j]));
+    if (dp->n_prev > 1) c_fc += dp->c_fc_change[prev * dp->p.u_points + j];
     double c_b = obj->battery_wear ? env->battery_cost * wear : 0.0;
-    double g = stage_objective(obj, dp->c_h2[s * dp->p.u_points + j], c_b, c_fc, pen);
+    double g =
+        stage_with_fc(obj, stage_base(obj, dp->c_h2[s * dp->p.u_points + j], c_b), c_fc, pen);
     return g + interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, soc_end);
 }
 
+/* The recursion, choice_value() term by term: what does not depend on the level a stage is
+ * entered from (the hydrogen and wear terms, the cost-to-go at the end point) is computed once
+ * per (stage, level, point), the fuel-cell money per entering level, the minimum over levels in
+ * the same order as choice by choice. */
 static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective *obj) {
-    int n_steps = env->demand->n_steps;
+    int n_steps = env->demand->n_steps, ns = dp->p.soc_points, nu = dp->p.u_points;
+    double wear_price = obj->battery_wear ? env->battery_cost : 0.0;
     for (int s = dp->n_stages - 1; s >= 0; s--) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
+        for (int j = 0; j < nu; j++) {
+            double c_h2 = dp->c_h2[s * nu + j];
+            for (int i = 0; i < ns; i++) {
+                size_t c = cell(dp, s, j, i);
+                double c_b = obj->battery_wear ? wear_price * dp->wear[c] : 0.0;
+                dp->base[(size_t)j * ns + (size_t)i] = stage_base(obj, c_h2, c_b);
+                dp->ctg_end[(size_t)j * ns + (size_t)i] =
+                    interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, dp->soc_end[c]);
+            }
+        }
         int off_at_start = pause_at(env->cycle, k0);
         for (int p = 0; p < dp->n_prev; p++) {
-            int prev = off_at_start ? 0 : p;
-            for (int i = 0; i < dp->p.soc_points; i++) {
-                double best = INFINITY;
-                for (int j = 0; j < dp->p.u_points; j++) {
-                    size_t c = cell(dp, s, j, i);
-                    double v = choice_value(dp, env, obj, s, prev, j, dp->soc_end[c], dp->wear[c],
-                                            dp->pen[c]);
-                    if (v < best) best = v;
+            double *best = &dp->cost_to_go[ctg(dp, s, p, 0)];
+            if (off_at_start && p > 0) { /* entered with the stack off whatever the level */
+                memcpy(best, &dp->cost_to_go[ctg(dp, s, 0, 0)], (size_t)ns * sizeof *best);
+                continue;
+            }
+            for (int i = 0; i < ns; i++) best[i] = INFINITY;
+            for (int j = 0; j < nu; j++) {
+                double c_fc = dp->c_fc_fixed[s * nu + j];
+                if (dp->n_prev > 1) c_fc += dp->c_fc_change[p * nu + j];
+                const double *base = &dp->base[(size_t)j * ns], *end = &dp->ctg_end[(size_t)j * ns];
+                const double *pen = &dp->pen[cell(dp, s, j, 0)];
+                for (int i = 0; i < ns; i++) {
+                    double v = stage_with_fc(obj, base[i], c_fc, pen[i]) + end[i];
+                    if (v < best[i]) best[i] = v;
                 }
-                dp->cost_to_go[ctg(dp, s, p, i)] = best;
             }
         }
     }
