@@ -24,18 +24,27 @@ static double wall_for_dc(const phev_charger *c, double p_dc) {
     return p_wall;
 }
 
+/* fmin and fmax for numbers (no NaN reaches them here), inlined */
+static inline double min_of(double a, double b) {
+    return a < b ? a : b;
+}
+
+static inline double max_of(double a, double b) {
+    return a > b ? a : b;
+}
+
 /* DC power into the pack this second on its table row: the CC power at the wall limit
  * (p_cc_w), lowered to hold the CV voltage, the battery's own charge limit, and nothing above
  * soc_hard_max. */
 static double charge_power_w(const phev_charger *c, const phev_battery *b, const phev_pack_day *p,
                              const phev_lut_row *r, double f, double soc, double p_cc_w) {
     double p_min = soc >= p->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
-    double p_dc = fmin(p_cc_w, -p_min);
+    double p_dc = min_of(p_cc_w, -p_min);
     double em = PHEV_LERP(r, em, f), res = PHEV_LERP(r, r_chg, f);
     double v_cv = c->v_cell_cv * b->n_series;
     double i_cv = (v_cv - em) / res; /* charge current that puts the terminal at v_cv */
     double p_cv = i_cv > 0.0 ? em * i_cv + res * i_cv * i_cv : 0.0;
-    return fmax(fmin(p_dc, p_cv), 0.0);
+    return max_of(min_of(p_dc, p_cv), 0.0);
 }
 
 static void trace_add(phev_charge_trace *trace, double soc, const phev_charge_result *out) {
@@ -57,9 +66,16 @@ void phev_charge(const phev_charger *c, const phev_battery *b, const phev_pack_d
         trace_add(trace, soc, out);
         double f;
         const phev_lut_row *r = phev_pack_row(p, soc, &f);
+        /* The second at the CC power, computed beside the power limit (which it almost always
+         * is) instead of after it: the chain from one second to the next is then one step. */
+        double cyc = 0.0, current = 0.0, wear_cal = out->wear_cal;
+        double next = phev_pack_step_at(p, r, f, soc, -p_cc_w, &cyc, &wear_cal, &current);
         double p_dc = charge_power_w(c, b, p, r, f, soc, p_cc_w);
-        double cyc = 0.0, current = 0.0;
-        double next = phev_pack_step_at(p, r, f, soc, -p_dc, &cyc, &out->wear_cal, &current);
+        if (p_dc != p_cc_w) {
+            wear_cal = out->wear_cal;
+            next = phev_pack_step_at(p, r, f, soc, -p_dc, &cyc, &wear_cal, &current);
+        }
+        out->wear_cal = wear_cal;
         if (p_dc <= 0.0 || -current < cutoff_a) break;
         if (!(p_dc == last_dc && signbit(p_dc) == signbit(last_dc))) {
             last_dc = p_dc;

@@ -2,8 +2,10 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define J_PER_KWH 3.6e6
 #define GRID_SNAP 1e-9 /* a SOC this close (in grid cells) to a grid point is on it */
@@ -31,12 +33,22 @@ struct phev_dp {
     pthread_t *threads;
     pthread_barrier_t start, done;
     int quit;
+    atomic_int next_task;
     /* the day's stepping problem */
     phev_kernel_fn kernel;
     phev_kernel_tables *tables;
     phev_kernel_job job;
+    const phev_day_env *env;
+    const phev_objective *obj;
     int n_steps;
+    phev_dp_timing timing;
 };
+
+static double now_ms(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
 
 phev_dp_params phev_dp_params_default(void) {
     phev_dp_params p = {200, 101, 11, NAN, NAN, 1, PHEV_KERNEL_AUTO};
@@ -124,9 +136,20 @@ static void run_task(phev_dp *dp, int task) {
                &dp->grid[lo], n, &dp->soc_end[c], &dp->wear[c], &dp->pen[c]);
 }
 
+static void terminal_cost(phev_dp *dp);
+
+/* A worker's part of the day: the last worker first computes the terminal cost (a serial
+ * charge simulation that would otherwise wait for the stage simulations), then every worker
+ * takes the next (stage, level) task, the largest stages first. Which worker computes a task
+ * does not change its result. */
 static void run_share(phev_dp *dp, int worker) {
     int tasks = dp->n_stages * dp->p.u_points;
-    for (int t = worker; t < tasks; t += dp->n_threads) run_task(dp, t);
+    if (worker == dp->n_threads - 1) terminal_cost(dp);
+    for (;;) {
+        int t = atomic_fetch_add(&dp->next_task, 1);
+        if (t >= tasks) break;
+        run_task(dp, tasks - 1 - t);
+    }
 }
 
 typedef struct {
@@ -324,8 +347,11 @@ static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *
 
 /* Terminal cost on the grid: recharge money and the rest of the day's calendar wear, read off
  * one charge from the bottom of the grid (a charge from any SOC is the tail of that one). */
-static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
-                          const phev_objective *obj) {
+static void terminal_cost(phev_dp *dp) {
+    double t0 = now_ms();
+    const phev_day_env *env = dp->env;
+    const phev_pack_day *pack = dp->job.pack;
+    const phev_objective *obj = dp->obj;
     const phev_vehicle *v = env->vehicle;
     phev_charge_trace tr = {PHEV_DAY_S + 1, 0, dp->trace_soc, dp->trace_wall, dp->trace_cal};
     phev_charge_result ch;
@@ -362,6 +388,7 @@ static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_
         double j = obj->kind == PHEV_OBJECTIVE_LINEAR ? c_g + c_b : c_g * c_g + c_b * c_b;
         for (int p = 0; p < dp->n_prev; p++) dp->cost_to_go[ctg(dp, dp->n_stages, p, i)] = j;
     }
+    dp->timing.terminal_ms = now_ms() - t0;
 }
 
 /* The objective of taking level j at stage s from a simulated (soc_end, wear, pen), arriving
@@ -377,24 +404,44 @@ static double choice_value(const phev_dp *dp, const phev_day_env *env, const phe
     return g + interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, soc_end);
 }
 
+/* best[i] = min(best[i], stage objective + cost-to-go) over points lo..hi of one level, in
+ * choice_value()'s order of operations. */
+static void min_linear(double *best, const double *base, double c_fc, const double *pen,
+                       const double *end, int lo, int hi) {
+    for (int i = lo; i <= hi; i++) {
+        double v = base[i] + c_fc + pen[i] + end[i];
+        best[i] = v < best[i] ? v : best[i];
+    }
+}
+
+static void min_quadratic(double *best, const double *base, double c_fc, const double *pen,
+                          const double *end, int lo, int hi) {
+    double fc2 = c_fc * c_fc;
+    for (int i = lo; i <= hi; i++) {
+        double v = base[i] + fc2 + pen[i] + end[i];
+        best[i] = v < best[i] ? v : best[i];
+    }
+}
+
 /* The recursion, choice_value() term by term: what does not depend on the level a stage is
  * entered from (the hydrogen and wear terms, the cost-to-go at the end point) is computed once
  * per (stage, level, point), the fuel-cell money per entering level, the minimum over levels in
- * the same order as choice by choice. */
+ * the same order as choice by choice. Points the day cannot reach were not simulated (end SOC
+ * NAN, every choice infinite) and are set at once. */
 static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective *obj) {
     int n_steps = env->demand->n_steps, ns = dp->p.soc_points, nu = dp->p.u_points;
     double wear_price = obj->battery_wear ? env->battery_cost : 0.0;
     for (int s = dp->n_stages - 1; s >= 0; s--) {
-        int k0, k1;
+        int k0, k1, lo = dp->i_lo[s], hi = dp->i_hi[s];
         stage_bounds(dp, s, n_steps, &k0, &k1);
         for (int j = 0; j < nu; j++) {
             double c_h2 = dp->c_h2[s * nu + j];
-            for (int i = 0; i < ns; i++) {
+            double *base = &dp->base[(size_t)j * ns], *end = &dp->ctg_end[(size_t)j * ns];
+            for (int i = lo; i <= hi; i++) {
                 size_t c = cell(dp, s, j, i);
                 double c_b = obj->battery_wear ? wear_price * dp->wear[c] : 0.0;
-                dp->base[(size_t)j * ns + (size_t)i] = stage_base(obj, c_h2, c_b);
-                dp->ctg_end[(size_t)j * ns + (size_t)i] =
-                    interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, dp->soc_end[c]);
+                base[i] = stage_base(obj, c_h2, c_b);
+                end[i] = interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, dp->soc_end[c]);
             }
         }
         int off_at_start = pause_at(env->cycle, k0);
@@ -410,10 +457,10 @@ static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective 
                 if (dp->n_prev > 1) c_fc += dp->c_fc_change[p * nu + j];
                 const double *base = &dp->base[(size_t)j * ns], *end = &dp->ctg_end[(size_t)j * ns];
                 const double *pen = &dp->pen[cell(dp, s, j, 0)];
-                for (int i = 0; i < ns; i++) {
-                    double v = stage_with_fc(obj, base[i], c_fc, pen[i]) + end[i];
-                    if (v < best[i]) best[i] = v;
-                }
+                if (obj->kind == PHEV_OBJECTIVE_LINEAR)
+                    min_linear(best, base, c_fc, pen, end, lo, hi);
+                else
+                    min_quadratic(best, base, c_fc, pen, end, lo, hi);
             }
         }
     }
@@ -472,7 +519,8 @@ static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
         double from[2] = {dp->grid[a], dp->grid[b]},
                p_fc[2] = {dp->fc_bus_w[0], dp->fc_bus_w[dp->p.u_points - 1]};
         double end[2], w[2], pn[2];
-        dp->kernel(&dp->job, k0, k1, p_fc, from, 2, end, w, pn);
+        /* two chains: the scalar path's shorter latency per second beats a vector's width */
+        phev_kernel_scalar(&dp->job, k0, k1, p_fc, from, 2, end, w, pn);
         a = isnan(end[0]) ? 0 : grid_index(dp, end[0], 0);
         b = isnan(end[1]) ? last : grid_index(dp, end[1], 1);
         if (a > b) a = b;
@@ -486,29 +534,45 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     if (n_steps > dp->max_steps)
         return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
                          dp->max_steps);
+    phev_dp_timing *tm = &dp->timing;
+    double t0 = now_ms();
     prepare_day(dp, env, carry);
     dp->n_steps = n_steps;
+    dp->env = env;
+    dp->obj = obj;
     phev_kernel_tables_build(pack, dp->tables);
     phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
+    double t1 = now_ms();
     reachable_range(dp, env, carry->soc);
+    double t2 = now_ms();
+    atomic_store(&dp->next_task, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
+    double t3 = now_ms();
     dp->state_seconds = 0.0;
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
         dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
     }
-    terminal_cost(dp, env, pack, obj);
     backward(dp, env, obj);
+    double t4 = now_ms();
     forward(dp, env, carry, obj);
+    double t5 = now_ms();
     phev_strategy s =
         phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP : PHEV_STRATEGY_DDP_NODEG);
     s.decision_s = dp->p.decision_s;
     s.n_schedule = dp->n_stages;
     s.schedule = dp->schedule;
     phev_day_run(env, pack, carry, &s, obj, out, profile);
+    double t6 = now_ms();
+    tm->prepare_ms = t1 - t0;
+    tm->reachable_ms = t2 - t1;
+    tm->stages_ms = t3 - t2;
+    tm->backward_ms = t4 - t3;
+    tm->forward_ms = t5 - t4;
+    tm->drive_ms = t6 - t5;
     double estimate = interp_ctg(dp, 0, 0, carry->soc);
     out->dp_gap = out->objective != 0.0 ? (estimate - out->objective) / fabs(out->objective) : 0.0;
     if (!isfinite(out->dp_gap)) out->dp_gap = NAN;
@@ -522,4 +586,8 @@ const double *phev_dp_schedule(const phev_dp *dp, int *n) {
 
 double phev_dp_state_seconds(const phev_dp *dp) {
     return dp->state_seconds;
+}
+
+const phev_dp_timing *phev_dp_last_timing(const phev_dp *dp) {
+    return &dp->timing;
 }

@@ -65,4 +65,13 @@ void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phe
 /* State-seconds simulated by the last solved day (for the benchmark's throughput figure). */
 double phev_dp_state_seconds(const phev_dp *dp);
 
+/* Wall time of the last solved day's phases (for the benchmark): grid, levels and tables; the
+ * reachable range; the stage simulations (every worker, the terminal cost included); the
+ * terminal cost alone (a charge simulation, on the last worker); the backward recursion; the
+ * forward re-minimisation; the reported day's own simulation (drive and charge). */
+typedef struct {
+    double prepare_ms, reachable_ms, stages_ms, terminal_ms, backward_ms, forward_ms, drive_ms;
+} phev_dp_timing;
+const phev_dp_timing *phev_dp_last_timing(const phev_dp *dp);
+
 #endif

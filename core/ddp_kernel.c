@@ -109,7 +109,8 @@ static pthread_once_t best_once = PTHREAD_ONCE_INIT;
 static int cpu_has(phev_kernel_kind kind) {
 #if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
     __builtin_cpu_init();
-    if (kind == PHEV_KERNEL_AVX512) return __builtin_cpu_supports("avx512f");
+    if (kind == PHEV_KERNEL_AVX512)
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
     if (kind == PHEV_KERNEL_AVX2) return __builtin_cpu_supports("avx2");
 #endif
     return kind == PHEV_KERNEL_SCALAR;

@@ -1,17 +1,17 @@
-/* The AVX-512 path of ddp_kernel.h: 8 states per instruction. Table rows are read with one
- * 64-byte load per lane and transposed in registers (hardware gathers are several times slower
+/* The AVX-512 (F and DQ) path of ddp_kernel.h: 8 states per instruction. Table rows are read with
+ * one 64-byte load per lane and transposed in registers (hardware gathers are several times slower
  * on the processors measured, README Performance). */
 #include "ddp_kernel.h"
 
 #if defined(__GNUC__) && defined(__x86_64__)
 #include <immintrin.h>
 
-#define KERNEL_ATTR __attribute__((target("avx512f")))
+#define KERNEL_ATTR __attribute__((target("avx512f,avx512dq")))
 #define KERNEL_NAME phev_kernel_avx512
 #define VW 8
 #define VD __m512d
 #define VM __mmask8
-#define VI __m256i
+#define VI __m512i
 #define M_NONE ((__mmask8)0)
 #define M_OR(a, b) ((__mmask8)((a) | (b)))
 #define M_ANY(m) ((m) != 0)
@@ -31,8 +31,8 @@
 #define V_GE(a, b) _mm512_cmp_pd_mask((a), (b), _CMP_GE_OQ)
 #define V_BLEND(m, a, b) _mm512_mask_blend_pd((m), (a), (b)) /* m ? b : a */
 #define V_MASK_ADD(src, m, a, b) _mm512_mask_add_pd((src), (m), (a), (b))
-#define V_TRUNC(t) _mm512_cvttpd_epi32(t)
-#define V_FROM_INT(i) _mm512_cvtepi32_pd(i)
+#define V_TRUNC(t) _mm512_cvttpd_epi64(t)
+#define V_FROM_INT(i) _mm512_cvtepi64_pd(i)
 
 /* The lanes' byte offsets go through memory: 8 scalar loads are cheaper than extracting them
  * on the shuffle unit, which the row transposition needs. */
@@ -43,14 +43,14 @@ KERNEL_ATTR static inline void spill(__m512i o, long long *off) {
 
 /* Byte offsets index << shift of the 8 lanes. */
 KERNEL_ATTR static inline void offsets(VI index, int shift, long long *off) {
-    spill(_mm512_slli_epi64(_mm512_cvtepi32_epi64(index), (unsigned)shift), off);
+    spill(_mm512_slli_epi64(index, (unsigned)shift), off);
 }
 #define OFFSETS(index, shift, off) offsets((index), (shift), (off))
 
 /* Row offsets, the charging lanes moved to the charging table. */
 KERNEL_ATTR static inline void row_offsets(VI index, VM dis, long long charge_rows,
                                            long long *off) {
-    __m512i o = _mm512_slli_epi64(_mm512_cvtepi32_epi64(index), 6);
+    __m512i o = _mm512_slli_epi64(index, 6);
     spill(_mm512_mask_add_epi64(o, (__mmask8)~dis, o, _mm512_set1_epi64(charge_rows)), off);
 }
 #define ROW_OFFSETS(index, dis, charge_rows, off) row_offsets((index), (dis), (charge_rows), (off))

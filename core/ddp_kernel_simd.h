@@ -58,11 +58,14 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         const VD v_bus = V_SET1(bus), regen = V_SET1(job->regen_w[k]);
         /* Each step is cut in two halves: the first (penalty, limits, the table row, up to the
          * discriminant) mostly loads and shuffles, the second (square root, division, charge and
-         * wear) mostly waits for the divider. Vector v's first half runs beside vector v - 1's
-         * second half, handed over in registers, so the two kinds of work overlap. */
+         * wear) mostly waits for the divider. Vector v's first half runs beside vector v - 2's
+         * second half, handed over in registers (h_ the vector two back, g_ the one before), so
+         * the two kinds of work overlap and the second half's inputs are ready. */
         VD h_s = zero, h_w = zero, h_em = zero, h_disc = zero, h_two_p = zero, h_x = zero;
         VM h_dis = M_NONE;
-        for (int v = 0; v <= nv; v++) {
+        VD g_s = zero, g_w = zero, g_em = zero, g_disc = zero, g_two_p = zero, g_x = zero;
+        VM g_dis = M_NONE;
+        for (int v = 0; v <= nv + 1; v++) {
             VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
             VM n_dis = M_NONE;
             if (v < nv) {
@@ -77,9 +80,10 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                     VD pen = V_LOAD(PN + o);
                     V_STORE(PN + o, V_MASK_ADD(pen, outside, pen, V_MUL(V_MUL(weight, x), x)));
                 }
-                /* phev_pack_row: t = soc * N held in [0, N - 1e-9], i = (int)t, f = t - i */
+                /* phev_pack_row: t = soc * N held in [0, N - 1e-9], i = (int)t, f = t - i
+                 * (max(t, 0) is the scalar's t <= 0 ? 0 : t for every finite t) */
                 VD t = V_MUL(s, n_lut);
-                t = V_BLEND(V_LE(t, zero), t, zero);
+                t = V_MAX(t, zero);
                 t = V_BLEND(V_GE(t, n_lut), t, lut_top);
                 VI row = V_TRUNC(t);
                 VD f = V_SUB(t, V_FROM_INT(row));
@@ -121,8 +125,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(V_MUL(four, res), p)), zero);
                 n_two_p = V_MUL(two, p);
             }
-            if (v > 0) { /* the second half of vector v - 1 */
-                const int o = (v - 1) * VW;
+            if (v > 1) { /* the second half of vector v - 2 */
+                const int o = (v - 2) * VW;
                 /* i = 2.0 * p_w / (em + sqrt(disc)) */
                 VD i = V_DIV(h_two_p, V_ADD(h_em, V_SQRT(h_disc)));
                 VD dq_dis = i;
@@ -141,13 +145,20 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 V_STORE(W + o, V_MASK_ADD(h_w, h_dis, h_w, V_MUL(V_MUL(i, h_x), inv_kmax)));
                 V_STORE(S + o, V_SUB(h_s, V_MUL(dq, inv_cap))); /* soc - dq * inv_cap */
             }
-            h_s = n_s;
-            h_w = n_w;
-            h_em = n_em;
-            h_disc = n_disc;
-            h_two_p = n_two_p;
-            h_x = n_x;
-            h_dis = n_dis;
+            h_s = g_s;
+            h_w = g_w;
+            h_em = g_em;
+            h_disc = g_disc;
+            h_two_p = g_two_p;
+            h_x = g_x;
+            h_dis = g_dis;
+            g_s = n_s;
+            g_w = n_w;
+            g_em = n_em;
+            g_disc = n_disc;
+            g_two_p = n_two_p;
+            g_x = n_x;
+            g_dis = n_dis;
         }
     }
     const VD nan = V_SET1(NAN);

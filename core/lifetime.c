@@ -104,6 +104,10 @@ int phev_run_max_steps(const phev_run *r) {
     return r->max_steps;
 }
 
+const phev_dp *phev_run_solver(const phev_run *r) {
+    return r->dp;
+}
+
 /* The cycle and bus demand of day `day`. */
 static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error *err) {
     if (r->demand_is_fixed) {

@@ -66,6 +66,9 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
 /* The longest drive of any day of this run, in steps (for sizing profiles). */
 int phev_run_max_steps(const phev_run *r);
 
+/* The run's optimiser (NULL for rule-based strategies), for the benchmark's phase timings. */
+const phev_dp *phev_run_solver(const phev_run *r);
+
 void phev_summary_add(phev_summary *s, const phev_day_result *d);
 /* The end-of-life reason after a day, or NULL if the run goes on. */
 const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d, int day_count);

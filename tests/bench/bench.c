@@ -1,5 +1,6 @@
 /* `make bench`: the figures the issues ask for, timed on this machine (medians of repeats).
- * Timing lives here only, never in pass/fail tests. */
+ * Timing lives here only, never in pass/fail tests. `build/bench --quick` skips the lifetimes,
+ * the grid-cost table and the sweep. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,8 +8,14 @@
 #include <time.h>
 
 #include "bank.h"
+#include "day_json.h"
 #include "ddp.h"
 #include "lifetime.h"
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#define BENCH_X86 1
+#endif
 
 static double now_s(void) {
     struct timespec ts;
@@ -26,6 +33,11 @@ static double median(double *v, int n) {
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+static void die(const phev_error *err) {
+    fprintf(stderr, "bench: %s: %s\n", err->field, err->message);
+    exit(1);
+}
+
 typedef struct {
     phev_vehicle vehicle;
     phev_prices prices;
@@ -41,10 +53,8 @@ static setup *setup_new(const char *vehicle, const char *cycle) {
     phev_error err;
     if (phev_vehicle_preset(vehicle, &s->vehicle, &err) ||
         phev_cycle_builtin(cycle, &s->cycle, &err) ||
-        phev_demand_build(&s->vehicle.drivetrain, &s->cycle, &s->demand, &err)) {
-        fprintf(stderr, "bench: %s\n", err.message);
-        exit(1);
-    }
+        phev_demand_build(&s->vehicle.drivetrain, &s->cycle, &s->demand, &err))
+        die(&err);
     s->prices = phev_prices_default();
     phev_day_env_init(&s->env, &s->vehicle, &s->prices, &s->cycle, &s->demand, &err);
     phev_pack_day_build(&s->vehicle.battery, 0.3, &s->pack);
@@ -57,6 +67,86 @@ static void setup_free(setup *s) {
     phev_cycle_free(&s->cycle);
     free(s);
 }
+
+/* --- the machine -------------------------------------------------------------------------- */
+
+static void cpu_model(char *out, size_t n) {
+    snprintf(out, n, "unknown");
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f) return;
+    char line[512];
+    while (fgets(line, sizeof line, f))
+        if (!strncmp(line, "model name", 10)) {
+            char *c = strchr(line, ':');
+            if (c) snprintf(out, n, "%s", c + 2);
+            out[strcspn(out, "\n")] = '\0';
+            break;
+        }
+    fclose(f);
+}
+
+#ifdef BENCH_X86
+/* Core clock while running, from a chain of dependent one-cycle integer additions. */
+__attribute__((noinline)) static double clock_ghz(void) {
+    const long n = 100000000;
+    long x = 0;
+    double t0 = now_s();
+    for (long i = 0; i < n; i++)
+        __asm__ volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
+    return 4.0 * n / (now_s() - t0) / 1e9;
+}
+
+/* Throughput of what every state-second must do on the divider: one square root and one
+ * division (i = 2p / (em + sqrt(disc))), 16 independent chains, in ns per lane. */
+#define DIVSQRT_PROBE(name, attr, T, set1, add, sqrt_, div_, lanes)                                \
+    attr __attribute__((noinline)) static double name(void) {                                      \
+        const long n = 4000000;                                                                    \
+        T a[16], two = set1(2.0000001);                                                            \
+        for (int k = 0; k < 16; k++) a[k] = set1(1.1 + 0.01 * k);                                  \
+        double t0 = now_s();                                                                       \
+        for (long i = 0; i < n; i++)                                                               \
+            for (int k = 0; k < 16; k++) a[k] = div_(two, add(two, sqrt_(a[k])));                  \
+        double t = now_s() - t0;                                                                   \
+        volatile double sink = 0.0;                                                                \
+        for (int k = 0; k < 16; k++) sink += *(double *)&a[k];                                     \
+        return t * 1e9 / (n * 16.0 * (lanes));                                                     \
+    }
+static double set1_1(double x) {
+    return x;
+}
+static double add_1(double a, double b) {
+    return a + b;
+}
+static double div_1(double a, double b) {
+    return a / b;
+}
+DIVSQRT_PROBE(probe_scalar, , double, set1_1, add_1, sqrt, div_1, 1)
+DIVSQRT_PROBE(probe_avx2, __attribute__((target("avx2"))), __m256d, _mm256_set1_pd, _mm256_add_pd,
+              _mm256_sqrt_pd, _mm256_div_pd, 4)
+DIVSQRT_PROBE(probe_avx512, __attribute__((target("avx512f"))), __m512d, _mm512_set1_pd,
+              _mm512_add_pd, _mm512_sqrt_pd, _mm512_div_pd, 8)
+
+static double divsqrt_ns(phev_kernel_kind kind) {
+    switch (phev_kernel_resolve(kind)) {
+    case PHEV_KERNEL_AVX512:
+        return probe_avx512();
+    case PHEV_KERNEL_AVX2:
+        return probe_avx2();
+    default:
+        return probe_scalar();
+    }
+}
+#else
+static double clock_ghz(void) {
+    return NAN;
+}
+static double divsqrt_ns(phev_kernel_kind kind) {
+    (void)kind;
+    return NAN;
+}
+#endif
+
+/* --- the engine --------------------------------------------------------------------------- */
 
 static void bench_day_simulation(setup *s) {
     phev_strategy st = phev_strategy_default(PHEV_STRATEGY_CDCS);
@@ -72,8 +162,8 @@ static void bench_day_simulation(setup *s) {
            median(t, 41) * 1e3);
 }
 
-static void bench_interval_kernel(setup *s, phev_kernel_kind kind) {
-    if (!phev_kernel_available(kind)) return;
+/* ns per state-second of one 200 s decision interval over 100 SOC points on a path. */
+static double interval_kernel_ns(setup *s, phev_kernel_kind kind) {
     enum { N = 100 };
     double soc0[N], end[N], wear[N], pen[N], p_fc[N];
     phev_kernel_tables *tables = aligned_alloc(64, sizeof *tables);
@@ -87,44 +177,129 @@ static void bench_interval_kernel(setup *s, phev_kernel_kind kind) {
     }
     double t[41];
     const int k0 = 1000, k1 = 1200; /* a 200 s decision interval inside UDDS out */
+    int reps = kind == PHEV_KERNEL_SCALAR ? 10 : 50;
     for (int r = 0; r < 41; r++) {
         double t0 = now_s();
-        for (int rep = 0; rep < 50; rep++) step(&job, k0, k1, p_fc, soc0, N, end, wear, pen);
-        t[r] = (now_s() - t0) / 50;
+        for (int rep = 0; rep < reps; rep++) step(&job, k0, k1, p_fc, soc0, N, end, wear, pen);
+        t[r] = (now_s() - t0) / reps;
     }
-    double m = median(t, 41);
-    printf("one 200 s decision interval over %d SOC points (%s path): median %.1f us = %.2f ns per "
-           "state-second\n",
-           N, phev_kernel_name(phev_kernel_resolve(kind)), m * 1e6, m * 1e9 / (200 * N));
     free(tables);
+    return median(t, 41) * 1e9 / (200.0 * N);
+}
+
+static void bench_kernels(setup *s) {
+    static const phev_kernel_kind kinds[] = {PHEV_KERNEL_SCALAR, PHEV_KERNEL_AVX2,
+                                             PHEV_KERNEL_AVX512};
+    for (int k = 0; k < 3; k++) {
+        if (!phev_kernel_available(kinds[k])) {
+            printf("one 200 s decision interval over 100 SOC points (%s path): not supported "
+                   "here\n",
+                   phev_kernel_name(kinds[k]));
+            continue;
+        }
+        printf("one 200 s decision interval over 100 SOC points (%s path): median %.2f ns per "
+               "state-second\n",
+               phev_kernel_name(kinds[k]), interval_kernel_ns(s, kinds[k]));
+    }
+}
+
+static void machine(setup *s) {
+    char model[256];
+    cpu_model(model, sizeof model);
+    phev_kernel_kind best = phev_kernel_resolve(PHEV_KERNEL_AUTO);
+    int lanes = phev_kernel_width(best);
+    double ghz = clock_ghz(), limit = divsqrt_ns(best), ns = interval_kernel_ns(s, best);
+    printf("machine: %s; kernel path %s, %d doubles = %d-bit vectors; clock %.2f GHz while "
+           "running (dependent additions)\n",
+           model, phev_kernel_name(best), lanes, 64 * lanes, ghz);
+    printf("limit: one sqrt + one division per state-second (plus one division per vector "
+           "outside the soft SOC window); their throughput on the %s path %.3f ns per lane = "
+           "%.2f cycles; the kernel's %.2f ns per state-second is %.1f x that\n",
+           phev_kernel_name(best), limit, limit * ghz, ns, ns / limit);
+}
+
+typedef struct {
+    double median_ms, state_seconds;
+    phev_dp_timing phases; /* medians */
+} day_timing;
+
+#define DP_REPEATS 21
+
+static day_timing time_ddp_day(setup *s, phev_dp_params p, int repeats) {
+    phev_dp *dp;
+    phev_error err;
+    if (phev_dp_create(&p, s->demand.n_steps, &dp, &err)) die(&err);
+    phev_carry c = {0.95, 0.3, 0.1};
+    phev_day_result d;
+    double t[DP_REPEATS], ph[7][DP_REPEATS];
+    day_timing out = {0};
+    for (int r = 0; r < repeats; r++) {
+        double t0 = now_s();
+        if (phev_dp_day(dp, &s->env, &s->pack, &c, &s->obj, &d, NULL, &err)) die(&err);
+        t[r] = (now_s() - t0) * 1e3;
+        const phev_dp_timing *tm = phev_dp_last_timing(dp);
+        double v[7] = {tm->prepare_ms,  tm->reachable_ms, tm->stages_ms, tm->terminal_ms,
+                       tm->backward_ms, tm->forward_ms,   tm->drive_ms};
+        for (int k = 0; k < 7; k++) ph[k][r] = v[k];
+    }
+    out.median_ms = median(t, repeats);
+    out.state_seconds = phev_dp_state_seconds(dp);
+    double *m[7] = {&out.phases.prepare_ms,  &out.phases.reachable_ms, &out.phases.stages_ms,
+                    &out.phases.terminal_ms, &out.phases.backward_ms,  &out.phases.forward_ms,
+                    &out.phases.drive_ms};
+    for (int k = 0; k < 7; k++) *m[k] = median(ph[k], repeats);
+    phev_dp_destroy(dp);
+    return out;
+}
+
+static void print_phases(const phev_dp_timing *p) {
+    printf("    phases (medians, ms): tables %.3f, reachable range %.3f, stage simulations %.3f "
+           "(terminal charge %.3f of it, on the last worker), backward %.3f, forward %.3f, the "
+           "day's own simulation %.3f\n",
+           p->prepare_ms, p->reachable_ms, p->stages_ms, p->terminal_ms, p->backward_ms,
+           p->forward_ms, p->drive_ms);
 }
 
 static void bench_ddp_day(setup *s, int threads) {
     phev_dp_params p = phev_dp_params_default();
-    p.decision_s = 200;
-    p.soc_points = 101;
-    p.u_points = 11;
     p.threads = threads;
-    phev_dp *dp;
-    phev_error err;
-    if (phev_dp_create(&p, s->demand.n_steps, &dp, &err)) {
-        fprintf(stderr, "bench: %s\n", err.message);
-        exit(1);
-    }
-    phev_carry c = {0.95, 0.3, 0.1};
-    phev_day_result d;
-    double t[21], states = 0.0;
-    for (int r = 0; r < 21; r++) {
-        double t0 = now_s();
-        phev_dp_day(dp, &s->env, &s->pack, &c, &s->obj, &d, NULL, &err);
-        t[r] = now_s() - t0;
-        states = phev_dp_state_seconds(dp);
-    }
-    double m = median(t, 21);
+    day_timing t = time_ddp_day(s, p, DP_REPEATS);
     printf("ddp day (sedan-lfp, commute, decision_s=200, soc_points=101, u_points=11), %d "
-           "thread%s: median %.1f ms, %.3g state-seconds per second\n",
-           threads, threads > 1 ? "s" : "", m * 1e3, states / m);
-    phev_dp_destroy(dp);
+           "thread%s: median %.2f ms, %.3g state-seconds per second\n",
+           threads, threads > 1 ? "s" : "", t.median_ms, t.state_seconds / t.median_ms * 1e3);
+    print_phases(&t.phases);
+}
+
+/* ms per day against one grid dimension, one thread; the exponent of a power law fitted in
+ * log-log by least squares. */
+static void growth_row(setup *s, const char *name, const int *values, int n, int which) {
+    double lx[8], ly[8];
+    printf("| %s |", name);
+    for (int i = 0; i < n; i++) {
+        phev_dp_params p = phev_dp_params_default();
+        if (which == 0) p.soc_points = values[i];
+        if (which == 1) p.u_points = values[i];
+        if (which == 2) p.decision_s = values[i];
+        day_timing t = time_ddp_day(s, p, 7);
+        printf(" %d: %.2f |", values[i], t.median_ms);
+        lx[i] = log(values[i]);
+        ly[i] = log(t.median_ms);
+    }
+    double mx = 0, my = 0, sxy = 0, sxx = 0;
+    for (int i = 0; i < n; i++) mx += lx[i] / n, my += ly[i] / n;
+    for (int i = 0; i < n; i++)
+        sxy += (lx[i] - mx) * (ly[i] - my), sxx += (lx[i] - mx) * (lx[i] - mx);
+    printf(" exponent %.2f |\n", sxy / sxx);
+}
+
+static void bench_growth(setup *s) {
+    static const int soc[] = {51, 101, 201, 401}, u[] = {6, 11, 21, 41},
+                     dec[] = {400, 200, 100, 50};
+    printf("cost of each grid dimension (ms per ddp day, sedan-lfp commute, 1 thread, the other "
+           "two at 200 s / 101 / 11; medians of 7):\n");
+    growth_row(s, "soc_points", soc, 4, 0);
+    growth_row(s, "u_points", u, 4, 1);
+    growth_row(s, "decision_s", dec, 4, 2);
 }
 
 static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy_kind kind,
@@ -141,19 +316,42 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
     spec.dp.threads = threads;
     phev_run *run;
     phev_error err;
-    if (phev_run_create(&spec, &run, &err)) {
-        fprintf(stderr, "bench: %s\n", err.message);
-        exit(1);
-    }
-    double t0 = now_s();
+    if (phev_run_create(&spec, &run, &err)) die(&err);
+    double *day_ms = calloc(PHEV_MAX_DAYS, sizeof *day_ms);
+    double *out_ms = calloc(PHEV_MAX_DAYS, sizeof *out_ms);
+    double t0 = now_s(), inside = 0.0;
     phev_day_result d;
-    int rc;
-    while ((rc = phev_run_next(run, &d, NULL, &err)) == 0) {
-    }
+    int rc, n = 0;
+    do {
+        /* a day as the CLI computes and prints it */
+        double a = now_s();
+        rc = phev_run_next(run, &d, NULL, &err);
+        if (rc < 0) die(&err);
+        char *line = json_dumps(phev_day_to_json(&d, NULL), PHEV_JSON_FLAGS);
+        free(line);
+        day_ms[n] = (now_s() - a) * 1e3;
+        const phev_dp *dp = phev_run_solver(run);
+        if (dp) {
+            const phev_dp_timing *tm = phev_dp_last_timing(dp);
+            out_ms[n] = day_ms[n] - tm->stages_ms - tm->backward_ms;
+            inside += tm->stages_ms + tm->backward_ms;
+        }
+        n++;
+    } while (rc == 0);
     double wall = now_s() - t0;
     printf("%s lifetime (%s, %s, %d thread%s): %d days in %.2f s wall (%.2f ms per day)\n",
            phev_strategy_name(kind), vehicle, cycle, threads, threads > 1 ? "s" : "", d.day, wall,
            wall * 1e3 / d.day);
+    if (phev_run_solver(run)) {
+        double total = wall * 1e3, m_day = median(day_ms, n), m_out = median(out_ms, n);
+        printf("    a lifetime day outside the optimisation (everything but the stage "
+               "simulations and the backward recursion: tables, reachable range, forward pass, "
+               "the day's simulation and charge, JSON line): median %.3f ms of %.3f ms = %.1f "
+               "%%; over the run %.1f %%\n",
+               m_out, m_day, 100.0 * m_out / m_day, 100.0 * (total - inside) / total);
+    }
+    free(day_ms);
+    free(out_ms);
     phev_run_destroy(run);
     setup_free(s);
 }
@@ -164,10 +362,7 @@ static void bench_bank(void) {
     phev_error err;
     for (int r = 0; r < 5; r++) {
         double t0 = now_s();
-        if (phev_bank_preset("hwfet-161", &b, &err)) {
-            fprintf(stderr, "bench: %s\n", err.message);
-            exit(1);
-        }
+        if (phev_bank_preset("hwfet-161", &b, &err)) die(&err);
         t[r] = now_s() - t0;
         if (r < 4) phev_bank_free(&b);
     }
@@ -177,21 +372,41 @@ static void bench_bank(void) {
     phev_bank_free(&b);
 }
 
+/* The README's paper-1 sweep through the CLI, as a user runs it. */
+static void bench_sweep(const char *bin, const char *parallel) {
+    char out[] = "/tmp/phevlife-bench-sweep-XXXXXX", cmd[1024];
+    int fd = mkstemp(out);
+    if (fd < 0) return;
+    snprintf(cmd, sizeof cmd,
+             "%s sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1:20:1 "
+             "--battery 150:1100:50 --grid 0.10,0.12 %s --bounds 10:5000 --out %s > /dev/null",
+             bin, parallel, out);
+    double t0 = now_s();
+    int rc = system(cmd);
+    double wall = now_s() - t0;
+    remove(out);
+    printf("sweep lsv-leadacid udds-lsv, 20 x 20 x 2 day cells and the ratio bounds (%s): %.1f s "
+           "wall%s\n",
+           parallel, wall, rc ? " (FAILED)" : "");
+}
+
 int main(int argc, char **argv) {
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
     setup *s = setup_new("sedan-lfp", "commute");
+    machine(s);
     bench_day_simulation(s);
-    bench_interval_kernel(s, PHEV_KERNEL_SCALAR);
-    bench_interval_kernel(s, PHEV_KERNEL_AVX2);
-    bench_interval_kernel(s, PHEV_KERNEL_AVX512);
+    bench_kernels(s);
     bench_ddp_day(s, 1);
     bench_ddp_day(s, 2);
+    if (!quick) bench_growth(s);
     setup_free(s);
     bench_bank();
     bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_SR, 1);
     if (!quick) {
         bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1);
         bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 2);
+        bench_sweep("build/phevlife", "--threads 2");
+        bench_sweep("build/phevlife", "--jobs 2 --threads 1");
     }
     return 0;
 }
