@@ -182,12 +182,28 @@ static int compute_cell(void *ctx, long i, phev_error *err) {
     return phev_sweep_run_cell(l->spec, i, &l->cells[i], err);
 }
 
+static int sweep_cells(sweep_args *a, phev_sweep_spec *s, phev_error *err);
+
 static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
     phev_sweep_spec *s = &a->spec;
     s->base = phev_cli_spec(o, o->strategies[0]);
     s->n_strategies = o->n_strategies;
     memcpy(s->strategies, o->strategies, sizeof s->strategies);
     if (phev_sweep_check(s, err)) return 2;
+    /* the cycle's bus demand, built once for every cell and bisection day */
+    phev_demand demand;
+    memset(&demand, 0, sizeof demand);
+    if (s->base.cycle) {
+        if (phev_demand_build(&s->base.vehicle->drivetrain, s->base.cycle, &demand, err)) return 2;
+        s->base.demand = &demand;
+    }
+    int rc = sweep_cells(a, s, err);
+    s->base.demand = NULL;
+    phev_demand_free(&demand);
+    return rc;
+}
+
+static int sweep_cells(sweep_args *a, phev_sweep_spec *s, phev_error *err) {
     long n = phev_sweep_count(s);
     json_t *cells = json_array();
     if (a->csv) {

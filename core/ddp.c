@@ -168,6 +168,9 @@ static void *worker_main(void *arg) {
     }
 }
 
+/* The large tables are not cleared: every slot is written before it is read (points outside a
+ * stage's reachable range get a NAN end SOC and are never read otherwise), and untouched pages
+ * of a table sized for the longest day cost nothing. */
 static int alloc_all(phev_dp *dp) {
     int ns = dp->p.soc_points, nu = dp->p.u_points, st = dp->max_stages;
     size_t cells = (size_t)st * nu * ns;
@@ -181,16 +184,16 @@ static int alloc_all(phev_dp *dp) {
     dp->c_fc_change = calloc((size_t)nu * nu, sizeof(double));
     dp->base = calloc((size_t)nu * ns, sizeof(double));
     dp->ctg_end = calloc((size_t)nu * ns, sizeof(double));
-    dp->soc_end = calloc(cells, sizeof(double));
-    dp->wear = calloc(cells, sizeof(double));
-    dp->pen = calloc(cells, sizeof(double));
-    dp->cost_to_go = calloc((size_t)(st + 1) * nu * ns, sizeof(double));
+    dp->soc_end = malloc((cells) * sizeof(double));
+    dp->wear = malloc((cells) * sizeof(double));
+    dp->pen = malloc((cells) * sizeof(double));
+    dp->cost_to_go = malloc(((size_t)(st + 1) * nu * ns) * sizeof(double));
     dp->schedule = calloc((size_t)st, sizeof(double));
     dp->i_lo = calloc((size_t)st, sizeof(int));
     dp->i_hi = calloc((size_t)st, sizeof(int));
-    dp->trace_soc = calloc(PHEV_DAY_S + 1, sizeof(double));
-    dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
-    dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
+    dp->trace_soc = malloc((PHEV_DAY_S + 1) * sizeof(double));
+    dp->trace_wall = malloc((PHEV_DAY_S + 1) * sizeof(double));
+    dp->trace_cal = malloc((PHEV_DAY_S + 1) * sizeof(double));
     return dp->grid && dp->fc_bus_w && dp->u && dp->fc_rep && dp->tables && dp->c_h2 &&
                    dp->c_fc_fixed && dp->c_fc_change && dp->base && dp->ctg_end && dp->soc_end &&
                    dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&

@@ -12,7 +12,8 @@ struct phev_run {
     phev_dp *dp;
     phev_pack_day *pack;
     phev_cycle bank_cycle;
-    phev_demand demand;
+    phev_demand demand;            /* owned: a bank day's, or the fixed cycle's when not given */
+    const phev_demand *day_demand; /* the demand days are driven with */
     int demand_is_fixed;
     int max_steps;
 };
@@ -64,10 +65,12 @@ int phev_run_create(const phev_run_spec *spec, phev_run **out, phev_error *err) 
     }
     r->max_steps = spec->cycle ? spec->cycle->n - 1 : PHEV_CYCLE_MAX_SAMPLES - 1;
     if (spec->cycle) {
-        if (phev_demand_build(&spec->vehicle->drivetrain, spec->cycle, &r->demand, err)) {
+        if (!spec->demand &&
+            phev_demand_build(&spec->vehicle->drivetrain, spec->cycle, &r->demand, err)) {
             phev_run_destroy(r);
             return -1;
         }
+        r->day_demand = spec->demand ? spec->demand : &r->demand;
         r->demand_is_fixed = 1;
     }
     if (is_dp(spec->strategy.kind)) {
@@ -120,6 +123,7 @@ static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error 
     if (phev_bank_cycle(r->spec.bank, index, &r->bank_cycle, err) ||
         phev_demand_build(&r->spec.vehicle->drivetrain, &r->bank_cycle, &r->demand, err))
         return -1;
+    r->day_demand = &r->demand;
     *cycle = &r->bank_cycle;
     return 0;
 }
@@ -150,7 +154,8 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
     const phev_cycle *cycle;
     if (day_cycle(r, day, &cycle, err)) return -1;
     phev_day_env env;
-    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, &r->demand, err)) return -1;
+    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, r->day_demand, err))
+        return -1;
     double t0 = now_ms();
     phev_pack_day_build(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
     phev_objective obj = r->spec.objective;

@@ -23,6 +23,9 @@ typedef struct {
     const phev_prices *prices;
     const phev_cycle *cycle; /* every day this cycle, or NULL with a bank */
     const phev_bank *bank;
+    /* Optional, with `cycle`: its bus demand for this vehicle's drivetrain, already built and
+     * outliving the run (the cells of a sweep share one); NULL: the run builds it. */
+    const phev_demand *demand;
     phev_strategy strategy;
     phev_objective objective;
     phev_dp_params dp;

@@ -135,6 +135,9 @@ static int cell_spec(const phev_sweep_spec *s, long index, phev_vehicle *veh, ph
     spec->prices = pr;
     spec->strategy.kind = s->strategies[out->strategy];
     if (s->horizon == PHEV_HORIZON_DAY) spec->max_days = 1;
+    /* a shared demand serves only the drivetrain it was built for */
+    if (memcmp(&veh->drivetrain, &s->base.vehicle->drivetrain, sizeof veh->drivetrain))
+        spec->demand = NULL;
     return 0;
 }
 

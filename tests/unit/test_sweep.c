@@ -55,6 +55,12 @@ static void day_sweep_is_monotone_where_physics_demands(void **state) {
     phev_sweep_cell again;
     assert_int_equal(phev_sweep_run_cell(&w->s, 17, &again, &err), 0);
     assert_memory_equal(&again, &c[17], sizeof again);
+    /* and the same with the cycle's demand built once and shared, as the CLI runs a sweep */
+    w->s.base.demand = &w->f->demand;
+    for (long i = 0; i < 25; i += 6) {
+        assert_int_equal(phev_sweep_run_cell(&w->s, i, &again, &err), 0);
+        assert_memory_equal(&again, &c[i], sizeof again);
+    }
     sweep_free(w);
 }
 
