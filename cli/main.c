@@ -11,7 +11,7 @@ static void usage(FILE *f) {
         "  serve    [--port 8080] [--db var/phevlife.db] [--workers N] [--admin-token-file F]\n"
         "           [--max-body BYTES] (see server/README.md)\n"
         "  run      --vehicle V --cycle C|--bank B --strategy S [--prices P] [--days N]\n"
-        "           [--dp decision_s=200,soc_points=N,u_points=N] [--threads N]\n"
+        "           [--dp decision_s=200,soc_points=N,u_points=N,kernel=auto] [--threads N]\n"
         "           [--objective linear|quadratic] [--schedule u1,u2,...]\n"
         "           [--strategy-params k=v,...] [--replace-at DELTA] [--profile]\n"
         "  compare  --vehicle V --cycle C|--bank B [--strategies ddp,sr,cdcs,unmanaged] [--json]\n"

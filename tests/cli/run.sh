@@ -97,6 +97,12 @@ import json,sys
 a=[json.loads(l) for l in open(sys.argv[1])]; b=[json.loads(l) for l in open(sys.argv[2])]
 for x in a+b: (x.get("summary") or x).pop("compute_ms")
 sys.exit(0 if a==b and a[0]["dp_gap"] is not None else 1)' "$TMP/d1.jsonl" "$TMP/d2.jsonl"; then ok "ddp days identical with 1 and 2 threads"; else fail "ddp thread determinism"; fi
+# --- the scalar stepping path gives the very same days as the one the processor picked
+"$BIN" run --vehicle sedan-lfp --cycle commute --strategy ddp --days 2 --dp kernel=scalar >"$TMP/ds.jsonl" 2>"$TMP/err" || fail "ddp run scalar path" "$TMP/err"
+if python3 -c '
+import json,sys
+strip=lambda f:[{k:v for k,v in json.loads(l).items() if k!="compute_ms"} for l in open(f) if l.strip() and "summary" not in l]
+sys.exit(0 if strip(sys.argv[1])==strip(sys.argv[2]) else 1)' "$TMP/d1.jsonl" "$TMP/ds.jsonl"; then ok "ddp days identical on the scalar and the auto path"; else fail "kernel path determinism"; fi
 
 # --- compare
 "$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 --json >"$TMP/cmp.json" 2>"$TMP/err" || fail "compare" "$TMP/err"
@@ -176,6 +182,7 @@ expect_error "unknown price key" "/gold" run --vehicle sedan-lfp --cycle udds --
 expect_error "grid too large" "/dp/soc_points" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp soc_points=5000
 expect_error "cells over the limit" "/dp/decision_s" run --vehicle sedan-lfp --cycle commute --strategy ddp --dp decision_s=1,soc_points=1001
 expect_error "unknown dp key" "/dp/bogus" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp bogus=1
+expect_error "unknown kernel" "/dp/kernel" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp kernel=neon
 expect_error "schedule length" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0.5,0.5
 expect_error "schedule range" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0,0,0,0,0,0,2
 expect_error "strategy param" "/strategy_params/u_sr" run --vehicle sedan-lfp --cycle udds --strategy sr --strategy-params u_sr=0
