@@ -10,8 +10,27 @@
  * (a few units in the last place of values of order 1e3-1e5 W). */
 #define LIMIT_MARGIN 1e-9
 
+/* An interpolation between two rows never leaves [min, max] of the two by more than a few ulp;
+ * p_dis_max >= 0 and p_chg_min <= 0 make 0 an exact bound as well. */
+static double floor_bound(double v) {
+    return v > 0.0 ? v * (1.0 - LIMIT_MARGIN) : 0.0;
+}
+
+static double ceil_bound(double v) {
+    return v < 0.0 ? v * (1.0 - LIMIT_MARGIN) : 0.0;
+}
+
 void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) {
-    double floor_dis = INFINITY, ceil_chg = -INFINITY;
+    /* a state on row i reads rows i and i + 1 (i <= N - 1) */
+    double lo = pack->lut[PHEV_LUT_N].p_dis_max, hi = pack->lut[0].p_chg_min;
+    for (int i = PHEV_LUT_N - 1; i >= 0; i--) {
+        lo = fmin(lo, pack->lut[i].p_dis_max);
+        t->dis_floor_from[i] = floor_bound(lo);
+    }
+    for (int i = 0; i < PHEV_LUT_N; i++) {
+        hi = fmax(hi, pack->lut[i + 1].p_chg_min);
+        t->chg_ceil_upto[i] = ceil_bound(hi);
+    }
     for (int i = 0; i <= PHEV_LUT_N; i++) {
         const phev_lut_row *r = &pack->lut[i], *n = i < PHEV_LUT_N ? r + 1 : r;
         double *d = t->row[0][i], *c = t->row[1][i], *l = t->lim[i];
@@ -32,17 +51,11 @@ void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) 
         l[1] = r->p_chg_min;
         l[2] = n->p_dis_max - r->p_dis_max;
         l[3] = n->p_chg_min - r->p_chg_min;
-        floor_dis = fmin(floor_dis, r->p_dis_max);
-        ceil_chg = fmax(ceil_chg, r->p_chg_min);
     }
     for (int k = 0; k <= PHEV_RATE_LUT_N; k++) {
         t->rate[k][0] = pack->inv_rate[k];
         t->rate[k][1] = k < PHEV_RATE_LUT_N ? pack->inv_rate[k + 1] - pack->inv_rate[k] : 0.0;
     }
-    /* An interpolation between two rows never leaves [min, max] of the two by more than a few
-     * ulp; p_dis_max >= 0 and p_chg_min <= 0 make 0 an exact bound as well. */
-    t->p_dis_floor = floor_dis > 0.0 ? floor_dis * (1.0 - LIMIT_MARGIN) : 0.0;
-    t->p_chg_ceil = ceil_chg < 0.0 ? ceil_chg * (1.0 - LIMIT_MARGIN) : 0.0;
 }
 
 /* One second of the pack from the optimiser's side: a broken hard limit sets *bad (and the

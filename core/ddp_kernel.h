@@ -35,9 +35,10 @@ typedef struct {
     _Alignas(64) double lim[PHEV_LUT_N + 1][4];
     /* 1 / f_C and its difference (lead-acid's rate-dependent capacity) */
     _Alignas(64) double rate[PHEV_RATE_LUT_N + 1][2];
-    /* Below p_dis_floor no interpolated p_dis_max is exceeded, above p_chg_ceil no p_chg_min:
-     * a second whose powers all lie between needs no limit lookups. */
-    double p_dis_floor, p_chg_ceil;
+    /* Below dis_floor_from[r] no p_dis_max interpolated on a row >= r is exceeded, above
+     * chg_ceil_upto[r] no p_chg_min on a row <= r: a second whose powers all lie between the
+     * bounds of its states' rows needs no limit lookups. */
+    double dis_floor_from[PHEV_LUT_N], chg_ceil_upto[PHEV_LUT_N];
 } phev_kernel_tables;
 
 /* One day's stepping problem. */

@@ -33,6 +33,19 @@
 #define V_TRUNC(t) _mm256_cvttpd_epi32(t)
 #define V_FROM_INT(i) _mm256_cvtepi32_pd(i)
 
+/* smallest and largest of the 4 row indices */
+KERNEL_ATTR static inline int row_min(__m128i i) {
+    i = _mm_min_epi32(i, _mm_shuffle_epi32(i, 0x4e));
+    return _mm_cvtsi128_si32(_mm_min_epi32(i, _mm_shuffle_epi32(i, 0xb1)));
+}
+
+KERNEL_ATTR static inline int row_max(__m128i i) {
+    i = _mm_max_epi32(i, _mm_shuffle_epi32(i, 0x4e));
+    return _mm_cvtsi128_si32(_mm_max_epi32(i, _mm_shuffle_epi32(i, 0xb1)));
+}
+#define ROW_MIN(i) row_min(i)
+#define ROW_MAX(i) row_max(i)
+
 KERNEL_ATTR static inline void offsets(VI index, int shift, long long *off) {
     __m256i o = _mm256_sll_epi64(_mm256_cvtepi32_epi64(index), _mm_cvtsi32_si128(shift));
     _mm256_storeu_si256((__m256i *)off, o);

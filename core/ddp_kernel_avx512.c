@@ -33,6 +33,8 @@
 #define V_MASK_ADD(src, m, a, b) _mm512_mask_add_pd((src), (m), (a), (b))
 #define V_TRUNC(t) _mm512_cvttpd_epi64(t)
 #define V_FROM_INT(i) _mm512_cvtepi64_pd(i)
+#define ROW_MIN(i) ((int)_mm512_reduce_min_epi64(i))
+#define ROW_MAX(i) ((int)_mm512_reduce_max_epi64(i))
 
 /* The lanes' byte offsets go through memory: 8 scalar loads are cheaper than extracting them
  * on the shuffle unit, which the row transposition needs. */

@@ -54,7 +54,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 W[q] += phev_pack_calendar_rate(pk, S[q]) * job->pauses[pause].duration_s;
         const double bus = job->bus_w[k];
         /* every lane's power within the bounds: no interpolated limit can be broken */
-        const int safe = bus - pf_min <= tb->p_dis_floor && bus - pf_max >= tb->p_chg_ceil;
+        const double p_hi = bus - pf_min, p_lo = bus - pf_max; /* every lane's p in between */
+        const int safe = p_hi <= tb->dis_floor_from[0] && p_lo >= tb->chg_ceil_upto[PHEV_LUT_N - 1];
         const VD v_bus = V_SET1(bus), regen = V_SET1(job->regen_w[k]);
         /* Each step is cut in two halves: the first (penalty, limits, the table row, up to the
          * discriminant) mostly loads and shuffles, the second (square root, division, charge and
@@ -91,9 +92,12 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 /* p_max = soc <= soc_hard_min ? 0 : LERP(p_dis_max); p_min likewise. Far from
                  * every limit (safe) and off the hard SOC limits, nothing below can trigger. */
                 VM at_min = V_LE(s, hard_min), at_max = V_GE(s, hard_max);
-                if (!safe || M_ANY(M_OR(at_min, at_max))) {
+                /* not safe for every row: perhaps for the rows this vector's states are on */
+                const int near = !safe && !(p_hi <= tb->dis_floor_from[ROW_MIN(row)] &&
+                                           p_lo >= tb->chg_ceil_upto[ROW_MAX(row)]);
+                if (near || M_ANY(M_OR(at_min, at_max))) {
                     VD p_max, p_min;
-                    if (safe) {
+                    if (!near) {
                         p_max = V_BLEND(at_min, pinf, zero);
                         p_min = V_BLEND(at_max, ninf, zero);
                     } else {
