@@ -88,9 +88,9 @@ static void scalar_block(const phev_kernel_job *job, int k0, int k1, const doubl
         wear[q] = pen[q] = 0.0;
         bad[q] = 0;
     }
-    int pause = 0;
+    int pause = 0, alive = n;
     while (pause < job->n_pauses && job->pauses[pause].at < k0) pause++;
-    for (int k = k0; k < k1; k++) {
+    for (int k = k0; k < k1 && alive; k++) {
         for (; pause < job->n_pauses && job->pauses[pause].at == k; pause++)
             for (int q = 0; q < n; q++)
                 wear[q] += phev_pack_calendar_rate(pk, soc[q]) * job->pauses[pause].duration_s;
@@ -98,14 +98,16 @@ static void scalar_block(const phev_kernel_job *job, int k0, int k1, const doubl
         for (int q = 0; q < n; q++) {
             if (soc[q] < job->soc_min || soc[q] > job->soc_max)
                 pen[q] += phev_soft_penalty(&o, job->soc_min, job->soc_max, soc[q]);
+            int was_bad = bad[q];
             soc[q] = dp_second(pk, soc[q], bus - p_fc[q], regen, &wear[q], &bad[q]);
+            alive -= bad[q] && !was_bad;
         }
     }
     for (int q = 0; q < n; q++) {
         bad[q] |= soc[q] < pk->soc_hard_min || soc[q] > pk->soc_hard_max;
         soc_out[q] = bad[q] ? NAN : soc[q];
-        wear_out[q] = wear[q];
-        pen_out[q] = pen[q];
+        wear_out[q] = bad[q] ? NAN : wear[q];
+        pen_out[q] = bad[q] ? NAN : pen[q];
     }
 }
 

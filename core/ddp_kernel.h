@@ -57,9 +57,9 @@ typedef struct {
 
 void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t);
 
-/* Steps k0..k1-1 from n states (soc0[q], fuel-cell bus power p_fc[q]); out: the end SOC (NAN
- * where a hard limit was broken), the battery wear (cycling and calendar) and the soft penalty.
- * A broken limit runs its second at zero power so the chain stays finite. */
+/* Steps k0..k1-1 from n states (soc0[q], fuel-cell bus power p_fc[q], finite); out: the end
+ * SOC, the battery wear (cycling and calendar) and the soft penalty, all three NAN where a hard
+ * limit was broken (such a state is discarded, so its chain need not be stepped further). */
 typedef void (*phev_kernel_fn)(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
                                const double *soc0, int n, double *soc_end, double *wear,
                                double *pen);

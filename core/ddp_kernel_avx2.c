@@ -14,6 +14,7 @@
 #define M_NONE _mm256_setzero_pd()
 #define M_OR(a, b) _mm256_or_pd((a), (b))
 #define M_ANY(m) (_mm256_movemask_pd(m) != 0)
+#define M_ALL(m) (_mm256_movemask_pd(m) == 0xf)
 #define V_SET1(x) _mm256_set1_pd(x)
 #define V_LOAD(p) _mm256_load_pd(p)
 #define V_STORE(p, v) _mm256_store_pd((p), (v))

@@ -15,6 +15,7 @@
 #define M_NONE ((__mmask8)0)
 #define M_OR(a, b) ((__mmask8)((a) | (b)))
 #define M_ANY(m) ((m) != 0)
+#define M_ALL(m) ((m) == 0xff)
 #define V_SET1(x) _mm512_set1_pd(x)
 #define V_LOAD(p) _mm512_load_pd(p)
 #define V_STORE(p, v) _mm512_store_pd((p), (v))

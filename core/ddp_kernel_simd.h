@@ -66,10 +66,13 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         VM h_dis = M_NONE;
         VD g_s = zero, g_w = zero, g_em = zero, g_disc = zero, g_two_p = zero, g_x = zero;
         VM g_dis = M_NONE;
+        int h_on = 0, g_on = 0; /* the vector in the second half is stepped */
         for (int v = 0; v <= nv + 1; v++) {
             VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
             VM n_dis = M_NONE;
-            if (v < nv) {
+            /* a vector whose every state broke a limit is discarded: not stepped further */
+            int n_on = v < nv && !M_ALL(BAD[v]);
+            if (n_on) {
                 const int o = v * VW;
                 VD s = V_LOAD(S + o);
                 VD p = V_SUB(v_bus, V_LOAD(PF + o)); /* bus_w[k] - p_fc */
@@ -129,7 +132,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(V_MUL(four, res), p)), zero);
                 n_two_p = V_MUL(two, p);
             }
-            if (v > 1) { /* the second half of vector v - 2 */
+            if (v > 1 && h_on) { /* the second half of vector v - 2 */
                 const int o = (v - 2) * VW;
                 /* i = 2.0 * p_w / (em + sqrt(disc)) */
                 VD i = V_DIV(h_two_p, V_ADD(h_em, V_SQRT(h_disc)));
@@ -149,6 +152,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 V_STORE(W + o, V_MASK_ADD(h_w, h_dis, h_w, V_MUL(V_MUL(i, h_x), inv_kmax)));
                 V_STORE(S + o, V_SUB(h_s, V_MUL(dq, inv_cap))); /* soc - dq * inv_cap */
             }
+            h_on = g_on;
+            g_on = n_on;
             h_s = g_s;
             h_w = g_w;
             h_em = g_em;
@@ -167,9 +172,12 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     }
     const VD nan = V_SET1(NAN);
     for (int v = 0; v < nv; v++) {
-        VD s = V_LOAD(S + v * VW);
+        const int o = v * VW;
+        VD s = V_LOAD(S + o);
         VM bad = M_OR(BAD[v], M_OR(V_LT(s, hard_min), V_GT(s, hard_max)));
-        V_STORE(S + v * VW, V_BLEND(bad, s, nan));
+        V_STORE(S + o, V_BLEND(bad, s, nan));
+        V_STORE(W + o, V_BLEND(bad, V_LOAD(W + o), nan));
+        V_STORE(PN + o, V_BLEND(bad, V_LOAD(PN + o), nan));
     }
     for (int q = 0; q < n; q++) {
         soc_end[q] = S[q];
