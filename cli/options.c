@@ -114,11 +114,13 @@ static int set_dp(phev_cli_options *o, const char *k, const char *v, phev_error 
         o->objective.soft_weight = dv;
     else if (!strcmp(k, "soft_width") && dv > 0.0)
         o->objective.soft_width = dv;
+    else if (!strcmp(k, "reuse_tol"))
+        o->dp.reuse_tol = dv; /* checked with the grid (phev_dp_check) */
     else
         return phev_fail(err, field,
                          "unknown or out-of-range DP parameter (decision_s, soc_points, u_points, "
                          "soc_grid_min, soc_grid_max, soft_weight >= 0, soft_width > 0, "
-                         "kernel)");
+                         "kernel, reuse_tol)");
     return 0;
 }
 

@@ -42,6 +42,14 @@ struct phev_dp {
     const phev_objective *obj;
     int n_steps;
     phev_dp_timing timing;
+    int solved; /* the last day computed its own solution (reuse_tol: or an anchor's) */
+    /* cross-day reuse: the anchor the kept solution was computed for */
+    phev_pack_day *anchor_pack;
+    int have_anchor;
+    phev_carry anchor;
+    const phev_demand *anchor_demand;
+    const phev_prices *anchor_prices;
+    phev_objective anchor_obj;
 };
 
 static double now_ms(void) {
@@ -51,7 +59,7 @@ static double now_ms(void) {
 }
 
 phev_dp_params phev_dp_params_default(void) {
-    phev_dp_params p = {200, 101, 11, NAN, NAN, 1, PHEV_KERNEL_AUTO};
+    phev_dp_params p = {200, 101, 11, NAN, NAN, 1, PHEV_KERNEL_AUTO, 0.0};
     return p;
 }
 
@@ -69,6 +77,9 @@ int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
     if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
         return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
                          p->u_points);
+    if (!(p->reuse_tol >= 0.0 && p->reuse_tol <= PHEV_DP_MAX_REUSE_TOL))
+        return phev_fail(err, "/dp/reuse_tol", "must be 0 (solve every day) to %g, got %g",
+                         PHEV_DP_MAX_REUSE_TOL, p->reuse_tol);
     if (!phev_kernel_available(p->kernel))
         return phev_fail(err, "/dp/kernel", "the %s path is not supported by this processor",
                          phev_kernel_name(p->kernel));
@@ -194,10 +205,12 @@ static int alloc_all(phev_dp *dp) {
     dp->trace_soc = malloc((PHEV_DAY_S + 1) * sizeof(double));
     dp->trace_wall = malloc((PHEV_DAY_S + 1) * sizeof(double));
     dp->trace_cal = malloc((PHEV_DAY_S + 1) * sizeof(double));
+    dp->anchor_pack = dp->p.reuse_tol > 0.0 ? malloc(sizeof *dp->anchor_pack) : NULL;
     return dp->grid && dp->fc_bus_w && dp->u && dp->fc_rep && dp->tables && dp->c_h2 &&
                    dp->c_fc_fixed && dp->c_fc_change && dp->base && dp->ctg_end && dp->soc_end &&
                    dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
-                   dp->trace_soc && dp->trace_wall && dp->trace_cal
+                   dp->trace_soc && dp->trace_wall && dp->trace_cal &&
+                   (dp->anchor_pack || dp->p.reuse_tol == 0.0)
                ? 0
                : -1;
 }
@@ -223,6 +236,7 @@ static void free_all(phev_dp *dp) {
     free(dp->trace_soc);
     free(dp->trace_wall);
     free(dp->trace_cal);
+    free(dp->anchor_pack);
 }
 
 int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_error *err) {
@@ -510,10 +524,12 @@ static int grid_index(const phev_dp *dp, double soc, int round_up) {
     return t < 0 ? 0 : t > last ? last : (int)t;
 }
 
-static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
+static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0, int widen) {
     int n_steps = env->demand->n_steps, last = dp->p.soc_points - 1;
     int a = grid_index(dp, soc0, 0), b = grid_index(dp, soc0, 1);
     for (int s = 0; s < dp->n_stages; s++) {
+        a = a - widen > 0 ? a - widen : 0;
+        b = b + widen < last ? b + widen : last;
         dp->i_lo[s] = a;
         dp->i_hi[s] = b;
         int k0, k1;
@@ -530,23 +546,20 @@ static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
     }
 }
 
-int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
-                const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
-                phev_profile *profile, phev_error *err) {
-    int n_steps = env->demand->n_steps;
-    if (n_steps > dp->max_steps)
-        return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
-                         dp->max_steps);
+/* The backward solution for a day from `carry` on `pack`: grid and tables, reachable range
+ * (widened by `widen` grid points on each side), stage simulations with the terminal cost, the
+ * recursion. */
+static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
+                  const phev_carry *carry, const phev_objective *obj, int widen) {
     phev_dp_timing *tm = &dp->timing;
     double t0 = now_ms();
     prepare_day(dp, env, carry);
-    dp->n_steps = n_steps;
     dp->env = env;
     dp->obj = obj;
     phev_kernel_tables_build(pack, dp->tables);
     phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     double t1 = now_ms();
-    reachable_range(dp, env, carry->soc);
+    reachable_range(dp, env, carry->soc, widen);
     double t2 = now_ms();
     atomic_store(&dp->next_task, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
@@ -556,10 +569,68 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     dp->state_seconds = 0.0;
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
-        stage_bounds(dp, s, n_steps, &k0, &k1);
+        stage_bounds(dp, s, dp->n_steps, &k0, &k1);
         dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
     }
     backward(dp, env, obj);
+    tm->prepare_ms = t1 - t0;
+    tm->reachable_ms = t2 - t1;
+    tm->stages_ms = t3 - t2;
+    tm->backward_ms = now_ms() - t3;
+}
+
+/* Cross-day reuse (reuse_tol > 0): the solution is computed for the day's anchor, a function of
+ * its state alone (degradations rounded down to multiples of the tolerance, the start SOC to the
+ * nearest grid point), and kept while the anchor does not change. The anchor being a function of
+ * the state, a run resumed on any day computes the days it would have computed. */
+static int anchor_changed(phev_dp *dp, const phev_day_env *env, const phev_carry *carry,
+                          const phev_objective *obj, phev_carry *anchor) {
+    double tol = dp->p.reuse_tol;
+    anchor->delta_b = floor(carry->delta_b / tol) * tol;
+    anchor->delta_fc = floor(carry->delta_fc / tol) * tol;
+    int soc_point = grid_index(dp, carry->soc + 0.5 * dp->dx, 0);
+    anchor->soc = dp->grid[soc_point];
+    int same = dp->have_anchor && anchor->delta_b == dp->anchor.delta_b &&
+               anchor->delta_fc == dp->anchor.delta_fc && anchor->soc == dp->anchor.soc &&
+               env->demand == dp->anchor_demand && env->prices == dp->anchor_prices &&
+               obj->kind == dp->anchor_obj.kind && obj->battery_wear == dp->anchor_obj.battery_wear;
+    return !same;
+}
+
+int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
+                const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
+                phev_profile *profile, phev_error *err) {
+    int n_steps = env->demand->n_steps;
+    if (n_steps > dp->max_steps)
+        return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
+                         dp->max_steps);
+    phev_dp_timing *tm = &dp->timing;
+    memset(tm, 0, sizeof *tm);
+    dp->n_steps = n_steps;
+    if (dp->p.reuse_tol > 0.0) {
+        prepare_day(dp, env, carry); /* the grid the anchor's SOC is rounded to */
+        phev_carry anchor;
+        dp->solved = anchor_changed(dp, env, carry, obj, &anchor);
+        if (dp->solved) {
+            phev_pack_day_build(&env->vehicle->battery, anchor.delta_b, dp->anchor_pack);
+            /* two more points each side: today's real states start up to half a cell away */
+            solve(dp, env, dp->anchor_pack, &anchor, obj, 2);
+            dp->have_anchor = 1;
+            dp->anchor = anchor;
+            dp->anchor_demand = env->demand;
+            dp->anchor_prices = env->prices;
+            dp->anchor_obj = *obj;
+        } else {
+            dp->state_seconds = 0.0;
+        }
+        /* the forward pass is today's: today's money per level, today's pack */
+        prepare_day(dp, env, carry);
+        phev_kernel_tables_build(pack, dp->tables);
+        phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
+    } else {
+        dp->solved = 1;
+        solve(dp, env, pack, carry, obj, 0);
+    }
     double t4 = now_ms();
     forward(dp, env, carry, obj);
     double t5 = now_ms();
@@ -569,17 +640,16 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     s.n_schedule = dp->n_stages;
     s.schedule = dp->schedule;
     phev_day_run(env, pack, carry, &s, obj, out, profile);
-    double t6 = now_ms();
-    tm->prepare_ms = t1 - t0;
-    tm->reachable_ms = t2 - t1;
-    tm->stages_ms = t3 - t2;
-    tm->backward_ms = t4 - t3;
     tm->forward_ms = t5 - t4;
-    tm->drive_ms = t6 - t5;
+    tm->drive_ms = now_ms() - t5;
     double estimate = interp_ctg(dp, 0, 0, carry->soc);
     out->dp_gap = out->objective != 0.0 ? (estimate - out->objective) / fabs(out->objective) : 0.0;
     if (!isfinite(out->dp_gap)) out->dp_gap = NAN;
     return 0;
+}
+
+int phev_dp_solved(const phev_dp *dp) {
+    return dp->solved;
 }
 
 const double *phev_dp_schedule(const phev_dp *dp, int *n) {

@@ -23,6 +23,7 @@
 #define PHEV_DP_MAX_U_POINTS 51
 #define PHEV_DP_MAX_THREADS 64
 #define PHEV_DP_MAX_DECISION_S 3600
+#define PHEV_DP_MAX_REUSE_TOL 0.1
 /* stages x levels x grid points held in memory at once (3 doubles each) */
 #define PHEV_DP_MAX_CELLS 4000000
 /* driving seconds x levels x grid points simulated per day */
@@ -35,6 +36,11 @@ typedef struct {
     double soc_grid_min, soc_grid_max; /* NAN: the battery's hard limits */
     int threads;
     phev_kernel_kind kernel; /* the stepping path (AUTO: the widest this processor has) */
+    /* 0: every day is solved exactly. > 0: cross-day reuse, an approximation (model.md 10):
+     * a day keeps the backward solution of the last solved day while its degradations, rounded
+     * down to multiples of reuse_tol, and its start SOC, rounded to the grid, are unchanged;
+     * the forward pass and the reported day are always the day's own. */
+    double reuse_tol;
 } phev_dp_params;
 
 phev_dp_params phev_dp_params_default(void);
@@ -53,6 +59,9 @@ void phev_dp_destroy(phev_dp *dp);
 int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
                 phev_profile *profile, phev_error *err);
+
+/* 1 if the last day computed a backward solution, 0 if it reused one (reuse_tol > 0). */
+int phev_dp_solved(const phev_dp *dp);
 
 /* The commands of the last solved day, one per decision interval. */
 const double *phev_dp_schedule(const phev_dp *dp, int *n);

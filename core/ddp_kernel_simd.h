@@ -97,7 +97,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 VM at_min = V_LE(s, hard_min), at_max = V_GE(s, hard_max);
                 /* not safe for every row: perhaps for the rows this vector's states are on */
                 const int near = !safe && !(p_hi <= tb->dis_floor_from[ROW_MIN(row)] &&
-                                           p_lo >= tb->chg_ceil_upto[ROW_MAX(row)]);
+                                            p_lo >= tb->chg_ceil_upto[ROW_MAX(row)]);
                 if (near || M_ANY(M_OR(at_min, at_max))) {
                     VD p_max, p_min;
                     if (!near) {

@@ -76,6 +76,7 @@ int phev_run_create(const phev_run_spec *spec, phev_run **out, phev_error *err) 
     if (is_dp(spec->strategy.kind)) {
         phev_dp_params p = spec->dp;
         p.decision_s = spec->strategy.decision_s;
+        if (spec->bank) p.reuse_tol = 0.0; /* every bank day drives another cycle */
         if (phev_dp_create(&p, r->max_steps, &r->dp, err)) {
             phev_run_destroy(r);
             return -1;

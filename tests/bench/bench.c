@@ -302,8 +302,13 @@ static void bench_growth(setup *s) {
     growth_row(s, "decision_s", dec, 4, 2);
 }
 
-static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy_kind kind,
-                           int threads) {
+typedef struct {
+    int days, solved;
+    double wall_s, cost_total;
+} lifetime_figures;
+
+static lifetime_figures bench_lifetime(const char *vehicle, const char *cycle,
+                                       phev_strategy_kind kind, int threads, double reuse_tol) {
     setup *s = setup_new(vehicle, cycle);
     phev_run_spec spec;
     memset(&spec, 0, sizeof spec);
@@ -314,14 +319,15 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
     spec.objective = phev_objective_default();
     spec.dp = phev_dp_params_default();
     spec.dp.threads = threads;
+    spec.dp.reuse_tol = reuse_tol;
     phev_run *run;
     phev_error err;
     if (phev_run_create(&spec, &run, &err)) die(&err);
     double *day_ms = calloc(PHEV_MAX_DAYS, sizeof *day_ms);
     double *out_ms = calloc(PHEV_MAX_DAYS, sizeof *out_ms);
-    double t0 = now_s(), inside = 0.0;
+    double t0 = now_s(), inside = 0.0, cost = 0.0;
     phev_day_result d;
-    int rc, n = 0;
+    int rc, n = 0, solved = 0;
     do {
         /* a day as the CLI computes and prints it */
         double a = now_s();
@@ -330,8 +336,10 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
         char *line = json_dumps(phev_day_to_json(&d, NULL), PHEV_JSON_FLAGS);
         free(line);
         day_ms[n] = (now_s() - a) * 1e3;
+        cost += d.cost_total;
         const phev_dp *dp = phev_run_solver(run);
         if (dp) {
+            solved += phev_dp_solved(dp);
             const phev_dp_timing *tm = phev_dp_last_timing(dp);
             out_ms[n] = day_ms[n] - tm->stages_ms - tm->backward_ms;
             inside += tm->stages_ms + tm->backward_ms;
@@ -339,10 +347,13 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
         n++;
     } while (rc == 0);
     double wall = now_s() - t0;
-    printf("%s lifetime (%s, %s, %d thread%s): %d days in %.2f s wall (%.2f ms per day)\n",
-           phev_strategy_name(kind), vehicle, cycle, threads, threads > 1 ? "s" : "", d.day, wall,
-           wall * 1e3 / d.day);
-    if (phev_run_solver(run)) {
+    char reuse[64] = "";
+    if (reuse_tol > 0.0)
+        snprintf(reuse, sizeof reuse, ", reuse_tol=%g: %d days solved", reuse_tol, solved);
+    printf("%s lifetime (%s, %s, %d thread%s%s): %d days in %.2f s wall (%.2f ms per day)\n",
+           phev_strategy_name(kind), vehicle, cycle, threads, threads > 1 ? "s" : "", reuse, d.day,
+           wall, wall * 1e3 / d.day);
+    if (phev_run_solver(run) && reuse_tol == 0.0) {
         double total = wall * 1e3, m_day = median(day_ms, n), m_out = median(out_ms, n);
         printf("    a lifetime day outside the optimisation (everything but the stage "
                "simulations and the backward recursion: tables, reachable range, forward pass, "
@@ -354,6 +365,17 @@ static void bench_lifetime(const char *vehicle, const char *cycle, phev_strategy
     free(out_ms);
     phev_run_destroy(run);
     setup_free(s);
+    lifetime_figures f = {d.day, solved, wall, cost};
+    return f;
+}
+
+/* Cross-day reuse against the exact lifetime: its time, and what it changes. */
+static void bench_reuse(const lifetime_figures *exact, double reuse_tol) {
+    lifetime_figures r = bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1, reuse_tol);
+    printf("    against the exact lifetime: %.2f x faster, life %+d days, total cost %+.4f "
+           "(%+.2e relative)\n",
+           exact->wall_s / r.wall_s, r.days - exact->days, r.cost_total - exact->cost_total,
+           (r.cost_total - exact->cost_total) / exact->cost_total);
 }
 
 static void bench_bank(void) {
@@ -401,10 +423,12 @@ int main(int argc, char **argv) {
     if (!quick) bench_growth(s);
     setup_free(s);
     bench_bank();
-    bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_SR, 1);
+    bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_SR, 1, 0.0);
     if (!quick) {
-        bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1);
-        bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 2);
+        lifetime_figures exact = bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 1, 0.0);
+        bench_lifetime("sedan-lfp", "commute", PHEV_STRATEGY_DDP, 2, 0.0);
+        bench_reuse(&exact, 0.005);
+        bench_reuse(&exact, 0.01);
         bench_sweep("build/phevlife", "--threads 2");
         bench_sweep("build/phevlife", "--jobs 2 --threads 1");
     }

@@ -183,6 +183,7 @@ expect_error "grid too large" "/dp/soc_points" run --vehicle sedan-lfp --cycle u
 expect_error "cells over the limit" "/dp/decision_s" run --vehicle sedan-lfp --cycle commute --strategy ddp --dp decision_s=1,soc_points=1001
 expect_error "unknown dp key" "/dp/bogus" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp bogus=1
 expect_error "unknown kernel" "/dp/kernel" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp kernel=neon
+expect_error "reuse tolerance out of range" "/dp/reuse_tol" run --vehicle sedan-lfp --cycle udds --strategy ddp --dp reuse_tol=0.5
 expect_error "schedule length" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0.5,0.5
 expect_error "schedule range" "/schedule" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0,0,0,0,0,0,2
 expect_error "strategy param" "/strategy_params/u_sr" run --vehicle sedan-lfp --cycle udds --strategy sr --strategy-params u_sr=0

@@ -232,6 +232,57 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
     }
 }
 
+/* Runs `days` days of `spec` (restarting from the carry after `split` days when split > 0);
+ * returns how many of them computed their own backward solution. */
+static int lifetime_days(phev_run_spec *spec, int days, int split, phev_day_result *out) {
+    phev_run *run;
+    phev_error err;
+    int solved = 0;
+    assert_int_equal(phev_run_create(spec, &run, &err), 0);
+    for (int i = 0; i < days; i++) {
+        if (split > 0 && i == split) {
+            phev_run_carry c = phev_run_get_carry(run);
+            phev_run_destroy(run);
+            assert_int_equal(phev_run_create(spec, &run, &err), 0);
+            phev_run_restore(run, &c);
+        }
+        assert_int_equal(phev_run_next(run, &out[i], NULL, &err), 0);
+        solved += phev_dp_solved(phev_run_solver(run));
+    }
+    phev_run_destroy(run);
+    return solved;
+}
+
+/* Cross-day reuse is an option: off, every day is solved; on, a day keeps the solution of its
+ * anchor (its state rounded), so it solves fewer days, stays close to the exact days, computes
+ * the exact first day (anchor = the state itself), and resumes bit-identically on any day. */
+static void cross_day_reuse_is_close_and_resumes_exactly(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    f->vehicle.battery.wear.float_life_years = 0.5; /* fast wear: anchors change within days */
+    phev_run_spec spec = fixture_spec(f, PHEV_STRATEGY_DDP);
+    spec.dp.soc_points = 41; /* 0.95 is a grid point */
+    spec.dp.u_points = 5;
+    enum { DAYS = 10 };
+    phev_day_result exact[DAYS], reuse[DAYS], resumed[DAYS];
+    assert_int_equal(lifetime_days(&spec, DAYS, 0, exact), DAYS);
+    spec.dp.reuse_tol = 0.05;
+    int solved = lifetime_days(&spec, DAYS, 0, reuse);
+    print_message("reuse_tol 0.05: %d of %d days solved, delta_b %.4f after %d days\n", solved,
+                  DAYS, reuse[DAYS - 1].delta_b, DAYS);
+    assert_true(solved >= 2 && solved < DAYS);
+    assert_days_identical(exact[0], reuse[0]);
+    for (int i = 0; i < DAYS; i++) {
+        assert_true(fabs(reuse[i].objective - exact[i].objective) <= 1e-2 * exact[i].objective);
+        assert_int_equal(reuse[i].infeasible_s, 0);
+    }
+    for (int split = 1; split < DAYS; split += 3) {
+        lifetime_days(&spec, DAYS, split, resumed);
+        for (int i = 0; i < DAYS; i++) assert_days_identical(reuse[i], resumed[i]);
+    }
+    fixture_free(f);
+}
+
 static void grids_beyond_the_limits_are_refused(void **state) {
     (void)state;
     phev_error err;
@@ -255,6 +306,13 @@ static void grids_beyond_the_limits_are_refused(void **state) {
     assert_int_equal(phev_dp_check(&p, 5000, &err), -1); /* 55 M cells */
     assert_string_equal(err.field, "/dp/decision_s");
     p = phev_dp_params_default();
+    p.reuse_tol = -0.1;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/reuse_tol");
+    p.reuse_tol = PHEV_DP_MAX_REUSE_TOL * 2;
+    assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
+    assert_string_equal(err.field, "/dp/reuse_tol");
+    p = phev_dp_params_default();
     p.threads = 0;
     assert_int_equal(phev_dp_check(&p, 5000, &err), -1);
     assert_string_equal(err.field, "/dp/threads");
@@ -273,6 +331,7 @@ int main(void) {
         cmocka_unit_test(results_identical_for_any_thread_count),
         cmocka_unit_test(quadratic_objective_is_minimised_too),
         cmocka_unit_test(vector_paths_step_exactly_like_the_scalar_one),
+        cmocka_unit_test(cross_day_reuse_is_close_and_resumes_exactly),
         cmocka_unit_test(grids_beyond_the_limits_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
