@@ -21,16 +21,16 @@ static double ceil_bound(double v) {
 }
 
 void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) {
-    /* a state on row i reads rows i and i + 1 (i <= N - 1) */
-    double lo = pack->lut[PHEV_LUT_N].p_dis_max, hi = pack->lut[0].p_chg_min;
-    for (int i = PHEV_LUT_N - 1; i >= 0; i--) {
-        lo = fmin(lo, pack->lut[i].p_dis_max);
-        t->dis_floor_from[i] = floor_bound(lo);
+    for (int i = 0; i <= PHEV_LUT_N; i++) {
+        t->dis_floor[0][i] = floor_bound(pack->lut[i].p_dis_max);
+        t->chg_ceil[0][i] = ceil_bound(pack->lut[i].p_chg_min);
     }
-    for (int i = 0; i < PHEV_LUT_N; i++) {
-        hi = fmax(hi, pack->lut[i + 1].p_chg_min);
-        t->chg_ceil_upto[i] = ceil_bound(hi);
-    }
+    for (int l = 1; l < PHEV_KERNEL_LEVELS; l++)
+        for (int i = 0; i + (1 << l) <= PHEV_LUT_N + 1; i++) {
+            int j = i + (1 << (l - 1));
+            t->dis_floor[l][i] = fmin(t->dis_floor[l - 1][i], t->dis_floor[l - 1][j]);
+            t->chg_ceil[l][i] = fmax(t->chg_ceil[l - 1][i], t->chg_ceil[l - 1][j]);
+        }
     for (int i = 0; i <= PHEV_LUT_N; i++) {
         const phev_lut_row *r = &pack->lut[i], *n = i < PHEV_LUT_N ? r + 1 : r;
         double *d = t->row[0][i], *c = t->row[1][i], *l = t->lim[i];

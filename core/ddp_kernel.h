@@ -26,6 +26,7 @@ typedef enum {
  * second needs and their differences to the next row, so that one row read gives
  * value + f * difference, the very operations of PHEV_LERP. */
 enum { PHEV_KROW_EM, PHEV_KROW_R, PHEV_KROW_X, PHEV_KROW_CAL, PHEV_KROW_N = 8 };
+#define PHEV_KERNEL_LEVELS 10 /* 2^10 > PHEV_LUT_N + 1 rows */
 
 typedef struct {
     /* [0] discharging: em, r_dis, phi, cal; [1] charging: em, r_chg, eps, cal; then the four
@@ -35,10 +36,11 @@ typedef struct {
     _Alignas(64) double lim[PHEV_LUT_N + 1][4];
     /* 1 / f_C and its difference (lead-acid's rate-dependent capacity) */
     _Alignas(64) double rate[PHEV_RATE_LUT_N + 1][2];
-    /* Below dis_floor_from[r] no p_dis_max interpolated on a row >= r is exceeded, above
-     * chg_ceil_upto[r] no p_chg_min on a row <= r: a second whose powers all lie between the
-     * bounds of its states' rows needs no limit lookups. */
-    double dis_floor_from[PHEV_LUT_N], chg_ceil_upto[PHEV_LUT_N];
+    /* Range extremes of the limits (sparse tables: level l holds, from each row, the smallest
+     * p_dis_max and the largest p_chg_min of the next 2^l rows), less a margin: a second whose
+     * powers all lie between the bounds of the rows its states read needs no limit lookups. */
+    double dis_floor[PHEV_KERNEL_LEVELS][PHEV_LUT_N + 1];
+    double chg_ceil[PHEV_KERNEL_LEVELS][PHEV_LUT_N + 1];
 } phev_kernel_tables;
 
 /* One day's stepping problem. */
@@ -51,6 +53,17 @@ typedef struct {
     double soc_min, soc_max;        /* soft window */
     double soft_weight, soft_width; /* soft penalty (day.h phev_soft_penalty) */
 } phev_kernel_job;
+
+/* Bounds on the limits over table rows first..last: no interpolated p_dis_max on them is below
+ * *dis_floor, no p_chg_min above *chg_ceil. */
+static inline void phev_kernel_limit_bounds(const phev_kernel_tables *t, int first, int last,
+                                            double *dis_floor, double *chg_ceil) {
+    int l = 31 - __builtin_clz((unsigned)(last - first + 1)), second = last - (1 << l) + 1;
+    double a = t->dis_floor[l][first], b = t->dis_floor[l][second];
+    double c = t->chg_ceil[l][first], d = t->chg_ceil[l][second];
+    *dis_floor = a < b ? a : b;
+    *chg_ceil = c > d ? c : d;
+}
 
 /* Most states one call steps at once (larger calls are split). */
 #define PHEV_KERNEL_MAX_STATES 1024

@@ -46,6 +46,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     const char *rows = (const char *)tb->row, *lims = (const char *)tb->lim;
     const char *rates = (const char *)tb->rate;
     const long long charge_rows = (long long)sizeof tb->row[0];
+    double all_floor, all_ceil; /* the bounds over every row */
+    phev_kernel_limit_bounds(tb, 0, PHEV_LUT_N, &all_floor, &all_ceil);
     int pause = 0;
     while (pause < job->n_pauses && job->pauses[pause].at < k0) pause++;
     for (int k = k0; k < k1; k++) {
@@ -55,7 +57,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         const double bus = job->bus_w[k];
         /* every lane's power within the bounds: no interpolated limit can be broken */
         const double p_hi = bus - pf_min, p_lo = bus - pf_max; /* every lane's p in between */
-        const int safe = p_hi <= tb->dis_floor_from[0] && p_lo >= tb->chg_ceil_upto[PHEV_LUT_N - 1];
+        const int safe = p_hi <= all_floor && p_lo >= all_ceil;
         const VD v_bus = V_SET1(bus), regen = V_SET1(job->regen_w[k]);
         /* Each step is cut in two halves: the first (penalty, limits, the table row, up to the
          * discriminant) mostly loads and shuffles, the second (square root, division, charge and
@@ -96,8 +98,12 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                  * every limit (safe) and off the hard SOC limits, nothing below can trigger. */
                 VM at_min = V_LE(s, hard_min), at_max = V_GE(s, hard_max);
                 /* not safe for every row: perhaps for the rows this vector's states are on */
-                const int near = !safe && !(p_hi <= tb->dis_floor_from[ROW_MIN(row)] &&
-                                            p_lo >= tb->chg_ceil_upto[ROW_MAX(row)]);
+                int near = 0;
+                if (!safe) { /* a state on row i reads rows i and i + 1 */
+                    double floor_v, ceil_v;
+                    phev_kernel_limit_bounds(tb, ROW_MIN(row), ROW_MAX(row) + 1, &floor_v, &ceil_v);
+                    near = !(p_hi <= floor_v && p_lo >= ceil_v);
+                }
                 if (near || M_ANY(M_OR(at_min, at_max))) {
                     VD p_max, p_min;
                     if (!near) {
