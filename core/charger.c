@@ -57,36 +57,38 @@ static void trace_add(phev_charge_trace *trace, double soc, const phev_charge_re
 
 void phev_charge(const phev_charger *c, const phev_battery *b, const phev_pack_day *p, double soc,
                  double max_s, phev_charge_result *out, phev_charge_trace *trace) {
-    memset(out, 0, sizeof *out);
+    phev_charge_result acc; /* kept in registers: `out` may alias the trace */
+    memset(&acc, 0, sizeof acc);
     double cutoff_a = c->cutoff_c_rate * phev_battery_capacity_ah(b);
     double p_cc_w = c->power_max_w * phev_table_eval(&c->efficiency, 1.0);
     double last_dc = NAN, last_wall = 0.0; /* the CC phase asks the same wall power every second */
     if (trace) trace->n = 0;
-    while (soc < b->soc_full && out->time_s < max_s) {
-        trace_add(trace, soc, out);
+    while (soc < b->soc_full && acc.time_s < max_s) {
+        trace_add(trace, soc, &acc);
         double f;
         const phev_lut_row *r = phev_pack_row(p, soc, &f);
         /* The second at the CC power, computed beside the power limit (which it almost always
          * is) instead of after it: the chain from one second to the next is then one step. */
-        double cyc = 0.0, current = 0.0, wear_cal = out->wear_cal;
+        double cyc = 0.0, current = 0.0, wear_cal = acc.wear_cal;
         double next = phev_pack_step_at(p, r, f, soc, -p_cc_w, &cyc, &wear_cal, &current);
         double p_dc = charge_power_w(c, b, p, r, f, soc, p_cc_w);
         if (p_dc != p_cc_w) {
-            wear_cal = out->wear_cal;
+            wear_cal = acc.wear_cal;
             next = phev_pack_step_at(p, r, f, soc, -p_dc, &cyc, &wear_cal, &current);
         }
-        out->wear_cal = wear_cal;
+        acc.wear_cal = wear_cal;
         if (p_dc <= 0.0 || -current < cutoff_a) break;
         if (!(p_dc == last_dc && signbit(p_dc) == signbit(last_dc))) {
             last_dc = p_dc;
             last_wall = wall_for_dc(c, p_dc);
         }
-        out->wall_j += last_wall;
-        out->stored_j += p_dc;
-        out->time_s += 1.0;
+        acc.wall_j += last_wall;
+        acc.stored_j += p_dc;
+        acc.time_s += 1.0;
         soc = next;
     }
-    trace_add(trace, soc, out);
-    out->soc_end = soc;
-    out->reached_full = soc >= b->soc_full;
+    trace_add(trace, soc, &acc);
+    acc.soc_end = soc;
+    acc.reached_full = soc >= b->soc_full;
+    *out = acc;
 }

@@ -2,6 +2,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
@@ -31,9 +32,10 @@ struct phev_dp {
     /* workers */
     int n_threads;
     pthread_t *threads;
-    pthread_barrier_t start, done;
+    pthread_barrier_t start, ranges, done; /* ranges: the workers but the last, with the caller */
     int quit;
     atomic_int next_task;
+    atomic_int ranges_ready; /* the reachable ranges (what the tasks read) are computed */
     /* the day's stepping problem */
     phev_kernel_fn kernel;
     phev_kernel_tables *tables;
@@ -155,7 +157,13 @@ static void terminal_cost(phev_dp *dp);
  * does not change its result. */
 static void run_share(phev_dp *dp, int worker) {
     int tasks = dp->n_stages * dp->p.u_points;
-    if (worker == dp->n_threads - 1) terminal_cost(dp);
+    if (worker == dp->n_threads - 1) {
+        terminal_cost(dp);
+        /* the caller computed the reachable ranges meanwhile (a shorter chain than the charge) */
+        while (!atomic_load_explicit(&dp->ranges_ready, memory_order_acquire)) sched_yield();
+    } else if (worker > 0) {
+        pthread_barrier_wait(&dp->ranges);
+    }
     for (;;) {
         int t = atomic_fetch_add(&dp->next_task, 1);
         if (t >= tasks) break;
@@ -256,6 +264,7 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
     dp->n_threads = p->threads;
     if (dp->n_threads > 1) {
         pthread_barrier_init(&dp->start, NULL, (unsigned)dp->n_threads);
+        if (dp->n_threads > 2) pthread_barrier_init(&dp->ranges, NULL, (unsigned)dp->n_threads - 1);
         pthread_barrier_init(&dp->done, NULL, (unsigned)dp->n_threads);
         dp->threads = calloc((size_t)dp->n_threads, sizeof *dp->threads);
         for (int t = 1; t < dp->n_threads; t++) {
@@ -276,6 +285,7 @@ void phev_dp_destroy(phev_dp *dp) {
         pthread_barrier_wait(&dp->start);
         for (int t = 1; t < dp->n_threads; t++) pthread_join(dp->threads[t], NULL);
         pthread_barrier_destroy(&dp->start);
+        if (dp->n_threads > 2) pthread_barrier_destroy(&dp->ranges);
         pthread_barrier_destroy(&dp->done);
         free(dp->threads);
     }
@@ -559,10 +569,14 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     phev_kernel_tables_build(pack, dp->tables);
     phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     double t1 = now_ms();
-    reachable_range(dp, env, carry->soc, widen);
-    double t2 = now_ms();
+    /* the workers start (the last with the terminal cost) while this thread finds the ranges */
     atomic_store(&dp->next_task, 0);
+    atomic_store(&dp->ranges_ready, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
+    reachable_range(dp, env, carry->soc, widen);
+    atomic_store_explicit(&dp->ranges_ready, 1, memory_order_release);
+    if (dp->n_threads > 2) pthread_barrier_wait(&dp->ranges);
+    double t2 = now_ms();
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
     double t3 = now_ms();

@@ -28,8 +28,10 @@ void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) 
     for (int l = 1; l < PHEV_KERNEL_LEVELS; l++)
         for (int i = 0; i + (1 << l) <= PHEV_LUT_N + 1; i++) {
             int j = i + (1 << (l - 1));
-            t->dis_floor[l][i] = fmin(t->dis_floor[l - 1][i], t->dis_floor[l - 1][j]);
-            t->chg_ceil[l][i] = fmax(t->chg_ceil[l - 1][i], t->chg_ceil[l - 1][j]);
+            double a = t->dis_floor[l - 1][i], b = t->dis_floor[l - 1][j];
+            double c = t->chg_ceil[l - 1][i], d = t->chg_ceil[l - 1][j];
+            t->dis_floor[l][i] = a < b ? a : b;
+            t->chg_ceil[l][i] = c > d ? c : d;
         }
     for (int i = 0; i <= PHEV_LUT_N; i++) {
         const phev_lut_row *r = &pack->lut[i], *n = i < PHEV_LUT_N ? r + 1 : r;
