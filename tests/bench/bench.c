@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "bank.h"
@@ -21,6 +22,32 @@ static double now_s(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* This thread's CPU time: the micro-measurements below count only the time the thread ran, so
+ * that another job sharing the core does not inflate them (caches still suffer). */
+static double thread_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* CPU time of this process (all its threads), or of its finished children. */
+static double cpu_s(int children) {
+    struct rusage u;
+    getrusage(children ? RUSAGE_CHILDREN : RUSAGE_SELF, &u);
+    return u.ru_utime.tv_sec + u.ru_stime.tv_sec + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
+}
+
+/* The machine's load average (others' jobs make every wall time longer). */
+static void print_load(const char *when) {
+    double l[3] = {0, 0, 0};
+    FILE *f = fopen("/proc/loadavg", "r");
+    if (f) {
+        if (fscanf(f, "%lf %lf %lf", &l[0], &l[1], &l[2]) != 3) l[0] = NAN;
+        fclose(f);
+    }
+    printf("load average %s: %.2f %.2f %.2f\n", when, l[0], l[1], l[2]);
 }
 
 static int cmp_double(const void *a, const void *b) {
@@ -90,10 +117,10 @@ static void cpu_model(char *out, size_t n) {
 __attribute__((noinline)) static double clock_ghz(void) {
     const long n = 100000000;
     long x = 0;
-    double t0 = now_s();
+    double t0 = thread_s();
     for (long i = 0; i < n; i++)
         __asm__ volatile("add $1, %0\n\tadd $1, %0\n\tadd $1, %0\n\tadd $1, %0" : "+r"(x));
-    return 4.0 * n / (now_s() - t0) / 1e9;
+    return 4.0 * n / (thread_s() - t0) / 1e9;
 }
 
 /* Throughput of what every state-second must do on the divider: one square root and one
@@ -103,10 +130,10 @@ __attribute__((noinline)) static double clock_ghz(void) {
         const long n = 4000000;                                                                    \
         T a[16], two = set1(2.0000001);                                                            \
         for (int k = 0; k < 16; k++) a[k] = set1(1.1 + 0.01 * k);                                  \
-        double t0 = now_s();                                                                       \
+        double t0 = thread_s();                                                                    \
         for (long i = 0; i < n; i++)                                                               \
             for (int k = 0; k < 16; k++) a[k] = div_(two, add(two, sqrt_(a[k])));                  \
-        double t = now_s() - t0;                                                                   \
+        double t = thread_s() - t0;                                                                \
         volatile double sink = 0.0;                                                                \
         for (int k = 0; k < 16; k++) sink += *(double *)&a[k];                                     \
         return t * 1e9 / (n * 16.0 * (lanes));                                                     \
@@ -179,9 +206,9 @@ static double interval_kernel_ns(setup *s, phev_kernel_kind kind) {
     const int k0 = 1000, k1 = 1200; /* a 200 s decision interval inside UDDS out */
     int reps = kind == PHEV_KERNEL_SCALAR ? 10 : 50;
     for (int r = 0; r < 41; r++) {
-        double t0 = now_s();
+        double t0 = thread_s();
         for (int rep = 0; rep < reps; rep++) step(&job, k0, k1, p_fc, soc0, N, end, wear, pen);
-        t[r] = (now_s() - t0) / reps;
+        t[r] = (thread_s() - t0) / reps;
     }
     free(tables);
     return median(t, 41) * 1e9 / (200.0 * N);
@@ -198,7 +225,7 @@ static void bench_kernels(setup *s) {
             continue;
         }
         printf("one 200 s decision interval over 100 SOC points (%s path): median %.2f ns per "
-               "state-second\n",
+               "state-second (thread CPU time)\n",
                phev_kernel_name(kinds[k]), interval_kernel_ns(s, kinds[k]));
     }
 }
@@ -210,7 +237,7 @@ static void machine(setup *s) {
     int lanes = phev_kernel_width(best);
     double ghz = clock_ghz(), limit = divsqrt_ns(best), ns = interval_kernel_ns(s, best);
     printf("machine: %s; kernel path %s, %d doubles = %d-bit vectors; clock %.2f GHz while "
-           "running (dependent additions)\n",
+           "running (dependent additions over the thread's CPU time)\n",
            model, phev_kernel_name(best), lanes, 64 * lanes, ghz);
     printf("limit: one sqrt + one division per state-second (plus one division per vector "
            "outside the soft SOC window); their throughput on the %s path %.3f ns per lane = "
@@ -219,8 +246,8 @@ static void machine(setup *s) {
 }
 
 typedef struct {
-    double median_ms, state_seconds;
-    phev_dp_timing phases; /* medians */
+    double median_ms, cpu_ms, state_seconds; /* wall and process CPU time, medians */
+    phev_dp_timing phases;                   /* medians */
 } day_timing;
 
 #define DP_REPEATS 21
@@ -231,18 +258,20 @@ static day_timing time_ddp_day(setup *s, phev_dp_params p, int repeats) {
     if (phev_dp_create(&p, s->demand.n_steps, &dp, &err)) die(&err);
     phev_carry c = {0.95, 0.3, 0.1};
     phev_day_result d;
-    double t[DP_REPEATS], ph[7][DP_REPEATS];
+    double t[DP_REPEATS], cpu[DP_REPEATS], ph[7][DP_REPEATS];
     day_timing out = {0};
     for (int r = 0; r < repeats; r++) {
-        double t0 = now_s();
+        double t0 = now_s(), c0 = cpu_s(0);
         if (phev_dp_day(dp, &s->env, &s->pack, &c, &s->obj, &d, NULL, &err)) die(&err);
         t[r] = (now_s() - t0) * 1e3;
+        cpu[r] = (cpu_s(0) - c0) * 1e3;
         const phev_dp_timing *tm = phev_dp_last_timing(dp);
         double v[7] = {tm->prepare_ms,  tm->reachable_ms, tm->stages_ms, tm->terminal_ms,
                        tm->backward_ms, tm->forward_ms,   tm->drive_ms};
         for (int k = 0; k < 7; k++) ph[k][r] = v[k];
     }
     out.median_ms = median(t, repeats);
+    out.cpu_ms = median(cpu, repeats);
     out.state_seconds = phev_dp_state_seconds(dp);
     double *m[7] = {&out.phases.prepare_ms,  &out.phases.reachable_ms, &out.phases.stages_ms,
                     &out.phases.terminal_ms, &out.phases.backward_ms,  &out.phases.forward_ms,
@@ -265,8 +294,9 @@ static void bench_ddp_day(setup *s, int threads) {
     p.threads = threads;
     day_timing t = time_ddp_day(s, p, DP_REPEATS);
     printf("ddp day (sedan-lfp, commute, decision_s=200, soc_points=101, u_points=11), %d "
-           "thread%s: median %.2f ms, %.3g state-seconds per second\n",
-           threads, threads > 1 ? "s" : "", t.median_ms, t.state_seconds / t.median_ms * 1e3);
+           "thread%s: median %.2f ms wall (%.2f ms CPU), %.3g state-seconds per second\n",
+           threads, threads > 1 ? "s" : "", t.median_ms, t.cpu_ms,
+           t.state_seconds / t.median_ms * 1e3);
     print_phases(&t.phases);
 }
 
@@ -281,9 +311,9 @@ static void growth_row(setup *s, const char *name, const int *values, int n, int
         if (which == 1) p.u_points = values[i];
         if (which == 2) p.decision_s = values[i];
         day_timing t = time_ddp_day(s, p, 7);
-        printf(" %d: %.2f |", values[i], t.median_ms);
+        printf(" %d: %.2f |", values[i], t.cpu_ms);
         lx[i] = log(values[i]);
-        ly[i] = log(t.median_ms);
+        ly[i] = log(t.cpu_ms);
     }
     double mx = 0, my = 0, sxy = 0, sxx = 0;
     for (int i = 0; i < n; i++) mx += lx[i] / n, my += ly[i] / n;
@@ -295,8 +325,8 @@ static void growth_row(setup *s, const char *name, const int *values, int n, int
 static void bench_growth(setup *s) {
     static const int soc[] = {51, 101, 201, 401}, u[] = {6, 11, 21, 41},
                      dec[] = {400, 200, 100, 50};
-    printf("cost of each grid dimension (ms per ddp day, sedan-lfp commute, 1 thread, the other "
-           "two at 200 s / 101 / 11; medians of 7):\n");
+    printf("cost of each grid dimension (ms per ddp day, CPU time, sedan-lfp commute, 1 thread, "
+           "the other two at 200 s / 101 / 11; medians of 7):\n");
     growth_row(s, "soc_points", soc, 4, 0);
     growth_row(s, "u_points", u, 4, 1);
     growth_row(s, "decision_s", dec, 4, 2);
@@ -325,7 +355,7 @@ static lifetime_figures bench_lifetime(const char *vehicle, const char *cycle,
     if (phev_run_create(&spec, &run, &err)) die(&err);
     double *day_ms = calloc(PHEV_MAX_DAYS, sizeof *day_ms);
     double *out_ms = calloc(PHEV_MAX_DAYS, sizeof *out_ms);
-    double t0 = now_s(), inside = 0.0, cost = 0.0;
+    double t0 = now_s(), c0 = cpu_s(0), inside = 0.0, cost = 0.0;
     phev_day_result d;
     int rc, n = 0, solved = 0;
     do {
@@ -346,13 +376,14 @@ static lifetime_figures bench_lifetime(const char *vehicle, const char *cycle,
         }
         n++;
     } while (rc == 0);
-    double wall = now_s() - t0;
+    double wall = now_s() - t0, cpu = cpu_s(0) - c0;
     char reuse[64] = "";
     if (reuse_tol > 0.0)
         snprintf(reuse, sizeof reuse, ", reuse_tol=%g: %d days solved", reuse_tol, solved);
-    printf("%s lifetime (%s, %s, %d thread%s%s): %d days in %.2f s wall (%.2f ms per day)\n",
+    printf("%s lifetime (%s, %s, %d thread%s%s): %d days in %.2f s wall (%.2f ms per day), "
+           "%.2f s CPU\n",
            phev_strategy_name(kind), vehicle, cycle, threads, threads > 1 ? "s" : "", reuse, d.day,
-           wall, wall * 1e3 / d.day);
+           wall, wall * 1e3 / d.day, cpu);
     if (phev_run_solver(run) && reuse_tol == 0.0) {
         double total = wall * 1e3, m_day = median(day_ms, n), m_out = median(out_ms, n);
         printf("    a lifetime day outside the optimisation (everything but the stage "
@@ -403,17 +434,18 @@ static void bench_sweep(const char *bin, const char *parallel) {
              "%s sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1:20:1 "
              "--battery 150:1100:50 --grid 0.10,0.12 %s --bounds 10:5000 --out %s > /dev/null",
              bin, parallel, out);
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s(1);
     int rc = system(cmd);
-    double wall = now_s() - t0;
+    double wall = now_s() - t0, cpu = cpu_s(1) - c0;
     remove(out);
     printf("sweep lsv-leadacid udds-lsv, 20 x 20 x 2 day cells and the ratio bounds (%s): %.1f s "
-           "wall%s\n",
-           parallel, wall, rc ? " (FAILED)" : "");
+           "wall, %.1f s CPU%s\n",
+           parallel, wall, cpu, rc ? " (FAILED)" : "");
 }
 
 int main(int argc, char **argv) {
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
+    print_load("at the start");
     setup *s = setup_new("sedan-lfp", "commute");
     machine(s);
     bench_day_simulation(s);
@@ -432,5 +464,6 @@ int main(int argc, char **argv) {
         bench_sweep("build/phevlife", "--threads 2");
         bench_sweep("build/phevlife", "--jobs 2 --threads 1");
     }
+    print_load("at the end");
     return 0;
 }
