@@ -120,11 +120,24 @@ void phev_kernel_scalar(const phev_kernel_job *job, int k0, int k1, const double
                      wear + i, pen + i);
 }
 
+#if !(defined(__GNUC__) && defined(__x86_64__))
+/* Elsewhere the vector paths are never selected (cpu_has); these keep the linker satisfied. */
+void phev_kernel_avx2(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
+                      const double *soc0, int n, double *soc_end, double *wear, double *pen) {
+    phev_kernel_scalar(job, k0, k1, p_fc, soc0, n, soc_end, wear, pen);
+}
+
+void phev_kernel_avx512(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
+                        const double *soc0, int n, double *soc_end, double *wear, double *pen) {
+    phev_kernel_scalar(job, k0, k1, p_fc, soc0, n, soc_end, wear, pen);
+}
+#endif
+
 static phev_kernel_kind best_kind;
 static pthread_once_t best_once = PTHREAD_ONCE_INIT;
 
 static int cpu_has(phev_kernel_kind kind) {
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#if defined(__GNUC__) && defined(__x86_64__)
     __builtin_cpu_init();
     if (kind == PHEV_KERNEL_AVX512)
         return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");

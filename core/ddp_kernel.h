@@ -89,8 +89,8 @@ int phev_kernel_parse(const char *name, const char *field, phev_kernel_kind *out
 /* Lanes each path steps per instruction (1, 4, 8). */
 int phev_kernel_width(phev_kernel_kind kind);
 
-/* The paths themselves (ddp_kernel_avx2.c, ddp_kernel_avx512.c; NULL-equivalent stubs are
- * never called when the build lacks them). */
+/* The paths themselves (ddp_kernel.c, ddp_kernel_avx2.c, ddp_kernel_avx512.c; on other
+ * processors than x86-64 the vector names stand for the scalar path and are never selected). */
 void phev_kernel_scalar(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
                         const double *soc0, int n, double *soc_end, double *wear, double *pen);
 void phev_kernel_avx2(const phev_kernel_job *job, int k0, int k1, const double *p_fc,

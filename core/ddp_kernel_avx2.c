@@ -34,6 +34,8 @@
 #define V_TRUNC(t) _mm256_cvttpd_epi32(t)
 #define V_FROM_INT(i) _mm256_cvtepi32_pd(i)
 
+#include "ddp_kernel_x86.h"
+
 /* smallest and largest of the 4 row indices */
 KERNEL_ATTR static inline int row_min(__m128i i) {
     i = _mm_min_epi32(i, _mm_shuffle_epi32(i, 0x4e));
@@ -101,11 +103,6 @@ KERNEL_ATTR static inline void lerp_limits(const char *base, const long long *of
 #define LERP_LIMITS(base, off, f, dis_max, chg_min)                                                \
     lerp_limits((base), (off), (f), (dis_max), (chg_min))
 
-KERNEL_ATTR static inline __m256d pairs(const char *base, long long a, long long b) {
-    return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd((const double *)(base + a))),
-                                _mm_loadu_pd((const double *)(base + b)), 1);
-}
-
 KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off, VD g, VD *out) {
     __m256d lo = pairs(base, off[0], off[2]), hi = pairs(base, off[1], off[3]);
     *out = V_ADD(_mm256_unpacklo_pd(lo, hi), V_MUL(g, _mm256_unpackhi_pd(lo, hi)));
@@ -115,8 +112,5 @@ KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off,
 #include "ddp_kernel_simd.h"
 
 #else
-void phev_kernel_avx2(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
-                      const double *soc0, int n, double *soc_end, double *wear, double *pen) {
-    phev_kernel_scalar(job, k0, k1, p_fc, soc0, n, soc_end, wear, pen);
-}
+typedef int phev_no_avx2; /* the path is compiled for x86-64 only (ddp_kernel.c) */
 #endif

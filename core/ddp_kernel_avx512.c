@@ -34,6 +34,8 @@
 #define V_MASK_ADD(src, m, a, b) _mm512_mask_add_pd((src), (m), (a), (b))
 #define V_TRUNC(t) _mm512_cvttpd_epi64(t)
 #define V_FROM_INT(i) _mm512_cvtepi64_pd(i)
+
+#include "ddp_kernel_x86.h"
 #define ROW_MIN(i) ((int)_mm512_reduce_min_epi64(i))
 #define ROW_MAX(i) ((int)_mm512_reduce_max_epi64(i))
 
@@ -117,11 +119,6 @@ KERNEL_ATTR static inline void lerp_limits(const char *base, const long long *of
 #define LERP_LIMITS(base, off, f, dis_max, chg_min)                                                \
     lerp_limits((base), (off), (f), (dis_max), (chg_min))
 
-KERNEL_ATTR static inline __m256d pairs(const char *base, long long a, long long b) {
-    return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd((const double *)(base + a))),
-                                _mm_loadu_pd((const double *)(base + b)), 1);
-}
-
 KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off, VD g, VD *out) {
     const __m512i even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
     const __m512i odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
@@ -138,8 +135,5 @@ KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off,
 #include "ddp_kernel_simd.h"
 
 #else
-void phev_kernel_avx512(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
-                        const double *soc0, int n, double *soc_end, double *wear, double *pen) {
-    phev_kernel_scalar(job, k0, k1, p_fc, soc0, n, soc_end, wear, pen);
-}
+typedef int phev_no_avx512; /* the path is compiled for x86-64 only (ddp_kernel.c) */
 #endif

@@ -74,6 +74,29 @@ static inline phev_run_spec fixture_spec(fixture *f, phev_strategy_kind kind) {
     return s;
 }
 
+/* Runs `days` days of `spec`, restarting from the carry after `split` of them when split > 0
+ * (as the service resumes a run); returns how many days computed their own DP solution. */
+static inline int fixture_run_days(const phev_run_spec *spec, int days, int split,
+                                   phev_day_result *out) {
+    phev_run *run;
+    phev_error err;
+    int solved = 0;
+    assert_int_equal(phev_run_create(spec, &run, &err), 0);
+    for (int i = 0; i < days; i++) {
+        if (split > 0 && i == split) {
+            phev_run_carry c = phev_run_get_carry(run);
+            phev_run_destroy(run);
+            assert_int_equal(phev_run_create(spec, &run, &err), 0);
+            phev_run_restore(run, &c);
+        }
+        assert_true(phev_run_next(run, &out[i], NULL, &err) >= 0);
+        const phev_dp *dp = phev_run_solver(run);
+        solved += dp && phev_dp_solved(dp);
+    }
+    phev_run_destroy(run);
+    return solved;
+}
+
 /* Every result field but the wall-clock compute time. */
 static inline void assert_days_identical(phev_day_result a, phev_day_result b) {
     a.compute_ms = b.compute_ms = 0.0;

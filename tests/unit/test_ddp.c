@@ -232,27 +232,6 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
     }
 }
 
-/* Runs `days` days of `spec` (restarting from the carry after `split` days when split > 0);
- * returns how many of them computed their own backward solution. */
-static int lifetime_days(phev_run_spec *spec, int days, int split, phev_day_result *out) {
-    phev_run *run;
-    phev_error err;
-    int solved = 0;
-    assert_int_equal(phev_run_create(spec, &run, &err), 0);
-    for (int i = 0; i < days; i++) {
-        if (split > 0 && i == split) {
-            phev_run_carry c = phev_run_get_carry(run);
-            phev_run_destroy(run);
-            assert_int_equal(phev_run_create(spec, &run, &err), 0);
-            phev_run_restore(run, &c);
-        }
-        assert_int_equal(phev_run_next(run, &out[i], NULL, &err), 0);
-        solved += phev_dp_solved(phev_run_solver(run));
-    }
-    phev_run_destroy(run);
-    return solved;
-}
-
 /* Cross-day reuse is an option: off, every day is solved; on, a day keeps the solution of its
  * anchor (its state rounded), so it solves fewer days, stays close to the exact days, computes
  * the exact first day (anchor = the state itself), and resumes bit-identically on any day. */
@@ -265,9 +244,9 @@ static void cross_day_reuse_is_close_and_resumes_exactly(void **state) {
     spec.dp.u_points = 5;
     enum { DAYS = 10 };
     phev_day_result exact[DAYS], reuse[DAYS], resumed[DAYS];
-    assert_int_equal(lifetime_days(&spec, DAYS, 0, exact), DAYS);
+    assert_int_equal(fixture_run_days(&spec, DAYS, 0, exact), DAYS);
     spec.dp.reuse_tol = 0.05;
-    int solved = lifetime_days(&spec, DAYS, 0, reuse);
+    int solved = fixture_run_days(&spec, DAYS, 0, reuse);
     print_message("reuse_tol 0.05: %d of %d days solved, delta_b %.4f after %d days\n", solved,
                   DAYS, reuse[DAYS - 1].delta_b, DAYS);
     assert_true(solved >= 2 && solved < DAYS);
@@ -277,7 +256,7 @@ static void cross_day_reuse_is_close_and_resumes_exactly(void **state) {
         assert_int_equal(reuse[i].infeasible_s, 0);
     }
     for (int split = 1; split < DAYS; split += 3) {
-        lifetime_days(&spec, DAYS, split, resumed);
+        fixture_run_days(&spec, DAYS, split, resumed);
         for (int i = 0; i < DAYS; i++) assert_days_identical(reuse[i], resumed[i]);
     }
     fixture_free(f);

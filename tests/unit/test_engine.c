@@ -315,24 +315,6 @@ static void lifetime_stops_at_end_of_life(void **state) {
     fixture_free(f);
 }
 
-/* Runs `days` days, restarting from the carry after `split` of them when split > 0. */
-static void run_days(fixture *f, phev_run_spec *spec, int days, int split, phev_day_result *out) {
-    phev_run *run;
-    phev_error err;
-    assert_int_equal(phev_run_create(spec, &run, &err), 0);
-    for (int i = 0; i < days; i++) {
-        if (split > 0 && i == split) {
-            phev_run_carry c = phev_run_get_carry(run);
-            phev_run_destroy(run);
-            assert_int_equal(phev_run_create(spec, &run, &err), 0);
-            phev_run_restore(run, &c);
-        }
-        assert_true(phev_run_next(run, &out[i], NULL, &err) >= 0);
-    }
-    phev_run_destroy(run);
-    (void)f;
-}
-
 static void runs_are_bit_identical_and_resume_exactly(void **state) {
     (void)state;
     fixture *f = fixture_new("lsv-leadacid", "udds-lsv", 0);
@@ -342,9 +324,9 @@ static void runs_are_bit_identical_and_resume_exactly(void **state) {
         spec.dp.soc_points = 41;
         spec.dp.u_points = 5;
         phev_day_result a[4], b[4], c[4];
-        run_days(f, &spec, 4, 0, a);
-        run_days(f, &spec, 4, 0, b);
-        run_days(f, &spec, 4, 2, c);
+        fixture_run_days(&spec, 4, 0, a);
+        fixture_run_days(&spec, 4, 0, b);
+        fixture_run_days(&spec, 4, 2, c);
         for (int i = 0; i < 4; i++) {
             assert_days_identical(a[i], b[i]);
             assert_days_identical(a[i], c[i]);
