@@ -17,6 +17,7 @@ struct phev_dp {
     /* per day */
     int n_stages, n_prev;
     double gmin, dx;
+    void *block;                  /* every table below */
     double *grid;                 /* soc_points */
     double *fc_bus_w, *u;         /* u_points */
     double *fc_rep;               /* [level][point]: fc_bus_w[level] repeated */
@@ -187,64 +188,54 @@ static void *worker_main(void *arg) {
     }
 }
 
-/* The large tables are not cleared: every slot is written before it is read (points outside a
- * stage's reachable range get a NAN end SOC and are never read otherwise), and untouched pages
- * of a table sized for the longest day cost nothing. */
+/* Every table of the solver in one block, so that a solver freed and created again (a sweep
+ * creates one per cell) gets the same memory back from the allocator instead of fresh pages,
+ * which the kernel would have to fault in and clear. The large tables are not cleared: every
+ * slot is written before it is read (points outside a stage's reachable range get a NAN end
+ * SOC and are never read otherwise). */
+static void *carve(char **cursor, size_t bytes) {
+    void *p = *cursor;
+    *cursor += (bytes + 63) / 64 * 64;
+    return p;
+}
+
 static int alloc_all(phev_dp *dp) {
-    int ns = dp->p.soc_points, nu = dp->p.u_points, st = dp->max_stages;
-    size_t cells = (size_t)st * nu * ns;
-    dp->grid = calloc((size_t)ns, sizeof(double));
-    dp->fc_bus_w = calloc((size_t)nu, sizeof(double));
-    dp->u = calloc((size_t)nu, sizeof(double));
-    dp->fc_rep = calloc((size_t)nu * ns, sizeof(double));
-    dp->tables = aligned_alloc(64, sizeof *dp->tables);
-    dp->c_h2 = calloc((size_t)st * nu, sizeof(double));
-    dp->c_fc_fixed = calloc((size_t)st * nu, sizeof(double));
-    dp->c_fc_change = calloc((size_t)nu * nu, sizeof(double));
-    dp->base = calloc((size_t)nu * ns, sizeof(double));
-    dp->ctg_end = calloc((size_t)nu * ns, sizeof(double));
-    dp->soc_end = malloc((cells) * sizeof(double));
-    dp->wear = malloc((cells) * sizeof(double));
-    dp->pen = malloc((cells) * sizeof(double));
-    dp->cost_to_go = malloc(((size_t)(st + 1) * nu * ns) * sizeof(double));
-    dp->schedule = calloc((size_t)st, sizeof(double));
-    dp->i_lo = calloc((size_t)st, sizeof(int));
-    dp->i_hi = calloc((size_t)st, sizeof(int));
-    dp->trace_soc = malloc((PHEV_DAY_S + 1) * sizeof(double));
-    dp->trace_wall = malloc((PHEV_DAY_S + 1) * sizeof(double));
-    dp->trace_cal = malloc((PHEV_DAY_S + 1) * sizeof(double));
-    dp->anchor_pack = dp->p.reuse_tol > 0.0 ? malloc(sizeof *dp->anchor_pack) : NULL;
-    return dp->grid && dp->fc_bus_w && dp->u && dp->fc_rep && dp->tables && dp->c_h2 &&
-                   dp->c_fc_fixed && dp->c_fc_change && dp->base && dp->ctg_end && dp->soc_end &&
-                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
-                   dp->trace_soc && dp->trace_wall && dp->trace_cal &&
-                   (dp->anchor_pack || dp->p.reuse_tol == 0.0)
-               ? 0
-               : -1;
+    size_t ns = (size_t)dp->p.soc_points, nu = (size_t)dp->p.u_points, st = (size_t)dp->max_stages;
+    size_t cells = st * nu * ns, d = sizeof(double), trace = (PHEV_DAY_S + 1) * d;
+    size_t small =
+        (2 * ns + 2 * nu + 3 * nu * ns + 3 * st * nu + nu * nu + st) * d + 2 * st * sizeof(int);
+    size_t bytes = sizeof *dp->tables + small + 3 * cells * d + (st + 1) * nu * ns * d + 3 * trace +
+                   (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
+    dp->block = aligned_alloc(64, (bytes + 63) / 64 * 64);
+    if (!dp->block) return -1;
+    char *at = dp->block;
+    dp->tables = carve(&at, sizeof *dp->tables);
+    dp->grid = carve(&at, ns * d);
+    dp->fc_bus_w = carve(&at, nu * d);
+    dp->u = carve(&at, nu * d);
+    dp->fc_rep = carve(&at, nu * ns * d);
+    dp->c_h2 = carve(&at, st * nu * d);
+    dp->c_fc_fixed = carve(&at, st * nu * d);
+    dp->c_fc_change = carve(&at, nu * nu * d);
+    dp->base = carve(&at, nu * ns * d);
+    dp->ctg_end = carve(&at, nu * ns * d);
+    dp->schedule = carve(&at, st * d);
+    dp->i_lo = carve(&at, st * sizeof(int));
+    dp->i_hi = carve(&at, st * sizeof(int));
+    memset(dp->grid, 0, (size_t)(at - (char *)dp->grid)); /* the small ones, for tidiness */
+    dp->soc_end = carve(&at, cells * d);
+    dp->wear = carve(&at, cells * d);
+    dp->pen = carve(&at, cells * d);
+    dp->cost_to_go = carve(&at, (st + 1) * nu * ns * d);
+    dp->trace_soc = carve(&at, trace);
+    dp->trace_wall = carve(&at, trace);
+    dp->trace_cal = carve(&at, trace);
+    dp->anchor_pack = dp->p.reuse_tol > 0.0 ? carve(&at, sizeof *dp->anchor_pack) : NULL;
+    return 0;
 }
 
 static void free_all(phev_dp *dp) {
-    free(dp->grid);
-    free(dp->fc_bus_w);
-    free(dp->u);
-    free(dp->fc_rep);
-    free(dp->tables);
-    free(dp->c_h2);
-    free(dp->c_fc_fixed);
-    free(dp->c_fc_change);
-    free(dp->base);
-    free(dp->ctg_end);
-    free(dp->soc_end);
-    free(dp->wear);
-    free(dp->pen);
-    free(dp->cost_to_go);
-    free(dp->schedule);
-    free(dp->i_lo);
-    free(dp->i_hi);
-    free(dp->trace_soc);
-    free(dp->trace_wall);
-    free(dp->trace_cal);
-    free(dp->anchor_pack);
+    free(dp->block);
 }
 
 int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_error *err) {
