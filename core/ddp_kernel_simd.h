@@ -43,6 +43,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     const VD weight = V_SET1(job->soft_weight), width = V_SET1(job->soft_width);
     const VD pinf = V_SET1(INFINITY), ninf = V_SET1(-INFINITY);
     const int has_rate = pk->has_rate;
+    /* every state inside the soft window is off the hard limits */
+    const int soft_inside_hard = pk->soc_hard_min < job->soc_min && job->soc_max < pk->soc_hard_max;
     const char *rows = (const char *)tb->row, *lims = (const char *)tb->lim;
     const char *rates = (const char *)tb->rate;
     const long long charge_rows = (long long)sizeof tb->row[0];
@@ -69,6 +71,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         VD g_s = zero, g_w = zero, g_em = zero, g_disc = zero, g_two_p = zero, g_x = zero;
         VM g_dis = M_NONE;
         int h_on = 0, g_on = 0; /* the vector in the second half is stepped */
+                                /* two vectors per iteration, their independent work interleaved */
+#pragma GCC unroll 2
         for (int v = 0; v <= nv + 1; v++) {
             VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
             VM n_dis = M_NONE;
@@ -96,7 +100,11 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 long long off[VW];
                 /* p_max = soc <= soc_hard_min ? 0 : LERP(p_dis_max); p_min likewise. Far from
                  * every limit (safe) and off the hard SOC limits, nothing below can trigger. */
-                VM at_min = V_LE(s, hard_min), at_max = V_GE(s, hard_max);
+                VM at_min = M_NONE, at_max = M_NONE;
+                if (!soft_inside_hard || M_ANY(outside)) {
+                    at_min = V_LE(s, hard_min);
+                    at_max = V_GE(s, hard_max);
+                }
                 /* not safe for every row: perhaps for the rows this vector's states are on */
                 int near = 0;
                 if (!safe) { /* a state on row i reads rows i and i + 1 */
