@@ -71,8 +71,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         VD g_s = zero, g_w = zero, g_em = zero, g_disc = zero, g_two_p = zero, g_x = zero;
         VM g_dis = M_NONE;
         int h_on = 0, g_on = 0; /* the vector in the second half is stepped */
-                                /* two vectors per iteration, their independent work interleaved */
-#pragma GCC unroll 2
+#pragma GCC unroll 2            /* two vectors per iteration, their independent work interleaved */
         for (int v = 0; v <= nv + 1; v++) {
             VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
             VM n_dis = M_NONE;
