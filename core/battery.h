@@ -86,7 +86,10 @@ static inline void phev_pack_limits(const phev_pack_day *p, double soc, double *
 }
 
 /* One second at battery power p_w (positive = discharge) on an already located table row: the
- * optimiser checks its limits on the same row, so the table is read once a second. */
+ * optimiser checks its limits on the same row, so the table is read once a second. The
+ * discriminant's 4 R P is formed as R (4 P): scaling by 4 is exact, so both orders round the
+ * same product once (bit-identical), and 4 P needs no table value, which shortens the chain
+ * from one second to the next. */
 static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_row *r, double f,
                                        double soc, double p_w, double *wear_cyc, double *wear_cal,
                                        double *current_a) {
@@ -95,7 +98,7 @@ static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_ro
     *wear_cal += PHEV_LERP(r, cal, f);
     if (p_w >= 0.0) {
         double res = PHEV_LERP(r, r_dis, f);
-        double disc = em * em - 4.0 * res * p_w;
+        double disc = em * em - res * (4.0 * p_w);
         double i = 2.0 * p_w / (em + sqrt(disc > 0.0 ? disc : 0.0));
         dq = i;
         if (p->has_rate) {
@@ -109,7 +112,7 @@ static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_ro
         *current_a = i;
     } else {
         double res = PHEV_LERP(r, r_chg, f);
-        double i = 2.0 * p_w / (em + sqrt(em * em - 4.0 * res * p_w));
+        double i = 2.0 * p_w / (em + sqrt(em * em - res * (4.0 * p_w)));
         dq = PHEV_LERP(r, eps, f) * i;
         *current_a = i;
     }

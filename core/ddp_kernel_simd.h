@@ -140,9 +140,9 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 LERP_ROW(rows, off, f, &n_em, &res, &n_x, &cal);
                 n_s = s;
                 n_w = V_ADD(V_LOAD(W + o), cal); /* *wear_cal += LERP(cal) */
-                /* disc = em * em - 4.0 * res * p_w, held at 0 (a no-op when charging, where
+                /* disc = em * em - res * (4.0 * p_w), held at 0 (a no-op when charging, where
                  * p_w < 0 makes it exceed em * em) */
-                n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(V_MUL(four, res), p)), zero);
+                n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(res, V_MUL(four, p))), zero);
                 n_two_p = V_MUL(two, p);
             }
             if (v > 1 && h_on) { /* the second half of vector v - 2 */
