@@ -74,6 +74,30 @@ static inline const phev_lut_row *phev_pack_row(const phev_pack_day *p, double s
     return &p->lut[i];
 }
 
+/* phev_pack_row for a chain of seconds whose SOC moves slowly (a charge crosses a row every
+ * ~15 s): while t stays on the last row, f = t - i uses the row's index kept as a double, so the
+ * next second need not wait for the integer conversions (the same row and f, bit for bit). */
+typedef struct {
+    int i;
+    double lo; /* i as a double; below 0 before the first row */
+} phev_row_cache;
+
+#define PHEV_ROW_CACHE_INIT                                                                        \
+    { 0, -2.0 }
+
+static inline const phev_lut_row *phev_pack_row_cached(const phev_pack_day *p, double soc,
+                                                       double *f, phev_row_cache *c) {
+    double t = soc * PHEV_LUT_N;
+    if (t <= 0.0) t = 0.0;
+    if (t >= PHEV_LUT_N) t = PHEV_LUT_N - 1e-9;
+    if (!(t >= c->lo && t < c->lo + 1.0)) {
+        c->i = (int)t;
+        c->lo = c->i;
+    }
+    *f = t - c->lo;
+    return &p->lut[c->i];
+}
+
 #define PHEV_LERP(r, field, f) ((r)[0].field + (f) * ((r)[1].field - (r)[0].field))
 
 /* The power limits at a SOC: *p_max >= 0 deliverable, *p_min <= 0 acceptable. */

@@ -62,11 +62,12 @@ void phev_charge(const phev_charger *c, const phev_battery *b, const phev_pack_d
     double cutoff_a = c->cutoff_c_rate * phev_battery_capacity_ah(b);
     double p_cc_w = c->power_max_w * phev_table_eval(&c->efficiency, 1.0);
     double last_dc = NAN, last_wall = 0.0; /* the CC phase asks the same wall power every second */
+    phev_row_cache row = PHEV_ROW_CACHE_INIT;
     if (trace) trace->n = 0;
     while (soc < b->soc_full && acc.time_s < max_s) {
         trace_add(trace, soc, &acc);
         double f;
-        const phev_lut_row *r = phev_pack_row(p, soc, &f);
+        const phev_lut_row *r = phev_pack_row_cached(p, soc, &f, &row);
         /* The second at the CC power, computed beside the power limit (which it almost always
          * is) instead of after it: the chain from one second to the next is then one step. */
         double cyc = 0.0, current = 0.0, wear_cal = acc.wear_cal;

@@ -136,10 +136,12 @@ static void profile_add(phev_profile *p, int k, double u, double soc_after, doub
  * counted as a shortfall; charge it cannot take goes first to the friction brakes, then the fuel
  * cell is held back (returns the command actually used). */
 static double enforce_limits(const phev_day_env *env, const phev_pack_day *pack, int k, double soc,
-                             double u, double *p_batt, double *p_fc_bus, phev_day_result *out) {
+                             const phev_lut_row *r, double f, double u, double *p_batt,
+                             double *p_fc_bus, phev_day_result *out) {
     const phev_fuelcell *fc = &env->vehicle->fuelcell;
-    double p_max, p_min;
-    phev_pack_limits(pack, soc, &p_max, &p_min);
+    /* phev_pack_limits on the second's row */
+    double p_max = soc <= pack->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
+    double p_min = soc >= pack->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
     if (*p_batt > p_max) {
         out->shortfall_kwh += (*p_batt - p_max) / J_PER_KWH;
         out->infeasible_s++;
@@ -169,6 +171,7 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     double soc = carry->soc, u_prev = 0.0;
     phev_rule_state rs = {0};
     fc_memo memo = {NAN, 0.0, NAN, 0.0};
+    phev_row_cache row_cache = PHEV_ROW_CACHE_INIT;
     int next_pause = 0;
     out->soc_min = soc;
     for (int k = 0; k < d->n_steps; k++) {
@@ -186,17 +189,18 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         }
         double p_fc_bus = memo_bus(&memo, fc, u);
         double p_batt = bus - p_fc_bus;
-        u = enforce_limits(env, pack, k, soc, u, &p_batt, &p_fc_bus, out);
+        double f; /* the second's table row, for its limits, phi_dod and step */
+        const phev_lut_row *row = phev_pack_row_cached(pack, soc, &f, &row_cache);
+        u = enforce_limits(env, pack, k, soc, row, f, u, &p_batt, &p_fc_bus, out);
         double h2 = memo_h2(&memo, fc, u, carry->delta_fc);
         double uv = phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
         if (u_prev <= 0.0 && u > 0.0) out->fc_starts++;
         if (u > 0.0) sum->fc_on_s += 1.0;
-        double f;
-        const phev_lut_row *row = phev_pack_row(pack, soc, &f);
         sum->phi_sum += PHEV_LERP(row, phi, f);
         sum->penalty += phev_soft_penalty(obj, b->soc_min, b->soc_max, soc);
         double cyc0 = sum->wear_cyc, cal0 = sum->wear_cal, current;
-        double next = phev_pack_step(pack, soc, p_batt, &sum->wear_cyc, &sum->wear_cal, &current);
+        double next =
+            phev_pack_step_at(pack, row, f, soc, p_batt, &sum->wear_cyc, &sum->wear_cal, &current);
         sum->h2_kg += h2;
         sum->fc_uv += uv;
         sum->iv.h2_kg += h2;
