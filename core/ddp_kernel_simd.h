@@ -1,5 +1,5 @@
 /* The vector paths' body, written once over the operations each path defines (ddp_kernel_avx2.c,
- * ddp_kernel_avx512.c) and included by both: VW lanes of VD doubles, VM lane masks, VI 32-bit
+ * ddp_kernel_avx512.c) and included by both: VW lanes of VD doubles, VM lane masks, VI integer
  * row indices. Every lane performs the operations of ddp_kernel.c's dp_second() and battery.h's
  * phev_pack_step_at() in their order; the comments name the scalar line each step mirrors.
  *

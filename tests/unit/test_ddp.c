@@ -216,6 +216,10 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
                 p_fc[q] = (round % 3 == 0 ? 1.0 : (double)(q % 11) / 10.0) * fc_max *
                           (round % 4 == 1 ? 3.0 : 1.0);
             }
+            /* a soft window as wide as the hard limits in some rounds */
+            int wide = round % 5 == 2;
+            job.soc_min = wide ? f->pack.soc_hard_min : f->vehicle.battery.soc_min;
+            job.soc_max = wide ? f->pack.soc_hard_max : f->vehicle.battery.soc_max;
             int k0 = (int)(rng % (unsigned)steps), len = 50 + round * 150;
             int k1 = k0 + len > steps ? steps : k0 + len;
             phev_kernel_scalar(&job, k0, k1, p_fc, soc0, n, e0, w0, pn0);
