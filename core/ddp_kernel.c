@@ -58,6 +58,11 @@ void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) 
         t->rate[k][0] = pack->inv_rate[k];
         t->rate[k][1] = k < PHEV_RATE_LUT_N ? pack->inv_rate[k + 1] - pack->inv_rate[k] : 0.0;
     }
+    for (int j = 0; j < PHEV_RATE_LUT_N + 24; j++) {
+        int k = j - 8 < 0 ? 0 : j - 8 > PHEV_RATE_LUT_N ? PHEV_RATE_LUT_N : j - 8;
+        t->rate_v[j] = t->rate[k][0];
+        t->rate_d[j] = t->rate[k][1];
+    }
 }
 
 /* One second of the pack from the optimiser's side: a broken hard limit sets *bad (and the

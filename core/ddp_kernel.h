@@ -34,8 +34,11 @@ typedef struct {
     _Alignas(64) double row[2][PHEV_LUT_N + 1][PHEV_KROW_N];
     /* p_dis_max, p_chg_min, and their differences */
     _Alignas(64) double lim[PHEV_LUT_N + 1][4];
-    /* 1 / f_C and its difference (lead-acid's rate-dependent capacity) */
+    /* 1 / f_C and its difference (lead-acid's rate-dependent capacity), as pairs and as two
+     * arrays from entry -8 (rate_v[8 + k]), padded with the first and the last entry so that
+     * the 16 entries around any k can be read */
     _Alignas(64) double rate[PHEV_RATE_LUT_N + 1][2];
+    _Alignas(64) double rate_v[PHEV_RATE_LUT_N + 24], rate_d[PHEV_RATE_LUT_N + 24];
     /* Range extremes of the limits (sparse tables: level l holds, from each row, the smallest
      * p_dis_max and the largest p_chg_min of the next 2^l rows), less a margin: a second whose
      * powers all lie between the bounds of the rows its states read needs no limit lookups. */

@@ -103,11 +103,14 @@ KERNEL_ATTR static inline void lerp_limits(const char *base, const long long *of
 #define LERP_LIMITS(base, off, f, dis_max, chg_min)                                                \
     lerp_limits((base), (off), (f), (dis_max), (chg_min))
 
-KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off, VD g, VD *out) {
+KERNEL_ATTR static inline void lerp_rate(const phev_kernel_tables *t, VI k, VD g, VD *out) {
+    long long off[4];
+    const char *base = (const char *)t->rate;
+    offsets(k, 4, off);
     __m256d lo = pairs(base, off[0], off[2]), hi = pairs(base, off[1], off[3]);
     *out = V_ADD(_mm256_unpacklo_pd(lo, hi), V_MUL(g, _mm256_unpackhi_pd(lo, hi)));
 }
-#define LERP_RATE(base, off, g, out) lerp_rate((base), (off), (g), (out))
+#define LERP_RATE(t, k, g, out) lerp_rate((t), (k), (g), (out))
 
 #include "ddp_kernel_simd.h"
 

@@ -119,7 +119,22 @@ KERNEL_ATTR static inline void lerp_limits(const char *base, const long long *of
 #define LERP_LIMITS(base, off, f, dis_max, chg_min)                                                \
     lerp_limits((base), (off), (f), (dis_max), (chg_min))
 
-KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off, VD g, VD *out) {
+/* value + g * difference of each lane's rate entry. Usually (one power, close currents) every
+ * lane's entry lies within 8 of lane 0's: then two in-register permutes of the 16 entries around
+ * it; otherwise one pair per lane. */
+KERNEL_ATTR static inline void lerp_rate(const phev_kernel_tables *t, VI k, VD g, VD *out) {
+    long long k0 = _mm_cvtsi128_si64(_mm512_castsi512_si128(k));
+    __m512i at = _mm512_sub_epi64(k, _mm512_set1_epi64(k0 - 8)); /* 0..15 when within 8 */
+    if (!_mm512_cmpge_epu64_mask(at, _mm512_set1_epi64(16))) {
+        const double *v = t->rate_v + k0, *d = t->rate_d + k0; /* entries k0 - 8 .. k0 + 7 */
+        __m512d value = _mm512_permutex2var_pd(_mm512_loadu_pd(v), at, _mm512_loadu_pd(v + 8));
+        __m512d diff = _mm512_permutex2var_pd(_mm512_loadu_pd(d), at, _mm512_loadu_pd(d + 8));
+        *out = V_ADD(value, V_MUL(g, diff));
+        return;
+    }
+    long long off[8];
+    const char *base = (const char *)t->rate;
+    offsets(k, 4, off);
     const __m512i even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
     const __m512i odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
     __m512d z0 = _mm512_insertf64x4(_mm512_castpd256_pd512(pairs(base, off[0], off[1])),
@@ -130,7 +145,7 @@ KERNEL_ATTR static inline void lerp_rate(const char *base, const long long *off,
             diff = _mm512_permutex2var_pd(z0, odd, z1);
     *out = V_ADD(value, V_MUL(g, diff));
 }
-#define LERP_RATE(base, off, g, out) lerp_rate((base), (off), (g), (out))
+#define LERP_RATE(t, k, g, out) lerp_rate((t), (k), (g), (out))
 
 #include "ddp_kernel_simd.h"
 

@@ -46,7 +46,6 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     /* every state inside the soft window is off the hard limits */
     const int soft_inside_hard = pk->soc_hard_min < job->soc_min && job->soc_max < pk->soc_hard_max;
     const char *rows = (const char *)tb->row, *lims = (const char *)tb->lim;
-    const char *rates = (const char *)tb->rate;
     const long long charge_rows = (long long)sizeof tb->row[0];
     double all_floor, all_ceil; /* the bounds over every row */
     phev_kernel_limit_bounds(tb, 0, PHEV_LUT_N, &all_floor, &all_ceil);
@@ -151,13 +150,11 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 VD i = V_DIV(h_two_p, V_ADD(h_em, V_SQRT(h_disc)));
                 VD dq_dis = i;
                 if (has_rate) { /* dq = i * LERP(inv_rate at t = i * rate_scale) */
-                    long long off[VW];
                     VD tr = V_BLEND(h_dis, zero, V_MUL(i, rate_scale));
                     tr = V_BLEND(V_GE(tr, n_rate), tr, rate_top);
                     VI k_rate = V_TRUNC(tr);
                     VD g = V_SUB(tr, V_FROM_INT(k_rate)), inv_rate;
-                    OFFSETS(k_rate, 4, off);
-                    LERP_RATE(rates, off, g, &inv_rate);
+                    LERP_RATE(tb, k_rate, g, &inv_rate);
                     dq_dis = V_MUL(i, inv_rate);
                 }
                 VD dq = V_BLEND(h_dis, V_MUL(h_x, i), dq_dis); /* charging: LERP(eps) * i */
