@@ -74,6 +74,30 @@ static inline const phev_lut_row *phev_pack_row(const phev_pack_day *p, double s
     return &p->lut[i];
 }
 
+/* phev_pack_row for a chain of seconds whose SOC moves slowly (a charge crosses a row every
+ * ~15 s): while t stays on the last row, f = t - i uses the row's index kept as a double, so the
+ * next second need not wait for the integer conversions (the same row and f, bit for bit). */
+typedef struct {
+    int i;
+    double lo; /* i as a double; below 0 before the first row */
+} phev_row_cache;
+
+#define PHEV_ROW_CACHE_INIT                                                                        \
+    { 0, -2.0 }
+
+static inline const phev_lut_row *phev_pack_row_cached(const phev_pack_day *p, double soc,
+                                                       double *f, phev_row_cache *c) {
+    double t = soc * PHEV_LUT_N;
+    if (t <= 0.0) t = 0.0;
+    if (t >= PHEV_LUT_N) t = PHEV_LUT_N - 1e-9;
+    if (!(t >= c->lo && t < c->lo + 1.0)) {
+        c->i = (int)t;
+        c->lo = c->i;
+    }
+    *f = t - c->lo;
+    return &p->lut[c->i];
+}
+
 #define PHEV_LERP(r, field, f) ((r)[0].field + (f) * ((r)[1].field - (r)[0].field))
 
 /* The power limits at a SOC: *p_max >= 0 deliverable, *p_min <= 0 acceptable. */
@@ -86,7 +110,10 @@ static inline void phev_pack_limits(const phev_pack_day *p, double soc, double *
 }
 
 /* One second at battery power p_w (positive = discharge) on an already located table row: the
- * optimiser checks its limits on the same row, so the table is read once a second. */
+ * optimiser checks its limits on the same row, so the table is read once a second. The
+ * discriminant's 4 R P is formed as R (4 P): scaling by 4 is exact, so both orders round the
+ * same product once (bit-identical), and 4 P needs no table value, which shortens the chain
+ * from one second to the next. */
 static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_row *r, double f,
                                        double soc, double p_w, double *wear_cyc, double *wear_cal,
                                        double *current_a) {
@@ -95,7 +122,7 @@ static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_ro
     *wear_cal += PHEV_LERP(r, cal, f);
     if (p_w >= 0.0) {
         double res = PHEV_LERP(r, r_dis, f);
-        double disc = em * em - 4.0 * res * p_w;
+        double disc = em * em - res * (4.0 * p_w);
         double i = 2.0 * p_w / (em + sqrt(disc > 0.0 ? disc : 0.0));
         dq = i;
         if (p->has_rate) {
@@ -109,7 +136,7 @@ static inline double phev_pack_step_at(const phev_pack_day *p, const phev_lut_ro
         *current_a = i;
     } else {
         double res = PHEV_LERP(r, r_chg, f);
-        double i = 2.0 * p_w / (em + sqrt(em * em - 4.0 * res * p_w));
+        double i = 2.0 * p_w / (em + sqrt(em * em - res * (4.0 * p_w)));
         dq = PHEV_LERP(r, eps, f) * i;
         *current_a = i;
     }

@@ -76,6 +76,33 @@ static double interval_square(const phev_day_env *env, const phev_objective *obj
     return c_h2 * c_h2 + c_b * c_b + c_fc * c_fc;
 }
 
+/* The fuel cell's hydrogen flow and bus power at the last command asked for: a schedule holds
+ * its command for a whole decision interval, so most seconds ask again for the same one (the
+ * same bits: -0 and +0 give differently signed powers). */
+typedef struct {
+    double u_h2, h2, u_bus, bus;
+} fc_memo;
+
+static int same_bits(double a, double b) {
+    return memcmp(&a, &b, sizeof a) == 0;
+}
+
+static double memo_h2(fc_memo *m, const phev_fuelcell *fc, double u, double delta_fc) {
+    if (!same_bits(u, m->u_h2)) {
+        m->u_h2 = u;
+        m->h2 = phev_fc_h2_kg_s(fc, u, delta_fc);
+    }
+    return m->h2;
+}
+
+static double memo_bus(fc_memo *m, const phev_fuelcell *fc, double u) {
+    if (!same_bits(u, m->u_bus)) {
+        m->u_bus = u;
+        m->bus = phev_fc_bus_w(fc, u);
+    }
+    return m->bus;
+}
+
 static double command_at(const phev_strategy *s, phev_rule_state *rs, int k, double soc,
                          double bus_w, const phev_vehicle *v, const phev_pack_day *pack) {
     if (s->kind == PHEV_STRATEGY_SCHEDULE || s->kind == PHEV_STRATEGY_DDP ||
@@ -112,10 +139,12 @@ static void profile_add(phev_profile *p, int k, double u, double soc_after, doub
  * counted as a shortfall; charge it cannot take goes first to the friction brakes, then the fuel
  * cell is held back (returns the command actually used). */
 static double enforce_limits(const phev_day_env *env, const phev_pack_day *pack, int k, double soc,
-                             double u, double *p_batt, double *p_fc_bus, phev_day_result *out) {
+                             const phev_lut_row *r, double f, double u, double *p_batt,
+                             double *p_fc_bus, phev_day_result *out) {
     const phev_fuelcell *fc = &env->vehicle->fuelcell;
-    double p_max, p_min;
-    phev_pack_limits(pack, soc, &p_max, &p_min);
+    /* phev_pack_limits on the second's row */
+    double p_max = soc <= pack->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
+    double p_min = soc >= pack->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
     if (*p_batt > p_max) {
         out->shortfall_kwh += (*p_batt - p_max) / J_PER_KWH;
         out->infeasible_s++;
@@ -144,6 +173,8 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     const phev_demand *d = env->demand;
     double soc = carry->soc, u_prev = 0.0;
     phev_rule_state rs = {0};
+    fc_memo memo = {NAN, 0.0, NAN, 0.0};
+    phev_row_cache row_cache = PHEV_ROW_CACHE_INIT;
     int next_pause = 0;
     out->soc_min = soc;
     for (int k = 0; k < d->n_steps; k++) {
@@ -156,23 +187,24 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         }
         double bus = d->bus_w[k];
         double u = command_at(s, &rs, k, soc, bus, v, pack);
-        if (sum->h2_kg + phev_fc_h2_kg_s(fc, u, carry->delta_fc) > fc->h2_tank_kg) {
+        if (sum->h2_kg + memo_h2(&memo, fc, u, carry->delta_fc) > fc->h2_tank_kg) {
             u = 0.0;
             out->curtailed_s++;
         }
-        double p_fc_bus = phev_fc_bus_w(fc, u);
+        double p_fc_bus = memo_bus(&memo, fc, u);
         double p_batt = bus - p_fc_bus;
-        u = enforce_limits(env, pack, k, soc, u, &p_batt, &p_fc_bus, out);
-        double h2 = phev_fc_h2_kg_s(fc, u, carry->delta_fc);
+        double f; /* the second's table row, for its limits, phi_dod and step */
+        const phev_lut_row *row = phev_pack_row_cached(pack, soc, &f, &row_cache);
+        u = enforce_limits(env, pack, k, soc, row, f, u, &p_batt, &p_fc_bus, out);
+        double h2 = memo_h2(&memo, fc, u, carry->delta_fc);
         double uv = phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
         if (u_prev <= 0.0 && u > 0.0) out->fc_starts++;
         if (u > 0.0) sum->fc_on_s += 1.0;
-        double f;
-        const phev_lut_row *row = phev_pack_row(pack, soc, &f);
         sum->phi_sum += PHEV_LERP(row, phi, f);
         sum->penalty += phev_soft_penalty(obj, b->soc_min, b->soc_max, soc);
         double cyc0 = sum->wear_cyc, cal0 = sum->wear_cal, current;
-        double next = phev_pack_step(pack, soc, p_batt, &sum->wear_cyc, &sum->wear_cal, &current);
+        double next =
+            phev_pack_step_at(pack, row, f, soc, p_batt, &sum->wear_cyc, &sum->wear_cal, &current);
         sum->h2_kg += h2;
         sum->fc_uv += uv;
         sum->iv.h2_kg += h2;

@@ -2,19 +2,14 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define J_PER_KWH 3.6e6
-#define BLOCK 8        /* grid points stepped together: independent chains hide the sqrt latency */
 #define GRID_SNAP 1e-9 /* a SOC this close (in grid cells) to a grid point is on it */
-
-/* One day's problem as the workers see it. */
-typedef struct {
-    const phev_day_env *env;
-    const phev_pack_day *pack;
-    const phev_objective *obj;
-} day_job;
 
 struct phev_dp {
     phev_dp_params p;
@@ -22,9 +17,13 @@ struct phev_dp {
     /* per day */
     int n_stages, n_prev;
     double gmin, dx;
+    void *block;                  /* every table below */
     double *grid;                 /* soc_points */
     double *fc_bus_w, *u;         /* u_points */
+    double *fc_rep;               /* [level][point]: fc_bus_w[level] repeated */
     double *c_h2, *c_fc_fixed;    /* [stage][level], money */
+    double *c_fc_change;          /* [from level][level]: the command change's fuel-cell money */
+    double *base, *ctg_end;       /* [level][point]: a stage's terms independent of the entry */
     double *soc_end, *wear, *pen; /* [stage][level][point] */
     double *cost_to_go;           /* [stage + 1][prev][point] */
     double *schedule;             /* max_stages */
@@ -34,13 +33,36 @@ struct phev_dp {
     /* workers */
     int n_threads;
     pthread_t *threads;
-    pthread_barrier_t start, done;
+    pthread_barrier_t start, ranges, done; /* ranges: the workers but the last, with the caller */
     int quit;
-    day_job job;
+    atomic_int next_task;
+    atomic_int ranges_ready; /* the reachable ranges (what the tasks read) are computed */
+    /* the day's stepping problem */
+    phev_kernel_fn kernel;
+    phev_kernel_tables *tables;
+    phev_kernel_job job;
+    const phev_day_env *env;
+    const phev_objective *obj;
+    int n_steps;
+    phev_dp_timing timing;
+    int solved; /* the last day computed its own solution (reuse_tol: or an anchor's) */
+    /* cross-day reuse: the anchor the kept solution was computed for */
+    phev_pack_day *anchor_pack;
+    int have_anchor;
+    phev_carry anchor;
+    const phev_demand *anchor_demand;
+    const phev_prices *anchor_prices;
+    phev_objective anchor_obj;
 };
 
+static double now_ms(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
 phev_dp_params phev_dp_params_default(void) {
-    phev_dp_params p = {200, 101, 11, NAN, NAN, 1};
+    phev_dp_params p = {200, 101, 11, NAN, NAN, 1, PHEV_KERNEL_AUTO, 0.0};
     return p;
 }
 
@@ -58,6 +80,12 @@ int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
     if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
         return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
                          p->u_points);
+    if (!(p->reuse_tol >= 0.0 && p->reuse_tol <= PHEV_DP_MAX_REUSE_TOL))
+        return phev_fail(err, "/dp/reuse_tol", "must be 0 (solve every day) to %g, got %g",
+                         PHEV_DP_MAX_REUSE_TOL, p->reuse_tol);
+    if (!phev_kernel_available(p->kernel))
+        return phev_fail(err, "/dp/kernel", "the %s path is not supported by this processor",
+                         phev_kernel_name(p->kernel));
     if (p->threads < 1 || p->threads > PHEV_DP_MAX_THREADS)
         return phev_fail(err, "/dp/threads", "must be 1 to %d, got %d", PHEV_DP_MAX_THREADS,
                          p->threads);
@@ -89,66 +117,19 @@ static size_t ctg(const phev_dp *dp, int s, int prev, int i) {
     return ((size_t)s * dp->n_prev + (size_t)prev) * dp->p.soc_points + (size_t)i;
 }
 
-/* One second of the pack from the optimiser's side: a broken hard limit sets *bad (and the
- * second runs at zero power so the chain stays finite; the point is discarded). */
-static inline double dp_second(const phev_pack_day *pk, double soc, double p, double regen,
-                               double *wear, int *bad) {
-    double f, cur;
-    const phev_lut_row *r = phev_pack_row(pk, soc, &f);
-    double p_max = soc <= pk->soc_hard_min ? 0.0 : PHEV_LERP(r, p_dis_max, f);
-    double p_min = soc >= pk->soc_hard_max ? 0.0 : PHEV_LERP(r, p_chg_min, f);
-    if (p < p_min) p += regen < p_min - p ? regen : p_min - p;
-    if (p > p_max || p < p_min) {
-        *bad = 1;
-        p = 0.0;
-    }
-    return phev_pack_step_at(pk, r, f, soc, p, wear, wear, &cur);
-}
-
-/* Simulates one stage with constant fuel-cell bus power from `n` start SOCs (n <= BLOCK).
- * A broken hard limit makes the point infeasible: its end SOC becomes NAN. */
-static void simulate_block(const day_job *job, int k0, int k1, double p_fc_bus, const double *soc0,
-                           int n, double *soc_out, double *wear_out, double *pen_out) {
-    const phev_pack_day *pk = job->pack;
-    const phev_demand *d = job->env->demand;
-    const phev_cycle *c = job->env->cycle;
-    const phev_battery *b = &job->env->vehicle->battery;
-    const phev_objective *o = job->obj;
-    double soc[BLOCK], wear[BLOCK], pen[BLOCK];
-    int bad[BLOCK];
-    for (int q = 0; q < n; q++) {
-        soc[q] = soc0[q];
-        wear[q] = pen[q] = 0.0;
-        bad[q] = 0;
-    }
-    int pause = 0;
-    while (pause < c->n_pauses && c->pauses[pause].at < k0) pause++;
-    for (int k = k0; k < k1; k++) {
-        for (; pause < c->n_pauses && c->pauses[pause].at == k; pause++)
-            for (int q = 0; q < n; q++)
-                wear[q] += phev_pack_calendar_rate(pk, soc[q]) * c->pauses[pause].duration_s;
-        const double p = d->bus_w[k] - p_fc_bus, regen = d->regen_w[k];
-        for (int q = 0; q < n; q++) {
-            if (soc[q] < b->soc_min || soc[q] > b->soc_max)
-                pen[q] += phev_soft_penalty(o, b->soc_min, b->soc_max, soc[q]);
-            soc[q] = dp_second(pk, soc[q], p, regen, &wear[q], &bad[q]);
-        }
-    }
-    for (int q = 0; q < n; q++) {
-        bad[q] |= soc[q] < b->soc_hard_min || soc[q] > b->soc_hard_max;
-        soc_out[q] = bad[q] ? NAN : soc[q];
-        wear_out[q] = wear[q];
-        pen_out[q] = pen[q];
-    }
-}
-
-void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
-                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
-                            const double *soc0, int n, double *soc_end, double *wear, double *pen) {
-    day_job job = {env, pack, obj};
-    for (int i = 0; i < n; i += BLOCK)
-        simulate_block(&job, k0, k1, p_fc_bus, soc0 + i, n - i < BLOCK ? n - i : BLOCK, soc_end + i,
-                       wear + i, pen + i);
+void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phev_pack_day *pack,
+                        const phev_kernel_tables *tables, const phev_objective *obj) {
+    const phev_battery *b = &env->vehicle->battery;
+    job->pack = pack;
+    job->tables = tables;
+    job->bus_w = env->demand->bus_w;
+    job->regen_w = env->demand->regen_w;
+    job->pauses = env->cycle->pauses;
+    job->n_pauses = env->cycle->n_pauses;
+    job->soc_min = b->soc_min;
+    job->soc_max = b->soc_max;
+    job->soft_weight = obj->soft_weight;
+    job->soft_width = obj->soft_width;
 }
 
 static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
@@ -160,20 +141,35 @@ static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1
 /* All grid points of one (stage, level) task. */
 static void run_task(phev_dp *dp, int task) {
     int s = task / dp->p.u_points, j = task % dp->p.u_points, k0, k1;
-    stage_bounds(dp, s, dp->job.env->demand->n_steps, &k0, &k1);
+    stage_bounds(dp, s, dp->n_steps, &k0, &k1);
     for (int i = 0; i < dp->i_lo[s]; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
     for (int i = dp->i_hi[s] + 1; i < dp->p.soc_points; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
-    for (int i = dp->i_lo[s]; i <= dp->i_hi[s]; i += BLOCK) {
-        int n = dp->i_hi[s] + 1 - i < BLOCK ? dp->i_hi[s] + 1 - i : BLOCK;
-        size_t c = cell(dp, s, j, i);
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &dp->grid[i], n, &dp->soc_end[c],
-                       &dp->wear[c], &dp->pen[c]);
-    }
+    int lo = dp->i_lo[s], n = dp->i_hi[s] + 1 - lo;
+    size_t c = cell(dp, s, j, lo);
+    dp->kernel(&dp->job, k0, k1, &dp->fc_rep[(size_t)j * dp->p.soc_points + (size_t)lo],
+               &dp->grid[lo], n, &dp->soc_end[c], &dp->wear[c], &dp->pen[c]);
 }
 
+static void terminal_cost(phev_dp *dp);
+
+/* A worker's part of the day: the last worker first computes the terminal cost (a serial
+ * charge simulation that would otherwise wait for the stage simulations), then every worker
+ * takes the next (stage, level) task, the largest stages first. Which worker computes a task
+ * does not change its result. */
 static void run_share(phev_dp *dp, int worker) {
     int tasks = dp->n_stages * dp->p.u_points;
-    for (int t = worker; t < tasks; t += dp->n_threads) run_task(dp, t);
+    if (worker == dp->n_threads - 1) {
+        terminal_cost(dp);
+        /* the caller computed the reachable ranges meanwhile (a shorter chain than the charge) */
+        while (!atomic_load_explicit(&dp->ranges_ready, memory_order_acquire)) sched_yield();
+    } else if (worker > 0) {
+        pthread_barrier_wait(&dp->ranges);
+    }
+    for (;;) {
+        int t = atomic_fetch_add(&dp->next_task, 1);
+        if (t >= tasks) break;
+        run_task(dp, tasks - 1 - t);
+    }
 }
 
 typedef struct {
@@ -192,47 +188,54 @@ static void *worker_main(void *arg) {
     }
 }
 
+/* Every table of the solver in one block, so that a solver freed and created again (a sweep
+ * creates one per cell) gets the same memory back from the allocator instead of fresh pages,
+ * which the kernel would have to fault in and clear. The large tables are not cleared: every
+ * slot is written before it is read (points outside a stage's reachable range get a NAN end
+ * SOC and are never read otherwise). */
+static void *carve(char **cursor, size_t bytes) {
+    void *p = *cursor;
+    *cursor += (bytes + 63) / 64 * 64;
+    return p;
+}
+
 static int alloc_all(phev_dp *dp) {
-    int ns = dp->p.soc_points, nu = dp->p.u_points, st = dp->max_stages;
-    size_t cells = (size_t)st * nu * ns;
-    dp->grid = calloc((size_t)ns, sizeof(double));
-    dp->fc_bus_w = calloc((size_t)nu, sizeof(double));
-    dp->u = calloc((size_t)nu, sizeof(double));
-    dp->c_h2 = calloc((size_t)st * nu, sizeof(double));
-    dp->c_fc_fixed = calloc((size_t)st * nu, sizeof(double));
-    dp->soc_end = calloc(cells, sizeof(double));
-    dp->wear = calloc(cells, sizeof(double));
-    dp->pen = calloc(cells, sizeof(double));
-    dp->cost_to_go = calloc((size_t)(st + 1) * nu * ns, sizeof(double));
-    dp->schedule = calloc((size_t)st, sizeof(double));
-    dp->i_lo = calloc((size_t)st, sizeof(int));
-    dp->i_hi = calloc((size_t)st, sizeof(int));
-    dp->trace_soc = calloc(PHEV_DAY_S + 1, sizeof(double));
-    dp->trace_wall = calloc(PHEV_DAY_S + 1, sizeof(double));
-    dp->trace_cal = calloc(PHEV_DAY_S + 1, sizeof(double));
-    return dp->grid && dp->fc_bus_w && dp->u && dp->c_h2 && dp->c_fc_fixed && dp->soc_end &&
-                   dp->wear && dp->pen && dp->cost_to_go && dp->schedule && dp->i_lo && dp->i_hi &&
-                   dp->trace_soc && dp->trace_wall && dp->trace_cal
-               ? 0
-               : -1;
+    size_t ns = (size_t)dp->p.soc_points, nu = (size_t)dp->p.u_points, st = (size_t)dp->max_stages;
+    size_t cells = st * nu * ns, d = sizeof(double), trace = (PHEV_DAY_S + 1) * d;
+    size_t small =
+        (2 * ns + 2 * nu + 3 * nu * ns + 3 * st * nu + nu * nu + st) * d + 2 * st * sizeof(int);
+    size_t bytes = sizeof *dp->tables + small + 3 * cells * d + (st + 1) * nu * ns * d + 3 * trace +
+                   (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
+    dp->block = aligned_alloc(64, (bytes + 63) / 64 * 64);
+    if (!dp->block) return -1;
+    char *at = dp->block;
+    dp->tables = carve(&at, sizeof *dp->tables);
+    dp->grid = carve(&at, ns * d);
+    dp->fc_bus_w = carve(&at, nu * d);
+    dp->u = carve(&at, nu * d);
+    dp->fc_rep = carve(&at, nu * ns * d);
+    dp->c_h2 = carve(&at, st * nu * d);
+    dp->c_fc_fixed = carve(&at, st * nu * d);
+    dp->c_fc_change = carve(&at, nu * nu * d);
+    dp->base = carve(&at, nu * ns * d);
+    dp->ctg_end = carve(&at, nu * ns * d);
+    dp->schedule = carve(&at, st * d);
+    dp->i_lo = carve(&at, st * sizeof(int));
+    dp->i_hi = carve(&at, st * sizeof(int));
+    memset(dp->grid, 0, (size_t)(at - (char *)dp->grid)); /* the small ones, for tidiness */
+    dp->soc_end = carve(&at, cells * d);
+    dp->wear = carve(&at, cells * d);
+    dp->pen = carve(&at, cells * d);
+    dp->cost_to_go = carve(&at, (st + 1) * nu * ns * d);
+    dp->trace_soc = carve(&at, trace);
+    dp->trace_wall = carve(&at, trace);
+    dp->trace_cal = carve(&at, trace);
+    dp->anchor_pack = dp->p.reuse_tol > 0.0 ? carve(&at, sizeof *dp->anchor_pack) : NULL;
+    return 0;
 }
 
 static void free_all(phev_dp *dp) {
-    free(dp->grid);
-    free(dp->fc_bus_w);
-    free(dp->u);
-    free(dp->c_h2);
-    free(dp->c_fc_fixed);
-    free(dp->soc_end);
-    free(dp->wear);
-    free(dp->pen);
-    free(dp->cost_to_go);
-    free(dp->schedule);
-    free(dp->i_lo);
-    free(dp->i_hi);
-    free(dp->trace_soc);
-    free(dp->trace_wall);
-    free(dp->trace_cal);
+    free(dp->block);
 }
 
 int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_error *err) {
@@ -241,6 +244,7 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
     phev_dp *dp = calloc(1, sizeof *dp);
     if (!dp) return phev_fail(err, "/dp", "out of memory");
     dp->p = *p;
+    dp->kernel = phev_kernel_get(p->kernel);
     dp->max_steps = max_steps;
     dp->max_stages = n_stages_for(max_steps, p->decision_s);
     if (alloc_all(dp)) {
@@ -251,6 +255,7 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
     dp->n_threads = p->threads;
     if (dp->n_threads > 1) {
         pthread_barrier_init(&dp->start, NULL, (unsigned)dp->n_threads);
+        if (dp->n_threads > 2) pthread_barrier_init(&dp->ranges, NULL, (unsigned)dp->n_threads - 1);
         pthread_barrier_init(&dp->done, NULL, (unsigned)dp->n_threads);
         dp->threads = calloc((size_t)dp->n_threads, sizeof *dp->threads);
         for (int t = 1; t < dp->n_threads; t++) {
@@ -271,6 +276,7 @@ void phev_dp_destroy(phev_dp *dp) {
         pthread_barrier_wait(&dp->start);
         for (int t = 1; t < dp->n_threads; t++) pthread_join(dp->threads[t], NULL);
         pthread_barrier_destroy(&dp->start);
+        if (dp->n_threads > 2) pthread_barrier_destroy(&dp->ranges);
         pthread_barrier_destroy(&dp->done);
         free(dp->threads);
     }
@@ -278,10 +284,15 @@ void phev_dp_destroy(phev_dp *dp) {
     free(dp);
 }
 
-static double stage_objective(const phev_objective *o, double c_h2, double c_b, double c_fc,
-                              double pen) {
-    if (o->kind == PHEV_OBJECTIVE_LINEAR) return c_h2 + c_b + c_fc + pen;
-    return c_h2 * c_h2 + c_b * c_b + c_fc * c_fc + pen;
+/* A stage's objective c_h2 + c_b + c_fc + pen (or the sum of squares), in two parts: the
+ * hydrogen and wear terms, then the fuel-cell money (which depends on the level the stage is
+ * entered from) and the penalty, added in the same order as one expression would. */
+static double stage_base(const phev_objective *o, double c_h2, double c_b) {
+    return o->kind == PHEV_OBJECTIVE_LINEAR ? c_h2 + c_b : c_h2 * c_h2 + c_b * c_b;
+}
+
+static double stage_with_fc(const phev_objective *o, double base, double c_fc, double pen) {
+    return o->kind == PHEV_OBJECTIVE_LINEAR ? base + c_fc + pen : base + c_fc * c_fc + pen;
 }
 
 /* Cost-to-go of level j's table at a SOC, linear between grid points; +inf off the grid. A SOC
@@ -329,7 +340,14 @@ static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *
     for (int j = 0; j < dp->p.u_points; j++) {
         dp->u[j] = (double)j / (dp->p.u_points - 1);
         dp->fc_bus_w[j] = phev_fc_bus_w(fc, dp->u[j]);
+        for (int i = 0; i < dp->p.soc_points; i++)
+            dp->fc_rep[(size_t)j * dp->p.soc_points + (size_t)i] = dp->fc_bus_w[j];
     }
+    for (int a = 0; a < dp->p.u_points; a++)
+        for (int j = 0; j < dp->p.u_points; j++)
+            dp->c_fc_change[a * dp->p.u_points + j] =
+                env->fc_cost *
+                phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[a], dp->u[j]));
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
@@ -347,8 +365,11 @@ static void prepare_day(phev_dp *dp, const phev_day_env *env, const phev_carry *
 
 /* Terminal cost on the grid: recharge money and the rest of the day's calendar wear, read off
  * one charge from the bottom of the grid (a charge from any SOC is the tail of that one). */
-static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
-                          const phev_objective *obj) {
+static void terminal_cost(phev_dp *dp) {
+    double t0 = now_ms();
+    const phev_day_env *env = dp->env;
+    const phev_pack_day *pack = dp->job.pack;
+    const phev_objective *obj = dp->obj;
     const phev_vehicle *v = env->vehicle;
     phev_charge_trace tr = {PHEV_DAY_S + 1, 0, dp->trace_soc, dp->trace_wall, dp->trace_cal};
     phev_charge_result ch;
@@ -385,6 +406,7 @@ static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_
         double j = obj->kind == PHEV_OBJECTIVE_LINEAR ? c_g + c_b : c_g * c_g + c_b * c_b;
         for (int p = 0; p < dp->n_prev; p++) dp->cost_to_go[ctg(dp, dp->n_stages, p, i)] = j;
     }
+    dp->timing.terminal_ms = now_ms() - t0;
 }
 
 /* The objective of taking level j at stage s from a simulated (soc_end, wear, pen), arriving
@@ -392,33 +414,71 @@ static void terminal_cost(phev_dp *dp, const phev_day_env *env, const phev_pack_
 static double choice_value(const phev_dp *dp, const phev_day_env *env, const phev_objective *obj,
                            int s, int prev, int j, double soc_end, double wear, double pen) {
     if (isnan(soc_end)) return INFINITY;
-    const phev_fuelcell *fc = &env->vehicle->fuelcell;
     double c_fc = dp->c_fc_fixed[s * dp->p.u_points + j];
-    if (dp->n_prev > 1)
-        c_fc += env->fc_cost *
-                phev_fc_delta_of_uv(fc, phev_fc_transition_uv(fc, dp->u[prev], dp->u[j]));
+    if (dp->n_prev > 1) c_fc += dp->c_fc_change[prev * dp->p.u_points + j];
     double c_b = obj->battery_wear ? env->battery_cost * wear : 0.0;
-    double g = stage_objective(obj, dp->c_h2[s * dp->p.u_points + j], c_b, c_fc, pen);
+    double g =
+        stage_with_fc(obj, stage_base(obj, dp->c_h2[s * dp->p.u_points + j], c_b), c_fc, pen);
     return g + interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, soc_end);
 }
 
+/* best[i] = min(best[i], stage objective + cost-to-go) over points lo..hi of one level, in
+ * choice_value()'s order of operations. */
+static void min_linear(double *best, const double *base, double c_fc, const double *pen,
+                       const double *end, int lo, int hi) {
+    for (int i = lo; i <= hi; i++) {
+        double v = base[i] + c_fc + pen[i] + end[i];
+        best[i] = v < best[i] ? v : best[i];
+    }
+}
+
+static void min_quadratic(double *best, const double *base, double c_fc, const double *pen,
+                          const double *end, int lo, int hi) {
+    double fc2 = c_fc * c_fc;
+    for (int i = lo; i <= hi; i++) {
+        double v = base[i] + fc2 + pen[i] + end[i];
+        best[i] = v < best[i] ? v : best[i];
+    }
+}
+
+/* The recursion, choice_value() term by term: what does not depend on the level a stage is
+ * entered from (the hydrogen and wear terms, the cost-to-go at the end point) is computed once
+ * per (stage, level, point), the fuel-cell money per entering level, the minimum over levels in
+ * the same order as choice by choice. Points the day cannot reach were not simulated (end SOC
+ * NAN, every choice infinite) and are set at once. */
 static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective *obj) {
-    int n_steps = env->demand->n_steps;
+    int n_steps = env->demand->n_steps, ns = dp->p.soc_points, nu = dp->p.u_points;
+    double wear_price = obj->battery_wear ? env->battery_cost : 0.0;
     for (int s = dp->n_stages - 1; s >= 0; s--) {
-        int k0, k1;
+        int k0, k1, lo = dp->i_lo[s], hi = dp->i_hi[s];
         stage_bounds(dp, s, n_steps, &k0, &k1);
+        for (int j = 0; j < nu; j++) {
+            double c_h2 = dp->c_h2[s * nu + j];
+            double *base = &dp->base[(size_t)j * ns], *end = &dp->ctg_end[(size_t)j * ns];
+            for (int i = lo; i <= hi; i++) {
+                size_t c = cell(dp, s, j, i);
+                double c_b = obj->battery_wear ? wear_price * dp->wear[c] : 0.0;
+                base[i] = stage_base(obj, c_h2, c_b);
+                end[i] = interp_ctg(dp, s + 1, dp->n_prev > 1 ? j : 0, dp->soc_end[c]);
+            }
+        }
         int off_at_start = pause_at(env->cycle, k0);
         for (int p = 0; p < dp->n_prev; p++) {
-            int prev = off_at_start ? 0 : p;
-            for (int i = 0; i < dp->p.soc_points; i++) {
-                double best = INFINITY;
-                for (int j = 0; j < dp->p.u_points; j++) {
-                    size_t c = cell(dp, s, j, i);
-                    double v = choice_value(dp, env, obj, s, prev, j, dp->soc_end[c], dp->wear[c],
-                                            dp->pen[c]);
-                    if (v < best) best = v;
-                }
-                dp->cost_to_go[ctg(dp, s, p, i)] = best;
+            double *best = &dp->cost_to_go[ctg(dp, s, p, 0)];
+            if (off_at_start && p > 0) { /* entered with the stack off whatever the level */
+                memcpy(best, &dp->cost_to_go[ctg(dp, s, 0, 0)], (size_t)ns * sizeof *best);
+                continue;
+            }
+            for (int i = 0; i < ns; i++) best[i] = INFINITY;
+            for (int j = 0; j < nu; j++) {
+                double c_fc = dp->c_fc_fixed[s * nu + j];
+                if (dp->n_prev > 1) c_fc += dp->c_fc_change[p * nu + j];
+                const double *base = &dp->base[(size_t)j * ns], *end = &dp->ctg_end[(size_t)j * ns];
+                const double *pen = &dp->pen[cell(dp, s, j, 0)];
+                if (obj->kind == PHEV_OBJECTIVE_LINEAR)
+                    min_linear(best, base, c_fc, pen, end, lo, hi);
+                else
+                    min_quadratic(best, base, c_fc, pen, end, lo, hi);
             }
         }
     }
@@ -435,14 +495,16 @@ static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carr
         if (pause_at(env->cycle, k0)) prev = 0;
         double best = INFINITY, best_soc = soc;
         int best_j = dp->p.u_points - 1; /* nothing feasible: the most fuel-cell support */
+        double from[PHEV_DP_MAX_U_POINTS], e[PHEV_DP_MAX_U_POINTS], w[PHEV_DP_MAX_U_POINTS],
+            pn[PHEV_DP_MAX_U_POINTS];
+        for (int j = 0; j < dp->p.u_points; j++) from[j] = soc;
+        dp->kernel(&dp->job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
         for (int j = 0; j < dp->p.u_points; j++) {
-            double e, w, pn;
-            simulate_block(&dp->job, k0, k1, dp->fc_bus_w[j], &soc, 1, &e, &w, &pn);
-            double v = choice_value(dp, env, obj, s, prev, j, e, w, pn);
+            double v = choice_value(dp, env, obj, s, prev, j, e[j], w[j], pn[j]);
             if (v < best) {
                 best = v;
                 best_j = j;
-                best_soc = e;
+                best_soc = e[j];
             }
         }
         dp->schedule[s] = dp->u[best_j];
@@ -463,22 +525,81 @@ static int grid_index(const phev_dp *dp, double soc, int round_up) {
     return t < 0 ? 0 : t > last ? last : (int)t;
 }
 
-static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0) {
+static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0, int widen) {
     int n_steps = env->demand->n_steps, last = dp->p.soc_points - 1;
     int a = grid_index(dp, soc0, 0), b = grid_index(dp, soc0, 1);
     for (int s = 0; s < dp->n_stages; s++) {
+        a = a - widen > 0 ? a - widen : 0;
+        b = b + widen < last ? b + widen : last;
         dp->i_lo[s] = a;
         dp->i_hi[s] = b;
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
-        double lo, hi, w, pn;
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[0], &dp->grid[a], 1, &lo, &w, &pn);
-        simulate_block(&dp->job, k0, k1, dp->fc_bus_w[dp->p.u_points - 1], &dp->grid[b], 1, &hi, &w,
-                       &pn);
-        a = isnan(lo) ? 0 : grid_index(dp, lo, 0);
-        b = isnan(hi) ? last : grid_index(dp, hi, 1);
+        /* the lowest point under u = 0 and the highest under u = 1, side by side */
+        double from[2] = {dp->grid[a], dp->grid[b]},
+               p_fc[2] = {dp->fc_bus_w[0], dp->fc_bus_w[dp->p.u_points - 1]};
+        double end[2], w[2], pn[2];
+        /* two chains: the scalar path's shorter latency per second beats a vector's width */
+        phev_kernel_scalar(&dp->job, k0, k1, p_fc, from, 2, end, w, pn);
+        a = isnan(end[0]) ? 0 : grid_index(dp, end[0], 0);
+        b = isnan(end[1]) ? last : grid_index(dp, end[1], 1);
         if (a > b) a = b;
     }
+}
+
+/* The backward solution for a day from `carry` on `pack`: grid and tables, reachable range
+ * (widened by `widen` grid points on each side), stage simulations with the terminal cost, the
+ * recursion. */
+static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
+                  const phev_carry *carry, const phev_objective *obj, int widen) {
+    phev_dp_timing *tm = &dp->timing;
+    double t0 = now_ms();
+    prepare_day(dp, env, carry);
+    dp->env = env;
+    dp->obj = obj;
+    phev_kernel_tables_build(pack, dp->tables);
+    phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
+    double t1 = now_ms();
+    /* the workers start (the last with the terminal cost) while this thread finds the ranges */
+    atomic_store(&dp->next_task, 0);
+    atomic_store(&dp->ranges_ready, 0);
+    if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
+    reachable_range(dp, env, carry->soc, widen);
+    atomic_store_explicit(&dp->ranges_ready, 1, memory_order_release);
+    if (dp->n_threads > 2) pthread_barrier_wait(&dp->ranges);
+    double t2 = now_ms();
+    run_share(dp, 0);
+    if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
+    double t3 = now_ms();
+    dp->state_seconds = 0.0;
+    for (int s = 0; s < dp->n_stages; s++) {
+        int k0, k1;
+        stage_bounds(dp, s, dp->n_steps, &k0, &k1);
+        dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
+    }
+    backward(dp, env, obj);
+    tm->prepare_ms = t1 - t0;
+    tm->reachable_ms = t2 - t1;
+    tm->stages_ms = t3 - t2;
+    tm->backward_ms = now_ms() - t3;
+}
+
+/* Cross-day reuse (reuse_tol > 0): the solution is computed for the day's anchor, a function of
+ * its state alone (degradations rounded down to multiples of the tolerance, the start SOC to the
+ * nearest grid point), and kept while the anchor does not change. The anchor being a function of
+ * the state, a run resumed on any day computes the days it would have computed. */
+static int anchor_changed(phev_dp *dp, const phev_day_env *env, const phev_carry *carry,
+                          const phev_objective *obj, phev_carry *anchor) {
+    double tol = dp->p.reuse_tol;
+    anchor->delta_b = floor(carry->delta_b / tol) * tol;
+    anchor->delta_fc = floor(carry->delta_fc / tol) * tol;
+    int soc_point = grid_index(dp, carry->soc + 0.5 * dp->dx, 0);
+    anchor->soc = dp->grid[soc_point];
+    int same = dp->have_anchor && anchor->delta_b == dp->anchor.delta_b &&
+               anchor->delta_fc == dp->anchor.delta_fc && anchor->soc == dp->anchor.soc &&
+               env->demand == dp->anchor_demand && env->prices == dp->anchor_prices &&
+               obj->kind == dp->anchor_obj.kind && obj->battery_wear == dp->anchor_obj.battery_wear;
+    return !same;
 }
 
 int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
@@ -488,31 +609,52 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     if (n_steps > dp->max_steps)
         return phev_fail(err, "/cycle", "the cycle has %d s; this solver was sized for %d", n_steps,
                          dp->max_steps);
-    prepare_day(dp, env, carry);
-    dp->job = (day_job){env, pack, obj};
-    reachable_range(dp, env, carry->soc);
-    if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
-    run_share(dp, 0);
-    if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
-    dp->state_seconds = 0.0;
-    for (int s = 0; s < dp->n_stages; s++) {
-        int k0, k1;
-        stage_bounds(dp, s, n_steps, &k0, &k1);
-        dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
+    phev_dp_timing *tm = &dp->timing;
+    memset(tm, 0, sizeof *tm);
+    dp->n_steps = n_steps;
+    if (dp->p.reuse_tol > 0.0) {
+        prepare_day(dp, env, carry); /* the grid the anchor's SOC is rounded to */
+        phev_carry anchor;
+        dp->solved = anchor_changed(dp, env, carry, obj, &anchor);
+        if (dp->solved) {
+            phev_pack_day_build(&env->vehicle->battery, anchor.delta_b, dp->anchor_pack);
+            /* two more points each side: today's real states start up to half a cell away */
+            solve(dp, env, dp->anchor_pack, &anchor, obj, 2);
+            dp->have_anchor = 1;
+            dp->anchor = anchor;
+            dp->anchor_demand = env->demand;
+            dp->anchor_prices = env->prices;
+            dp->anchor_obj = *obj;
+        } else {
+            dp->state_seconds = 0.0;
+        }
+        /* the forward pass is today's: today's money per level, today's pack */
+        prepare_day(dp, env, carry);
+        phev_kernel_tables_build(pack, dp->tables);
+        phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
+    } else {
+        dp->solved = 1;
+        solve(dp, env, pack, carry, obj, 0);
     }
-    terminal_cost(dp, env, pack, obj);
-    backward(dp, env, obj);
+    double t4 = now_ms();
     forward(dp, env, carry, obj);
+    double t5 = now_ms();
     phev_strategy s =
         phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP : PHEV_STRATEGY_DDP_NODEG);
     s.decision_s = dp->p.decision_s;
     s.n_schedule = dp->n_stages;
     s.schedule = dp->schedule;
     phev_day_run(env, pack, carry, &s, obj, out, profile);
+    tm->forward_ms = t5 - t4;
+    tm->drive_ms = now_ms() - t5;
     double estimate = interp_ctg(dp, 0, 0, carry->soc);
     out->dp_gap = out->objective != 0.0 ? (estimate - out->objective) / fabs(out->objective) : 0.0;
     if (!isfinite(out->dp_gap)) out->dp_gap = NAN;
     return 0;
+}
+
+int phev_dp_solved(const phev_dp *dp) {
+    return dp->solved;
 }
 
 const double *phev_dp_schedule(const phev_dp *dp, int *n) {
@@ -522,4 +664,8 @@ const double *phev_dp_schedule(const phev_dp *dp, int *n) {
 
 double phev_dp_state_seconds(const phev_dp *dp) {
     return dp->state_seconds;
+}
+
+const phev_dp_timing *phev_dp_last_timing(const phev_dp *dp) {
+    return &dp->timing;
 }

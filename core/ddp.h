@@ -16,12 +16,14 @@
 #define PHEV_DDP_H
 
 #include "day.h"
+#include "ddp_kernel.h"
 #include "error.h"
 
 #define PHEV_DP_MAX_SOC_POINTS 1001
 #define PHEV_DP_MAX_U_POINTS 51
 #define PHEV_DP_MAX_THREADS 64
 #define PHEV_DP_MAX_DECISION_S 3600
+#define PHEV_DP_MAX_REUSE_TOL 0.1
 /* stages x levels x grid points held in memory at once (3 doubles each) */
 #define PHEV_DP_MAX_CELLS 4000000
 /* driving seconds x levels x grid points simulated per day */
@@ -33,6 +35,12 @@ typedef struct {
     int u_points;
     double soc_grid_min, soc_grid_max; /* NAN: the battery's hard limits */
     int threads;
+    phev_kernel_kind kernel; /* the stepping path (AUTO: the widest this processor has) */
+    /* 0: every day is solved exactly. > 0: cross-day reuse, an approximation (model.md 10):
+     * a day keeps the backward solution of the last solved day while its degradations, rounded
+     * down to multiples of reuse_tol, and its start SOC, rounded to the grid, are unchanged;
+     * the forward pass and the reported day are always the day's own. */
+    double reuse_tol;
 } phev_dp_params;
 
 phev_dp_params phev_dp_params_default(void);
@@ -52,16 +60,27 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
                 phev_profile *profile, phev_error *err);
 
+/* 1 if the last day computed a backward solution, 0 if it reused one (reuse_tol > 0). */
+int phev_dp_solved(const phev_dp *dp);
+
 /* The commands of the last solved day, one per decision interval. */
 const double *phev_dp_schedule(const phev_dp *dp, int *n);
 
-/* The optimiser's hot loop, exposed for the benchmark: steps k0..k1-1 of the day at constant
- * fuel-cell bus power from n start SOCs; infeasible points end at NAN. */
-void phev_dp_simulate_stage(const phev_day_env *env, const phev_pack_day *pack,
-                            const phev_objective *obj, int k0, int k1, double p_fc_bus,
-                            const double *soc0, int n, double *soc_end, double *wear, double *pen);
+/* The day's stepping problem for the kernel (ddp_kernel.h), `tables` built from `pack`: the
+ * optimiser's hot loop, exposed for the benchmark and the tests. */
+void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phev_pack_day *pack,
+                        const phev_kernel_tables *tables, const phev_objective *obj);
 
 /* State-seconds simulated by the last solved day (for the benchmark's throughput figure). */
 double phev_dp_state_seconds(const phev_dp *dp);
+
+/* Wall time of the last solved day's phases (for the benchmark): grid, levels and tables; the
+ * reachable range; the stage simulations (every worker, the terminal cost included); the
+ * terminal cost alone (a charge simulation, on the last worker); the backward recursion; the
+ * forward re-minimisation; the reported day's own simulation (drive and charge). */
+typedef struct {
+    double prepare_ms, reachable_ms, stages_ms, terminal_ms, backward_ms, forward_ms, drive_ms;
+} phev_dp_timing;
+const phev_dp_timing *phev_dp_last_timing(const phev_dp *dp);
 
 #endif

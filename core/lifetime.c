@@ -12,7 +12,8 @@ struct phev_run {
     phev_dp *dp;
     phev_pack_day *pack;
     phev_cycle bank_cycle;
-    phev_demand demand;
+    phev_demand demand;            /* owned: a bank day's, or the fixed cycle's when not given */
+    const phev_demand *day_demand; /* the demand days are driven with */
     int demand_is_fixed;
     int max_steps;
 };
@@ -64,15 +65,18 @@ int phev_run_create(const phev_run_spec *spec, phev_run **out, phev_error *err) 
     }
     r->max_steps = spec->cycle ? spec->cycle->n - 1 : PHEV_CYCLE_MAX_SAMPLES - 1;
     if (spec->cycle) {
-        if (phev_demand_build(&spec->vehicle->drivetrain, spec->cycle, &r->demand, err)) {
+        if (!spec->demand &&
+            phev_demand_build(&spec->vehicle->drivetrain, spec->cycle, &r->demand, err)) {
             phev_run_destroy(r);
             return -1;
         }
+        r->day_demand = spec->demand ? spec->demand : &r->demand;
         r->demand_is_fixed = 1;
     }
     if (is_dp(spec->strategy.kind)) {
         phev_dp_params p = spec->dp;
         p.decision_s = spec->strategy.decision_s;
+        if (spec->bank) p.reuse_tol = 0.0; /* every bank day drives another cycle */
         if (phev_dp_create(&p, r->max_steps, &r->dp, err)) {
             phev_run_destroy(r);
             return -1;
@@ -104,6 +108,10 @@ int phev_run_max_steps(const phev_run *r) {
     return r->max_steps;
 }
 
+const phev_dp *phev_run_solver(const phev_run *r) {
+    return r->dp;
+}
+
 /* The cycle and bus demand of day `day`. */
 static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error *err) {
     if (r->demand_is_fixed) {
@@ -116,6 +124,7 @@ static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error 
     if (phev_bank_cycle(r->spec.bank, index, &r->bank_cycle, err) ||
         phev_demand_build(&r->spec.vehicle->drivetrain, &r->bank_cycle, &r->demand, err))
         return -1;
+    r->day_demand = &r->demand;
     *cycle = &r->bank_cycle;
     return 0;
 }
@@ -146,7 +155,8 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
     const phev_cycle *cycle;
     if (day_cycle(r, day, &cycle, err)) return -1;
     phev_day_env env;
-    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, &r->demand, err)) return -1;
+    if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, r->day_demand, err))
+        return -1;
     double t0 = now_ms();
     phev_pack_day_build(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
     phev_objective obj = r->spec.objective;

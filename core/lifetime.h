@@ -24,6 +24,9 @@ typedef struct {
     const phev_prices *prices;
     const phev_cycle *cycle; /* every day this cycle, or NULL with a bank */
     const phev_bank *bank;
+    /* Optional, with `cycle`: its bus demand for this vehicle's drivetrain, already built and
+     * outliving the run (the cells of a sweep share one); NULL: the run builds it. */
+    const phev_demand *demand;
     phev_strategy strategy;
     phev_objective objective;
     phev_dp_params dp;
@@ -70,6 +73,9 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
 
 /* The longest drive of any day of this run, in steps (for sizing profiles). */
 int phev_run_max_steps(const phev_run *r);
+
+/* The run's optimiser (NULL for rule-based strategies), for the benchmark's phase timings. */
+const phev_dp *phev_run_solver(const phev_run *r);
 
 void phev_summary_add(phev_summary *s, const phev_day_result *d);
 
