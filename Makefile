@@ -2,7 +2,7 @@
 # ASan+UBSan and runs every test; `make bench` prints the benchmark figures; `make run` runs the
 # main job; `make format` formats the sources.
 CC ?= cc
-CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli
+CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli -Islurm
 WARN := -Wall -Wextra -Werror
 OPT ?= -O2 -g
 CFLAGS_REL := $(CSTD) $(WARN) $(OPT) -fno-math-errno -pthread
@@ -13,18 +13,19 @@ LIBS := -ljansson -lm -pthread
 CORE_SRC := $(sort $(wildcard core/*.c))
 API_SRC := $(sort $(wildcard api/*.c))
 CLI_SRC := $(sort $(wildcard cli/*.c))
-LIB_SRC := $(CORE_SRC) $(API_SRC) $(filter-out cli/main.c,$(CLI_SRC))
+SLURM_SRC := $(sort $(wildcard slurm/*.c))
+LIB_SRC := $(CORE_SRC) $(API_SRC) $(SLURM_SRC) $(filter-out cli/main.c,$(CLI_SRC))
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
-HDRS := $(wildcard core/*.h api/*.h cli/*.h tests/unit/*.h)
+HDRS := $(wildcard core/*.h api/*.h cli/*.h slurm/*.h tests/unit/*.h)
 include server/server.mk
-FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
-	$(SERVER_SRC) tests/bench/bench.c
+FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(SLURM_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
+	$(SERVER_SRC) tests/bench/bench.c tests/slurm/test_watch.c
 
 REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
 UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
 
-.PHONY: all test unit cli-test browser-test bench run format deps clean check-format
+.PHONY: all test unit cli-test slurm-test browser-test bench run format deps clean check-format
 
 all: build/phevlife
 
@@ -59,13 +60,22 @@ deps:
 	@sh tools/install-deps.sh
 
 test: deps
-	@$(MAKE) --no-print-directory check-format unit cli-test api-test browser-test
+	@$(MAKE) --no-print-directory check-format unit cli-test slurm-test api-test browser-test
 
 unit: $(UNIT_BIN) build/san/phevlife
 	@sh tests/run-unit.sh $(UNIT_BIN)
 
 cli-test: build/san/phevlife
 	@sh tests/cli/run.sh build/san/phevlife
+
+# A real one-node Slurm cluster (as root; tools/install-deps.sh installs it), torn down after.
+build/san/tests/slurm_watch: tests/slurm/test_watch.c $(SAN_OBJ) $(HDRS)
+	@mkdir -p $(dir $@)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
+
+slurm-test: build/san/phevlife build/san/tests/slurm_watch
+	@bash tests/slurm/run.sh build/san/phevlife build/san/tests/slurm_watch
 
 bench: deps build/bench build/phevlife
 	@build/bench

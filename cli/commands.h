@@ -10,6 +10,8 @@ int phev_cmd_bank(int argc, char **argv);
 int phev_cmd_range(int argc, char **argv);
 int phev_cmd_sweep(int argc, char **argv);
 int phev_cmd_replace_study(int argc, char **argv);
+int phev_cmd_task(int argc, char **argv);
+int phev_cmd_collect(int argc, char **argv);
 
 /* Prints "phevlife: FIELD: MESSAGE" and returns 2. */
 int phev_cli_bad_input(const char *field, const char *message);

@@ -23,9 +23,15 @@ static void usage(FILE *f) {
         "  sweep    --vehicle V --cycle C|--bank B [--strategies ddp,cdcs] [--h2 1:10:0.5]\n"
         "           [--battery 500:3000:100] [--grid 0.10,0.12] [--fc L] [--cells-parallel L]\n"
         "           [--fc-power-kw L] [--horizon day|lifetime] [--bounds LO:HI] [--out F] [--csv]\n"
-        "           [--jobs N]\n"
+        "           [--jobs N] [SLURM]\n"
         "  replace-study --vehicle V --cycle C|--bank B --strategy S\n"
-        "           [--thresholds 0.5:0.95:0.05] [--horizon-days N] [--jobs N]\n"
+        "           [--thresholds 0.5:0.95:0.05] [--horizon-days N] [--jobs N] [--out F] [--csv]\n"
+        "           [SLURM]\n"
+        "     SLURM: --slurm --slurm-spool DIR [--slurm-partition P] [--slurm-account A]\n"
+        "           [--slurm-max-array N] [--slurm-extra \"...\"] [--slurm-chunk K]\n"
+        "           [--slurm-retries N] [--wait | --slurm-dry-run] (see docs/slurm.md)\n"
+        "  task     --spool DIR [--index I]   one array task of a spool (I: SLURM_ARRAY_TASK_ID)\n"
+        "  collect  DIR [--out F.json] [--csv] [--wait] [--slurm-retries N]\n"
         "See README.md for every option.\n",
         f);
 }
@@ -44,6 +50,8 @@ int main(int argc, char **argv) {
     if (!strcmp(cmd, "range")) return phev_cmd_range(argc - 2, argv + 2);
     if (!strcmp(cmd, "sweep")) return phev_cmd_sweep(argc - 2, argv + 2);
     if (!strcmp(cmd, "replace-study")) return phev_cmd_replace_study(argc - 2, argv + 2);
+    if (!strcmp(cmd, "task")) return phev_cmd_task(argc - 2, argv + 2);
+    if (!strcmp(cmd, "collect")) return phev_cmd_collect(argc - 2, argv + 2);
     fprintf(stderr, "phevlife: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "bank_json.h"
+#include "run_json.h"
 #include "vehicle_json.h"
 
 #define MAX_FILE_BYTES (64L << 20)
@@ -56,13 +57,27 @@ static int parse_int(const char *s, int *v) {
     return 0;
 }
 
-static int load_cycle(const char *arg, phev_cycle *c, phev_error *err) {
-    if (!looks_like_path(arg, ".csv")) return phev_cycle_builtin(arg, c, err);
+static const char *base_name(const char *path) {
+    const char *base = strrchr(path, '/');
+    return base ? base + 1 : path;
+}
+
+static int load_cycle(const char *arg, phev_cli_options *o, phev_error *err) {
+    free(o->cycle_csv);
+    o->cycle_csv = NULL;
+    o->cycle_builtin[0] = '\0';
+    if (!looks_like_path(arg, ".csv")) {
+        if (phev_cycle_builtin(arg, &o->cycle, err)) return -1;
+        snprintf(o->cycle_builtin, sizeof o->cycle_builtin, "%s", arg);
+        return 0;
+    }
     char *text = phev_read_file(arg, MAX_FILE_BYTES, "/cycle", err);
     if (!text) return -1;
-    const char *base = strrchr(arg, '/');
-    int rc = phev_cycle_from_csv(text, base ? base + 1 : arg, c, err);
-    free(text);
+    int rc = phev_cycle_from_csv(text, base_name(arg), &o->cycle, err);
+    if (rc)
+        free(text);
+    else
+        o->cycle_csv = text; /* kept for the snapshot: read back exactly as here */
     return rc;
 }
 
@@ -201,7 +216,7 @@ static int parse_option(phev_cli_options *o, const char *opt, const char *val, i
     else if (!strcmp(opt, "--cycle")) {
         if (o->has_cycle) phev_cycle_free(&o->cycle);
         o->has_cycle = 0;
-        if (load_cycle(val, &o->cycle, err)) return -1;
+        if (load_cycle(val, o, err)) return -1;
         o->has_cycle = 1;
     } else if (!strcmp(opt, "--bank")) {
         if (o->has_bank) phev_bank_free(&o->bank);
@@ -270,7 +285,40 @@ void phev_cli_options_free(phev_cli_options *o) {
     if (o->has_cycle) phev_cycle_free(&o->cycle);
     if (o->has_bank) phev_bank_free(&o->bank);
     free(o->schedule);
+    free(o->cycle_csv);
     memset(o, 0, sizeof *o);
+}
+
+static json_t *cycle_json(const phev_cli_options *o) {
+    if (o->cycle_csv) return json_pack("{s:s,s:s}", "name", o->cycle.name, "csv", o->cycle_csv);
+    return json_pack("{s:s}", "builtin", o->cycle_builtin);
+}
+
+json_t *phev_cli_snapshot(const phev_cli_options *o, phev_strategy_kind kind, phev_error *err) {
+    phev_run_params p;
+    phev_run_params_init(&p);
+    p.strategy = o->strategy;
+    p.strategy.kind = kind;
+    p.schedule = o->schedule; /* borrowed: p is not freed */
+    p.objective = o->objective;
+    p.dp = o->dp;
+    p.max_days = o->days;
+    p.replace_at = o->replace_at;
+    json_t *snap = json_object(), *veh = phev_vehicle_to_json(&o->vehicle),
+           *prices = phev_prices_to_json(&o->prices), *params = phev_run_params_to_json(&p),
+           *source = o->has_cycle ? cycle_json(o) : phev_bank_to_json(&o->bank);
+    if (!snap || !veh || !prices || !params || !source) {
+        json_decref(snap), json_decref(veh), json_decref(prices), json_decref(params);
+        json_decref(source);
+        phev_fail(err, "/vehicle", "cannot write the run's inputs (a value that is not finite?)");
+        return NULL;
+    }
+    json_object_set_new(snap, "format", json_string(PHEV_RUN_SNAPSHOT_FORMAT));
+    json_object_set_new(snap, "vehicle", veh);
+    json_object_set_new(snap, "prices", prices);
+    json_object_set_new(snap, o->has_cycle ? "cycle" : "bank", source);
+    json_object_update_new(snap, params);
+    return snap;
 }
 
 phev_run_spec phev_cli_spec(const phev_cli_options *o, phev_strategy_kind kind) {

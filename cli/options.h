@@ -3,6 +3,8 @@
 #ifndef PHEV_CLI_OPTIONS_H
 #define PHEV_CLI_OPTIONS_H
 
+#include <jansson.h>
+
 #include "bank.h"
 #include "lifetime.h"
 
@@ -13,6 +15,8 @@ typedef struct {
     phev_prices prices;
     phev_cycle cycle;
     int has_cycle;
+    char *cycle_csv;        /* the CSV text a --cycle FILE.csv was read from, or NULL */
+    char cycle_builtin[64]; /* the name of a built-in --cycle, or "" */
     phev_bank bank;
     int has_bank;
     phev_strategy strategy;
@@ -32,6 +36,11 @@ int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev
 void phev_cli_options_free(phev_cli_options *o);
 /* The run specification for one strategy of the options. */
 phev_run_spec phev_cli_spec(const phev_cli_options *o, phev_strategy_kind kind);
+
+/* The run snapshot (api/run_json.h, "phevlife-run-1") of the options with strategy `kind`: the
+ * vehicle, prices, cycle (built-in by name, a CSV file verbatim) or bank (its definition) and
+ * every run parameter, as the server freezes a run. NULL with err on failure. */
+json_t *phev_cli_snapshot(const phev_cli_options *o, phev_strategy_kind kind, phev_error *err);
 
 /* Reads a whole file (at most max_bytes) into a NUL-terminated malloc'd string. */
 char *phev_read_file(const char *path, long max_bytes, const char *field, phev_error *err);

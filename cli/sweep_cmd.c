@@ -10,6 +10,8 @@
 #include "day_json.h"
 #include "options.h"
 #include "parallel.h"
+#include "slurm_cli.h"
+#include "study.h"
 #include "sweep.h"
 #include "sweep_json.h"
 
@@ -34,6 +36,7 @@ typedef struct {
     int bounds;
     int jobs;
     double ratio_lo, ratio_hi;
+    phev_slurm_args slurm;
     char **rest;
     int n_rest;
 } sweep_args;
@@ -108,8 +111,15 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
     a->ratio_lo = 50;
     a->ratio_hi = 5000;
     a->jobs = 1;
+    phev_slurm_args_init(&a->slurm);
     for (int i = 0; i < argc; i++) {
         const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        int took = phev_slurm_args_take(argc, argv, i, &a->slurm, err);
+        if (took < 0) return -1;
+        if (took) {
+            i += took - 1;
+            continue;
+        }
         int axis = -1;
         for (int k = 0; k < N_AXIS_OPTIONS; k++)
             if (!strcmp(opt, axis_options[k].option)) axis = k;
@@ -155,31 +165,7 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
                 return phev_fail(err, "/bounds", "--bounds LO:HI with 0 < LO < HI (pack:H2 ratio)");
         }
     }
-    return 0;
-}
-
-static void print_csv_row(const phev_sweep_spec *s, const phev_sweep_cell *c) {
-    printf("%s", phev_strategy_name(s->strategies[c->strategy]));
-    for (int a = 0; a < s->n_axes; a++) printf(",%.17g", c->value[a]);
-    printf(",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", c->days, c->cost_total,
-           c->cost_h2, c->cost_battery, c->cost_grid, c->cost_fc, c->h2_kg, c->grid_kwh, c->delta_b,
-           c->life_days);
-}
-
-static int write_json_file(json_t *j, const char *path, phev_error *err) {
-    if (json_dump_file(j, path, JSON_REAL_PRECISION(17) | JSON_INDENT(1)))
-        return phev_fail(err, "--out", "cannot write '%s'", path);
-    return 0;
-}
-
-typedef struct {
-    const phev_sweep_spec *spec;
-    phev_sweep_cell *cells;
-} cell_loop;
-
-static int compute_cell(void *ctx, long i, phev_error *err) {
-    cell_loop *l = ctx;
-    return phev_sweep_run_cell(l->spec, i, &l->cells[i], err);
+    return phev_slurm_args_check(&a->slurm, err);
 }
 
 static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
@@ -188,70 +174,32 @@ static int run_sweep(sweep_args *a, phev_cli_options *o, phev_error *err) {
     s->n_strategies = o->n_strategies;
     memcpy(s->strategies, o->strategies, sizeof s->strategies);
     if (phev_sweep_check(s, err)) return 2;
+    if (a->slurm.on) {
+        phev_slurm_study st = {.o = o,
+                               .sweep = s,
+                               .bounds = a->bounds,
+                               .ratio_lo = a->ratio_lo,
+                               .ratio_hi = a->ratio_hi,
+                               .jobs = a->jobs,
+                               .out = a->out,
+                               .csv = a->csv};
+        return phev_slurm_run(&a->slurm, &st, err);
+    }
     long n = phev_sweep_count(s);
-    json_t *cells = json_array();
-    if (a->csv) {
-        printf("strategy");
-        for (int ax = 0; ax < s->n_axes; ax++) printf(",%s", phev_axis_name(s->axes[ax].kind));
-        printf(",days,cost_total,cost_h2,cost_battery,cost_grid,cost_fc,h2_kg,grid_kwh,delta_b,"
-               "life_days\n");
-    }
-    cell_loop loop = {s, calloc((size_t)n, sizeof(phev_sweep_cell))};
-    if (!loop.cells) {
-        json_decref(cells);
-        return phev_fail(err, "/axes", "no memory for %ld cells", n), 2;
-    }
-    int rc = phev_parallel_for(n, a->jobs, compute_cell, &loop, err) ? 2 : 0;
-    for (long i = 0; i < n && !rc; i++) {
-        json_array_append_new(cells, phev_sweep_cell_to_json(s, &loop.cells[i]));
-        if (a->csv) print_csv_row(s, &loop.cells[i]);
-    }
-    free(loop.cells);
-    json_t *bounds = json_array();
-    if (!rc && a->bounds) {
-        const phev_axis *grid = NULL;
-        for (int ax = 0; ax < s->n_axes; ax++)
-            if (s->axes[ax].kind == PHEV_AXIS_GRID) grid = &s->axes[ax];
-        int ng = grid ? grid->n : 1;
-        for (int g = 0; g < ng && !rc; g++) {
-            phev_ratio_bounds b;
-            double price = grid ? grid->values[g] : s->base.prices->grid_per_kwh;
-            if (phev_ratio_bounds_find(&s->base, price, a->ratio_lo, a->ratio_hi, 16, 1e-3, &b,
-                                       err)) {
-                rc = 2;
-                break;
-            }
-            json_t *bj = phev_ratio_bounds_to_json(&b);
-            json_array_append_new(bounds, bj);
-            if (!a->csv)
-                printf("grid %.3f /kWh: ddp starts wear management at pack:H2 = %.1f:1, stops "
-                       "discharging the battery at %.1f:1 (%d optimised days)\n",
-                       price, b.ratio_first_fc, b.ratio_no_discharge, b.evaluations);
-        }
-    }
-    if (!rc && !a->csv) printf("%ld cells computed\n", n);
-    if (!rc && a->out) {
-        json_t *doc = json_object();
-        json_t *axes = json_array();
-        for (int ax = 0; ax < s->n_axes; ax++) {
-            json_t *aj = json_array();
-            for (int i = 0; i < s->axes[ax].n; i++)
-                json_array_append_new(aj, json_real(s->axes[ax].values[i]));
-            json_t *named = json_object();
-            json_object_set_new(named, "name", json_string(phev_axis_name(s->axes[ax].kind)));
-            json_object_set_new(named, "values", aj);
-            json_array_append_new(axes, named);
-        }
-        json_object_set_new(doc, "horizon",
-                            json_string(s->horizon == PHEV_HORIZON_DAY ? "day" : "lifetime"));
-        json_object_set_new(doc, "axes", axes);
-        json_object_set_new(doc, "cells", json_incref(cells));
-        json_object_set_new(doc, "bounds", json_incref(bounds));
-        if (write_json_file(doc, a->out, err)) rc = 1;
-        json_decref(doc);
-    }
-    json_decref(cells);
-    json_decref(bounds);
+    int n_bounds = a->bounds ? phev_study_bound_count(s) : 0;
+    phev_sweep_cell *cells = calloc((size_t)n, sizeof *cells);
+    phev_ratio_bounds *bounds = calloc((size_t)n_bounds + 1, sizeof *bounds);
+    int rc = 0;
+    if (!cells || !bounds) {
+        phev_fail(err, "/axes", "no memory for %ld cells", n);
+        rc = 2;
+    } else if (phev_study_cells(s, 0, 1, n, a->jobs, cells, err))
+        rc = 2;
+    for (int g = 0; !rc && g < n_bounds; g++)
+        if (phev_study_bound(s, a->ratio_lo, a->ratio_hi, g, &bounds[g], err)) rc = 2;
+    if (!rc) rc = phev_sweep_write(s, cells, bounds, n_bounds, a->out, a->csv, err);
+    free(cells);
+    free(bounds);
     return rc;
 }
 
@@ -269,18 +217,6 @@ int phev_cmd_sweep(int argc, char **argv) {
     return rc;
 }
 
-typedef struct {
-    const phev_run_spec *base;
-    const double *thresholds;
-    int horizon;
-    phev_replace_row *rows;
-} threshold_loop;
-
-static int compute_threshold(void *ctx, long i, phev_error *err) {
-    threshold_loop *l = ctx;
-    return phev_replace_study(l->base, &l->thresholds[i], 1, l->horizon, &l->rows[i], err);
-}
-
 static int parse_horizon_days(const char *val, int *out, phev_error *err) {
     char *end;
     long v = strtol(val, &end, 10);
@@ -294,12 +230,18 @@ static int parse_horizon_days(const char *val, int *out, phev_error *err) {
 int phev_cmd_replace_study(int argc, char **argv) {
     phev_error err = {{0}, {0}};
     double *thr = NULL;
-    int n = 0, horizon = 0, n_rest = 0, rc = 2, jobs = 1;
+    const char *out = NULL;
+    int n = 0, horizon = 0, n_rest = 0, rc = 2, jobs = 1, csv = 0, took;
     char **rest = calloc((size_t)argc + 1, sizeof *rest);
     phev_cli_options o;
     memset(&o, 0, sizeof o);
+    phev_slurm_args slurm;
+    phev_slurm_args_init(&slurm);
     for (int i = 0; i < argc; i++) {
-        if (!strcmp(argv[i], "--thresholds") && i + 1 < argc) {
+        if ((took = phev_slurm_args_take(argc, argv, i, &slurm, &err)) < 0) goto out;
+        if (took) {
+            i += took - 1;
+        } else if (!strcmp(argv[i], "--thresholds") && i + 1 < argc) {
             free(thr);
             if (parse_values(argv[++i], "/thresholds", &thr, &n, &err)) goto out;
         } else if (!strcmp(argv[i], "--horizon-days") && i + 1 < argc) {
@@ -307,37 +249,47 @@ int phev_cmd_replace_study(int argc, char **argv) {
         } else if (!strcmp(argv[i], "--jobs")) {
             if (parse_jobs(i + 1 < argc ? argv[i + 1] : NULL, &jobs, &err)) goto out;
             i++;
+        } else if (!strcmp(argv[i], "--out") && i + 1 < argc) {
+            out = argv[++i];
+        } else if (!strcmp(argv[i], "--csv")) {
+            csv = 1;
         } else {
             rest[n_rest++] = argv[i];
         }
     }
+    if (phev_slurm_args_check(&slurm, &err)) goto out;
     if (!thr && parse_values("0.5:1:0.05", "/thresholds", &thr, &n, &err)) goto out;
     int bad;
     /* up front: before the horizon's lifetime, and with each threshold's own index (the
      * study below runs one threshold per call) */
     if (phev_replace_check(thr, n, &bad, &err)) goto out;
     if (phev_cli_parse(n_rest, rest, 0, &o, &err)) goto out;
+    if (slurm.on) {
+        phev_slurm_study st = {.o = &o,
+                               .thresholds = thr,
+                               .n_thresholds = n,
+                               .horizon_days = horizon,
+                               .jobs = jobs,
+                               .out = out,
+                               .csv = csv};
+        rc = phev_slurm_run(&slurm, &st, &err);
+        goto out;
+    }
     phev_run_spec base = phev_cli_spec(&o, o.strategy.kind);
     phev_replace_row *rows = calloc((size_t)n, sizeof *rows);
-    threshold_loop loop = {&base, thr, 0, rows};
+    int horizon_days;
     /* the horizon once (a whole lifetime when it is twice the life), then each threshold */
-    if (!rows || phev_replace_horizon(&base, horizon, &loop.horizon, &err) ||
-        phev_parallel_for(n, jobs, compute_threshold, &loop, &err)) {
+    if (!rows || phev_replace_horizon(&base, horizon, &horizon_days, &err) ||
+        phev_study_thresholds(&base, thr, 0, 1, n, horizon_days, jobs, rows, &err)) {
         if (!rows) phev_fail(&err, "/thresholds", "no memory for %d rows", n);
         free(rows);
         goto out;
     }
-    printf("%-9s %6s %5s %9s %9s %9s %9s %9s %12s %12s\n", "replace", "days", "packs", "H2",
-           "battery", "grid", "fc", "forfeit", "with", "without");
-    for (int i = 0; i < n; i++)
-        printf("%-9.3f %6d %5d %9.0f %9.0f %9.0f %9.0f %9.0f %12.0f %12.0f\n", rows[i].threshold,
-               rows[i].days, rows[i].replacements, rows[i].cost_h2, rows[i].cost_battery,
-               rows[i].cost_grid, rows[i].cost_fc, rows[i].cost_forfeit, rows[i].total_with_forfeit,
-               rows[i].total_without_forfeit);
+    rc = phev_replace_write(rows, n, horizon_days, out, csv, &err);
     free(rows);
-    rc = 0;
 out:
-    if (rc) phev_cli_bad_input(err.field, err.message);
+    if (rc == 2) phev_cli_bad_input(err.field, err.message);
+    if (rc == 1) fprintf(stderr, "phevlife: %s: %s\n", err.field, err.message);
     phev_cli_options_free(&o);
     free(thr);
     free(rest);
