@@ -213,6 +213,7 @@ static int tasks_at_once(const phev_slurm_args *a, int cpus_per_task) {
 
 static int build_job(const phev_slurm_args *a, const phev_slurm_study *st, int cpus_per_task,
                      phev_spool_job *job, phev_error *err) {
+    memset(job, 0, sizeof *job); /* freed by the caller whatever happens */
     int sweep = st->sweep != NULL;
     long items = sweep ? phev_sweep_count(st->sweep) : st->n_thresholds;
     int lead = sweep ? (st->bounds ? phev_study_bound_count(st->sweep) : 0) : st->horizon_days == 0;

@@ -63,10 +63,11 @@ int phev_spool_plan(long items, int lead_tasks, int day_cells, long chunk, int m
         if (chunk < floor_chunk) chunk = floor_chunk;
     }
     if (chunk > items) chunk = items > 0 ? items : 1;
+    long tasks = (items + chunk - 1) / chunk;
     out->items = items;
-    out->chunk = chunk;
+    out->chunk = (items + tasks - 1) / tasks; /* strided: the most any task holds */
     out->lead_tasks = lead_tasks;
-    out->n_tasks = lead_tasks + (int)((items + chunk - 1) / chunk);
+    out->n_tasks = lead_tasks + (int)tasks;
     out->jobs = jobs < 1 ? 1 : jobs;
     return 0;
 }

@@ -164,6 +164,61 @@ expect_error "sweep too many cells" "/axes" sweep --vehicle lsv-leadacid --cycle
 expect_error "sweep bad horizon" "/horizon" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies ddp --h2 1 --horizon week
 expect_error "replace-study bad threshold" "/thresholds" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.5,2 --horizon-days 5
 
+# --- Slurm without a cluster: a spool written (--slurm-dry-run), its tasks run by hand, merged
+SW="sweep --vehicle lsv-leadacid --cycle nycc --strategies ddp,sr --h2 2,10 --battery 200,800 --grid 0.1,0.12
+    --dp decision_s=300,soc_points=21,u_points=4 --bounds 50:2000"
+"$BIN" $SW --out "$TMP/local.json" --csv >"$TMP/local.csv" 2>"$TMP/err" || fail "local sweep for the spool" "$TMP/err"
+for k in 1 3 16; do
+    "$BIN" $SW --slurm --slurm-spool "$TMP/spool$k" --slurm-chunk $k --slurm-dry-run >"$TMP/dry$k" 2>"$TMP/err" || fail "dry run" "$TMP/err"
+    n=$(sed -n 's/.*: \([0-9]*\) array tasks.*/\1/p' "$TMP/dry$k")
+    for i in $(seq 0 $((n - 1))); do "$BIN" task --spool "$TMP/spool$k" --index "$i" 2>>"$TMP/err" || fail "task $i" "$TMP/err"; done
+    "$BIN" collect "$TMP/spool$k" --out "$TMP/c$k.json" --csv >"$TMP/c$k.csv" 2>"$TMP/err" || fail "collect" "$TMP/err"
+    cmp -s "$TMP/local.json" "$TMP/c$k.json" && cmp -s "$TMP/local.csv" "$TMP/c$k.csv" \
+        && ok "spool in tasks of $k cell(s) ($n tasks), run by hand and collected = local sweep, JSON and CSV" \
+        || fail "spool of chunk $k collected" "$TMP/c$k.csv"
+done
+grep -q "spool $TMP/spool3: 8 array tasks (2 bounds tasks, then 6 tasks of 2-3 cells)" "$TMP/dry3" \
+    && grep -q "^sbatch --parsable --job-name=phevlife-[0-9a-f]* --array=0-7 --chdir=$TMP/spool3 " "$TMP/dry3" \
+    && grep -q "^exec '.*phevlife' task --spool '$TMP/spool3'$" "$TMP/spool3/task.sh" \
+    && ok "--slurm-dry-run prints the split and the sbatch command; task.sh runs this phevlife" || fail "dry run output" "$TMP/dry3"
+cp "$TMP/spool3/results/task-000004.json" "$TMP/t4.json"
+SLURM_ARRAY_TASK_ID=4 "$BIN" task --spool "$TMP/spool3" 2>"$TMP/err" && cmp -s "$TMP/t4.json" "$TMP/spool3/results/task-000004.json" \
+    && ok "a task rerun (index from SLURM_ARRAY_TASK_ID) rewrites the same bytes" || fail "task rerun" "$TMP/err"
+rm "$TMP/spool3/results/task-000002.json" "$TMP/spool3/results/task-000005.json"
+expect_error "collect of an incomplete spool names the tasks" "incomplete: 2 of 8 tasks have no result: 2,5 " collect "$TMP/spool3"
+sed 's/"job":"[0-9a-f]*"/"job":"0000000000000000"/' "$TMP/t4.json" >"$TMP/spool3/results/task-000002.json"
+expect_error "collect refuses a result of another job" "results/task-000002.json" collect "$TMP/spool3"
+RSW="replace-study --vehicle lsv-leadacid --cycle udds-lsv --strategy cdcs --thresholds 0.5,1"
+"$BIN" $RSW --out "$TMP/rs.json" --csv >"$TMP/rs.csv" 2>"$TMP/err" || fail "replace-study --out --csv" "$TMP/err"
+"$BIN" $RSW --slurm --slurm-spool "$TMP/rspool" --slurm-dry-run >/dev/null 2>"$TMP/err" || fail "replace dry run" "$TMP/err"
+"$BIN" task --spool "$TMP/rspool" --index 1 >/dev/null 2>"$TMP/err1"
+[ $? -eq 1 ] && grep -q "horizon task (task 0) has no result yet" "$TMP/err1" \
+    && grep -q "horizon task (task 0) has no result yet" "$TMP/rspool/failed/task-000001.txt" \
+    && ok "a threshold task run before its horizon task fails (exit 1) and leaves its note" || fail "threshold task first" "$TMP/err1"
+for i in 0 1 2; do "$BIN" task --spool "$TMP/rspool" --index $i 2>>"$TMP/err" || fail "replace task $i" "$TMP/err"; done
+"$BIN" collect "$TMP/rspool" --out "$TMP/rsc.json" --csv >"$TMP/rsc.csv" 2>"$TMP/err" || fail "collect replace" "$TMP/err"
+[ ! -e "$TMP/rspool/failed/task-000001.txt" ] && cmp -s "$TMP/rs.json" "$TMP/rsc.json" && cmp -s "$TMP/rs.csv" "$TMP/rsc.csv" \
+    && [ "$(head -1 "$TMP/rs.csv")" = "threshold,days,replacements,cost_h2,cost_battery,cost_grid,cost_fc,cost_forfeit,total_with_forfeit,total_without_forfeit" ] \
+    && ok "replace-study spool merged = local --out/--csv; the note is gone once the task succeeds" || fail "replace-study spool" "$TMP/rsc.csv"
+expect_error "--slurm needs a spool" "--slurm-spool" $SW --slurm
+expect_error "a --slurm-* option needs --slurm" "--slurm-partition: needs --slurm" $SW --slurm-partition debug
+expect_error "bad --slurm-max-array" "--slurm-max-array" $SW --slurm --slurm-spool "$TMP/x1" --slurm-max-array 0
+expect_error "bad --slurm-chunk" "--slurm-chunk" $SW --slurm --slurm-spool "$TMP/x1" --slurm-chunk 2x
+expect_error "--slurm-chunk too small for --slurm-max-array" "--slurm-chunk: 1 items per task make 18 tasks" $SW --slurm --slurm-spool "$TMP/x1" --slurm-chunk 1 --slurm-max-array 10
+expect_error "--slurm-max-array without room after the bounds" "--slurm-max-array" $SW --slurm --slurm-spool "$TMP/x1" --slurm-max-array 2
+expect_error "bad --slurm-partition" "--slurm-partition" $SW --slurm --slurm-spool "$TMP/x1" --slurm-partition "a b"
+expect_error "bad --slurm-account" "--slurm-account" $SW --slurm --slurm-spool "$TMP/x1" --slurm-account ""
+expect_error "--slurm-extra with an option phevlife sets" "--slurm-extra" $SW --slurm --slurm-spool "$TMP/x1" --slurm-extra "--qos=x --array=1-3"
+expect_error "bad --slurm-retries" "--slurm-retries" $SW --slurm --slurm-spool "$TMP/x1" --slurm-retries 11
+expect_error "bad --slurm-cpus" "--slurm-cpus" $SW --slurm --slurm-spool "$TMP/x1" --slurm-cpus -4
+expect_error "unknown --slurm- option" "--slurm-qos" $SW --slurm --slurm-spool "$TMP/x1" --slurm-qos high
+expect_error "--out with --slurm needs --wait" "--out" $SW --slurm --slurm-spool "$TMP/x1" --out "$TMP/x.json"
+expect_error "a spool holds one job" "--slurm-spool" $SW --slurm --slurm-spool "$TMP/spool1" --slurm-dry-run
+expect_error "a spool path with %" "--slurm-spool" $SW --slurm --slurm-spool "$TMP/a%b" --slurm-dry-run
+expect_error "task without an index" "--index" task --spool "$TMP/spool1"
+expect_error "task index outside the spool" "--index" task --spool "$TMP/spool1" --index 99
+expect_error "collect of no spool" "job.json" collect "$TMP/none"
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr
