@@ -25,7 +25,7 @@ REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
 UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
 
-.PHONY: all test unit cli-test slurm-test browser-test bench run format deps clean check-format
+.PHONY: all test unit cli-test slurm-test slurm-bench browser-test bench run format deps clean check-format
 
 all: build/phevlife
 
@@ -77,9 +77,13 @@ build/san/tests/slurm_watch: tests/slurm/test_watch.c $(SAN_OBJ) $(HDRS)
 slurm-test: build/san/phevlife build/san/tests/slurm_watch
 	@bash tests/slurm/run.sh build/san/phevlife build/san/tests/slurm_watch
 
+# Local against Slurm on this machine's CPUs (docs/slurm.md has the figures); minutes.
+slurm-bench: build/phevlife
+	@bash tests/slurm/overhead.sh build/phevlife
+
 bench: deps build/bench build/phevlife
 	@build/bench
-	@$(MAKE) --no-print-directory api-bench
+	@$(MAKE) --no-print-directory api-bench slurm-bench
 
 run: deps build/phevlife
 	build/phevlife serve

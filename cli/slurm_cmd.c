@@ -124,12 +124,20 @@ static void show_progress(const phev_slurm_progress *p, phev_slurm_progress *las
 }
 
 /* Polls until every task is done (0) or one is out of attempts (1: the rest cancelled). The
- * interval grows from 0.5 s to 10 s as the job runs longer. */
+ * interval grows from 0.5 s to 10 s as the job runs longer; errors of Slurm's commands (in err)
+ * end the watch at the fifth in a row. */
 static int watch(phev_slurm_watch *w, phev_error *err) {
     phev_slurm_progress p, last;
     memset(&last, 0, sizeof last);
-    for (int polls = 0;; polls++) {
-        if (phev_slurm_poll(w, &p, err)) return 1;
+    for (int polls = 0, errors = 0;; polls++) {
+        /* a controller busy or restarting answers again: a few failed polls in a row are
+         * waited out, the fifth ends the watch */
+        if (phev_slurm_poll(w, &p, err)) {
+            if (++errors == 5) return 1;
+            sleep_s(2.0 * errors);
+            continue;
+        }
+        errors = 0;
         show_progress(&p, &last);
         if (p.complete) return 0;
         if (p.failed_for_good) {
