@@ -96,11 +96,8 @@ static int save_record(phev_slurm_watch *w, phev_error *err) {
     json_object_set(o, "failures", w->failures);
     json_object_set_new(o, "failure", w->failure[0] ? json_string(w->failure) : json_null());
     json_object_set(o, "config", w->config);
-    char *text = json_dumps(o, PHEV_JSON_FLAGS);
+    int rc = phev_spool_write_json(w->job->dir, "slurm.json", o, "/slurm", err);
     json_decref(o);
-    if (!text) return phev_fail(err, "/slurm", "out of memory");
-    int rc = phev_spool_write_file(w->job->dir, "slurm.json", text, strlen(text), "/slurm", err);
-    free(text);
     return rc;
 }
 

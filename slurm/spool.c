@@ -119,8 +119,8 @@ int phev_spool_write_file(const char *dir, const char *name, const char *data, s
     return 0;
 }
 
-static int write_json_file(const char *dir, const char *name, const json_t *j, const char *field,
-                           phev_error *err) {
+int phev_spool_write_json(const char *dir, const char *name, const json_t *j, const char *field,
+                          phev_error *err) {
     char *text = json_dumps(j, PHEV_JSON_FLAGS);
     if (!text) return phev_fail(err, field, "out of memory");
     size_t n = strlen(text);
@@ -328,7 +328,7 @@ static int dir_is_empty(const char *dir) {
 static int write_job_once(const char *dir, const json_t *doc, phev_error *err) {
     char tmp_name[64], tmp[PHEV_SPOOL_PATH_MAX + 64], final[PHEV_SPOOL_PATH_MAX + 16];
     snprintf(tmp_name, sizeof tmp_name, "job.json.new.%ld", (long)getpid());
-    if (write_json_file(dir, tmp_name, doc, "--slurm-spool", err)) return -1;
+    if (phev_spool_write_json(dir, tmp_name, doc, "--slurm-spool", err)) return -1;
     phev_spool_format(tmp, sizeof tmp, "%s/%s", dir, tmp_name);
     phev_spool_format(final, sizeof final, "%s/job.json", dir);
     int rc = link(tmp, final) == 0 ? 0 : errno;
@@ -490,7 +490,7 @@ int phev_spool_write_result(const phev_spool_job *job, const phev_task_result *r
     sub_dir(job, "results", dir);
     task_file(r->task, "json", name, sizeof name);
     json_t *o = result_json(job, r);
-    int rc = write_json_file(dir, name, o, "/results", err);
+    int rc = phev_spool_write_json(dir, name, o, "/results", err);
     json_decref(o);
     if (!rc) phev_spool_clear_failure(job, r->task); /* an earlier attempt's failure is over */
     return rc;
@@ -659,7 +659,7 @@ int phev_spool_write_timing(const phev_spool_job *job, int task, const phev_task
     json_object_set_new(o, "setup_s", json_real(t->setup_s));
     json_object_set_new(o, "compute_s", json_real(t->compute_s));
     json_object_set_new(o, "write_s", json_real(t->write_s));
-    int rc = write_json_file(dir, name, o, "/timing", err);
+    int rc = phev_spool_write_json(dir, name, o, "/timing", err);
     json_decref(o);
     return rc;
 }

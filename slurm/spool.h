@@ -183,6 +183,9 @@ void phev_task_list_format(const int *tasks, int n, char *out, size_t size);
 /* Writes `n` bytes to DIR/NAME atomically (DIR/.NAME.tmp.PID, fsync, rename, fsync DIR). */
 int phev_spool_write_file(const char *dir, const char *name, const char *data, size_t n,
                           const char *field, phev_error *err);
+/* j as one compact line (reals with 17 digits) to DIR/NAME, atomically. */
+int phev_spool_write_json(const char *dir, const char *name, const json_t *j, const char *field,
+                          phev_error *err);
 /* snprintf that may cut its output where the caller accepts a cut (messages, and paths whose
  * length phev_spool_create checked). */
 void phev_spool_format(char *out, size_t size, const char *f, ...)

@@ -132,10 +132,12 @@ fail_start() {
     return 1
 }
 
-# daemon NAME COMMAND...: runs it in the foreground, in the background of this shell
+# daemon NAME COMMAND...: runs it in the foreground, in the background of this shell, in a
+# session of its own (a Ctrl-C of the tests reaches the tests, whose trap stops the cluster
+# cleanly, not the daemons)
 daemon() {
     local name=$1; shift
-    env "$MARK" "$@" >>"$LOG/$name.stdout" 2>&1 &
+    setsid env "$MARK" "$@" >>"$LOG/$name.stdout" 2>&1 &
     echo $! >"$DIR/run/$name.pid"
 }
 

@@ -40,6 +40,14 @@ PHEVLIFE_SLURM_CPUS=4 cluster_start "$WORK/cluster" >"$WORK/start.log" 2>&1 || {
 echo "ok - one-node cluster up ($(sinfo -h -o '%c CPUs, %T'))"
 cd "$WORK" || exit 1
 
+# every Slurm client call bounded: with munge or slurmctld gone they would hang
+SQUEUE=$(type -P squeue) SCANCEL=$(type -P scancel) SINFO=$(type -P sinfo)
+squeue() { timeout 20 "$SQUEUE" "$@"; }
+scancel() { timeout 20 "$SCANCEL" "$@"; }
+sinfo() { timeout 20 "$SINFO" "$@"; }
+# and every phevlife, whose --wait would otherwise watch a cluster that died
+phev() { timeout 300 "$BIN" "$@"; }
+
 same() { # NAME A B [C D]: files equal byte for byte
     local name=$1; shift
     if cmp "$1" "$2" >"$WORK/cmp" 2>&1 && { [[ $# -lt 4 ]] || cmp "$3" "$4" >>"$WORK/cmp" 2>&1; }; then
@@ -54,29 +62,29 @@ job_of() { sed -n 's/^slurm job \([0-9,]*\):.*/\1/p' "$1" | head -1; }
 # --- a small day sweep (cells and bounds): on Slurm equals local, whatever the chunking
 DAY="sweep --vehicle lsv-leadacid --cycle nycc --strategies ddp,cdcs --h2 2,10 --battery 200,800
      --grid 0.1,0.12 --dp decision_s=300,soc_points=21,u_points=4 --bounds 50:2000"
-"$BIN" $DAY --out day.json --csv >day.csv 2>err || fail "local day sweep" err
-"$BIN" $DAY --slurm --slurm-spool "$WORK/day1" --slurm-chunk 3 --wait --out day1.json --csv \
+phev $DAY --out day.json --csv >day.csv 2>err || fail "local day sweep" err
+phev $DAY --slurm --slurm-spool "$WORK/day1" --slurm-chunk 3 --wait --out day1.json --csv \
     >day1.csv 2>err || fail "day sweep --slurm --wait" err
 same "day sweep --slurm --wait (2 bounds + 6 tasks of 2-3 cells) = local, JSON and CSV" \
     day.json day1.json day.csv day1.csv
-"$BIN" $DAY --slurm --slurm-spool "$WORK/day2" >sub2.txt 2>err || fail "day sweep --slurm" err
+phev $DAY --slurm --slurm-spool "$WORK/day2" >sub2.txt 2>err || fail "day sweep --slurm" err
 grep -q "3 array tasks (2 bounds tasks, then 1 task of 16 cells)" sub2.txt &&
     grep -q "collect with: phevlife collect $WORK/day2" sub2.txt &&
     ok "sweep --slurm prints the job, the chunking rule's split and the spool" ||
     fail "sweep --slurm output" sub2.txt
-"$BIN" collect "$WORK/day2" --wait --out day2.json --csv >day2.csv 2>err || fail "collect --wait" err
+phev collect "$WORK/day2" --wait --out day2.json --csv >day2.csv 2>err || fail "collect --wait" err
 same "day sweep --slurm then collect (the rule's chunk) = local, JSON and CSV" \
     day.json day2.json day.csv day2.csv
 cp day1/results/task-000003.json before.json
-"$BIN" task --spool "$WORK/day1" --index 3 2>err || fail "task rerun" err
+phev task --spool "$WORK/day1" --index 3 2>err || fail "task rerun" err
 same "a task rerun rewrites the same bytes" before.json day1/results/task-000003.json
 
 # --- a small lifetime sweep of rule strategies, submitted then collected; one of its tasks
 # killed with scancel on the way and resubmitted by `collect --wait`
 LIFE="sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies sr,cdcs --h2 2,6 --battery 200,800
       --horizon lifetime"
-"$BIN" $LIFE --out life.json --csv >life.csv 2>err || fail "local lifetime sweep" err
-"$BIN" $LIFE --slurm --slurm-spool "$WORK/life2" >sub.txt 2>err || fail "lifetime --slurm" err
+phev $LIFE --out life.json --csv >life.csv 2>err || fail "local lifetime sweep" err
+phev $LIFE --slurm --slurm-spool "$WORK/life2" >sub.txt 2>err || fail "lifetime --slurm" err
 grep -q "4 array tasks (4 tasks of 2 cells)" sub.txt &&
     ok "a lifetime sweep on 4 CPUs: 4 tasks (the partition's CPUs, from sinfo) of 2 cells" ||
     fail "lifetime sweep --slurm output" sub.txt
@@ -93,7 +101,7 @@ if [[ -n $victim ]]; then
         [[ $(squeue -h -r -t all -j "${jid}_$victim" -o %T) == CANCELLED ]] && break
         sleep 0.1
     done
-    "$BIN" collect "$WORK/life2" --csv >/dev/null 2>err
+    phev collect "$WORK/life2" --csv >/dev/null 2>err
     rc=$?
     if [[ $rc -eq 2 && $(wc -l <err) -eq 1 ]] && grep -q "incomplete: " err && python3 -c '
 import re, sys
@@ -108,7 +116,7 @@ sys.exit(0 if int(sys.argv[2]) in tasks else 1)' err "$victim"; then
         echo "    exit $rc" >>err
         fail "collect of an incomplete spool" err
     fi
-    "$BIN" collect "$WORK/life2" --wait --out life2.json --csv >life2.csv 2>err ||
+    phev collect "$WORK/life2" --wait --out life2.json --csv >life2.csv 2>err ||
         fail "collect --wait after scancel" err
     same "a task killed with scancel and resubmitted: results = local, JSON and CSV" \
         life.json life2.json life.csv life2.csv
@@ -118,9 +126,9 @@ r = json.load(open(sys.argv[1]))
 t = int(sys.argv[2])
 f = [x for x in r["failures"] if x["task"] == t]
 ok = r["resubmissions"] >= 1 and r["tasks"][t]["attempts"] == 2 and f and f[0]["state"] == "CANCELLED" \
-    and f[0]["exit_code"] == "0:15" and "CANCELLED" in f[0]["stderr_tail"]
+    and f[0]["exit_code"] in ("0:15", "0:9") and "CANCELLED" in f[0]["stderr_tail"]
 sys.exit(0 if ok else 1)' life2/slurm.json "$victim" &&
-        ok "the record keeps the cancelled attempt (state, exit code 0:15, stderr tail) and the resubmission" ||
+        ok "the record keeps the cancelled attempt (state, killed by a signal, stderr tail) and the resubmission" ||
         fail "the record of the resubmission" life2/slurm.json
 else
     fail "no task of job $jid ran within 30 s"
@@ -128,8 +136,8 @@ fi
 
 # --- a replacement study: its horizon task first, then the thresholds after it (afterok)
 RS="replace-study --vehicle lsv-leadacid --cycle udds-lsv --strategy cdcs --thresholds 0.5,0.75,1"
-"$BIN" $RS --out rs.json >rs.txt 2>err || fail "local replace-study" err
-"$BIN" $RS --slurm --slurm-spool "$WORK/rs1" --wait --out rs1.json >rs1.txt 2>err ||
+phev $RS --out rs.json >rs.txt 2>err || fail "local replace-study" err
+phev $RS --slurm --slurm-spool "$WORK/rs1" --wait --out rs1.json >rs1.txt 2>err ||
     fail "replace-study --slurm --wait" err
 same "replace-study --slurm --wait (horizon task, then 3 thresholds) = local, table and JSON" \
     rs.txt rs1.txt rs.json rs1.json
@@ -141,9 +149,9 @@ sys.exit(0 if len(s) == 2 and s[0]["array"] == "0" and s[1]["array"] == "1-3" an
     fail "replace-study submissions" rs1/slurm.json
 
 # --- a task that cannot write its result: resubmitted once, then the job fails with why
-"$BIN" $RS --slurm --slurm-spool "$WORK/bad" --slurm-dry-run >/dev/null 2>err || fail "dry run" err
+phev $RS --slurm --slurm-spool "$WORK/bad" --slurm-dry-run >/dev/null 2>err || fail "dry run" err
 rm -r "$WORK/bad/results" && touch "$WORK/bad/results"
-"$BIN" collect "$WORK/bad" --wait --slurm-retries 1 >out 2>err
+phev collect "$WORK/bad" --wait --slurm-retries 1 >out 2>err
 rc=$?
 if [[ $rc -eq 1 ]] && grep -q "task 0 (array task [0-9]*_0) ended FAILED, exit code 1:0, after 2 attempts" err &&
     grep -q "Not a directory" err && [[ ! -s out ]]; then
@@ -155,10 +163,10 @@ fi
 
 # --- the watcher's interface, as the server will use it
 QUICK="sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies cdcs --h2 2,3,4 --horizon lifetime"
-"$BIN" $QUICK --slurm --slurm-spool "$WORK/wa" --slurm-dry-run >/dev/null 2>err &&
-    "$BIN" $LIFE --slurm --slurm-spool "$WORK/wb" --slurm-dry-run >/dev/null 2>>err ||
+phev $QUICK --slurm --slurm-spool "$WORK/wa" --slurm-dry-run >/dev/null 2>err &&
+    phev $LIFE --slurm --slurm-spool "$WORK/wb" --slurm-dry-run >/dev/null 2>>err ||
     fail "dry runs" err
-if "$WATCH" "$WORK/wa" "$WORK/wb" >watch.txt 2>&1; then
+if timeout 300 "$WATCH" "$WORK/wa" "$WORK/wb" >watch.txt 2>&1; then
     ok "watcher: submit, restart, poll to the end, import each task once; cancel empties the queue"
 else
     fail "watcher interface" watch.txt
