@@ -29,7 +29,8 @@ static void usage(FILE *f) {
         "           [SLURM]\n"
         "     SLURM: --slurm --slurm-spool DIR [--slurm-partition P] [--slurm-account A]\n"
         "           [--slurm-max-array N] [--slurm-extra \"...\"] [--slurm-chunk K]\n"
-        "           [--slurm-retries N] [--wait | --slurm-dry-run] (see docs/slurm.md)\n"
+        "           [--slurm-cpus N] [--slurm-retries N] [--wait | --slurm-dry-run]\n"
+        "           (see docs/slurm.md)\n"
         "  task     --spool DIR [--index I]   one array task of a spool (I: SLURM_ARRAY_TASK_ID)\n"
         "  collect  DIR [--out F.json] [--csv] [--wait] [--slurm-retries N]\n"
         "See README.md for every option.\n",
