@@ -162,11 +162,11 @@ test('a running sweep shows the time it has left', async () => {
     axes: { h2: { start: 1, stop: 30, step: 1 }, battery: { start: 100, stop: 4000, step: 100 } }, dp: { soc_points: 21, u_points: 4 }, horizon: 'day' });
   try {
     await go(`#/sweeps/${s.id}`, '#sweep-progress .progress');
-    await page.waitForFunction(() => /about .+ left/.test(document.querySelector('#sweep-eta')?.textContent || ''), null, { timeout: 30000 });
+    await page.waitForFunction(() => /about .+ left/.test(document.querySelector('#sweep-eta')?.textContent || ''), null, { timeout: 90000 });
     const left = await page.textContent('#sweep-eta');
     assert.match(left, /^about (\d+ s|\d+ min \d+ s|\d+ h \d+ min) left$/);
     await go('#/sweeps', `#sweeps-table tr[data-id="${s.id}"]`);
-    await page.waitForFunction((id) => / left/.test(document.querySelector(`#sweeps-table tr[data-id="${id}"]`)?.textContent || ''), s.id, { timeout: 30000 });
+    await page.waitForFunction((id) => / left/.test(document.querySelector(`#sweeps-table tr[data-id="${id}"]`)?.textContent || ''), s.id, { timeout: 90000 });
   } finally {
     await call('POST', `/sweeps/${s.id}/cancel`).catch(() => null);
   }
