@@ -3,19 +3,23 @@
 #
 #     include server/server.mk
 #
-# It adds server/*.c to the library objects of every binary (cli/main.c dispatches "serve" to
-# phev_cmd_serve), the server's headers to the dependencies, -Iserver, and the libraries the
+# It adds server/*.c and its rooms (http/: daemon, routing, auth, replies; jobs/: queue and
+# executors; store/: SQLite; handlers/: one file per resource) to the library objects of every
+# binary (cli/main.c dispatches "serve" to phev_cmd_serve), the server's headers to the
+# dependencies, an -I per room (SERVER_INC), and the libraries the
 # service links: libmicrohttpd, SQLite and OpenSSL's libcrypto (SHA-256, CSPRNG, constant-time
 # comparison). Targets:
 #   make api-test    the API tests (Node's test runner) against the sanitizer build
 #   make api-bench   the service figures (tests/api/bench.sh, needs wrk and curl) and the time
 #                    from SIGTERM to exit and from cancel to cancelled per job kind
 #                    (tests/api/bench_exit.mjs)
-SERVER_SRC := $(sort $(wildcard server/*.c))
+SERVER_DIRS := server server/http server/jobs server/store server/handlers
+SERVER_SRC := $(sort $(foreach d,$(SERVER_DIRS),$(wildcard $(d)/*.c)))
+SERVER_INC := $(addprefix -I,$(SERVER_DIRS))
 LIB_SRC += $(SERVER_SRC)
-HDRS += $(wildcard server/*.h)
-CFLAGS_REL += -Iserver
-CFLAGS_SAN += -Iserver
+HDRS += $(foreach d,$(SERVER_DIRS),$(wildcard $(d)/*.h))
+CFLAGS_REL += $(SERVER_INC)
+CFLAGS_SAN += $(SERVER_INC)
 LIBS += -lmicrohttpd -lsqlite3 -lcrypto
 
 .PHONY: api-test api-bench

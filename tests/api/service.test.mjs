@@ -50,8 +50,8 @@ test('GET /api/v1/openapi.json is OpenAPI 3 and documents every route', async ()
   const r = await srv.get('/api/v1/openapi.json', { token: null });
   assert.equal(r.status, 200);
   assert.match(r.json.openapi, /^3\./);
-  // the routes the server dispatches, read from its table (server/routes.c)
-  const table = readFileSync(join(ROOT, 'server', 'routes.c'), 'utf8');
+  // the routes the server dispatches, read from its table (server/http/routes.c)
+  const table = readFileSync(join(ROOT, 'server', 'http', 'routes.c'), 'utf8');
   const routes = {};
   for (const [, method, v1, path] of table.matchAll(/\{"(GET|POST|PATCH|DELETE)",\s*(V1\s*)?"([^"]+)"/g)) {
     const full = (v1 ? '/api/v1' : '') + path;

@@ -8,8 +8,8 @@ out=build/fuzz/cov
 rm -f "$out"/*.profraw "$out"/*.profdata
 targets() {
     case $1 in
-    body_* | request) echo api/*.c server/http.c server/routes.c server/handlers_*.c \
-        server/resolve.c server/run_request.c server/listing.c server/utf8.c server/ids.c ;;
+    body_* | request) echo api/*.c server/http/http.c server/http/routes.c server/handlers/*.c \
+        server/http/utf8.c server/store/ids.c ;;
     vehicle_json) echo api/vehicle_json.c ;;
     cycle) echo core/cycle.c api/cycle_json.c ;;
     bank_json) echo api/bank_json.c core/bank.c core/markov.c ;;
