@@ -3,7 +3,7 @@
 # main job; `make reproduce` regenerates docs/validation.md; `make format` formats the sources.
 CC ?= cc
 .DEFAULT_GOAL := all
-CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Icore -Iapi -Icli -Islurm
+CSTD := -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE
 WARN := -Wall -Wextra -Werror
 OPT ?= -O2 -g
 CFLAGS_REL := $(CSTD) $(WARN) $(OPT) -fno-math-errno -ffp-contract=off -pthread
@@ -19,7 +19,19 @@ LIB_SRC := $(CORE_SRC) $(API_SRC) $(SLURM_SRC) $(filter-out cli/main.c,$(CLI_SRC
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
 HDRS := $(wildcard core/*.h api/*.h cli/*.h slurm/*.h tests/unit/*.h)
 include server/server.mk
-FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(SLURM_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) \
+
+# The layers, cli -> server -> api -> core (and slurm beside the server), enforced by what each
+# may include: a file is compiled with its own layer's folders and those below only, so that
+# core/ cannot include a header of api/ or server/ at all (`$(call layer_inc,FILE)`).
+INC_core := -Icore
+INC_api := $(INC_core) -Iapi
+INC_slurm := $(INC_api) -Islurm
+INC_server := $(INC_api) $(SERVER_INC)
+INC_cli := $(INC_slurm) $(INC_server) -Icli
+INC_build := $(INC_server)
+INC_ALL := $(INC_cli)
+layer_inc = $(INC_$(firstword $(subst /, ,$(1))))
+FORMATTED := $(filter-out core/cycle_data.c,$(CORE_SRC)) $(API_SRC) $(SLURM_SRC) $(CLI_SRC) $(UNIT_SRC) $(HDRS) tools/embed.c \
 	$(SERVER_SRC) tests/bench/bench.c tests/slurm/test_watch.c
 include tests/fuzz/fuzz.mk
 
@@ -34,12 +46,12 @@ all: build/phevlife
 build/rel/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	@echo "CC $<"
-	@$(CC) $(CFLAGS_REL) -c $< -o $@
+	@$(CC) $(CFLAGS_REL) $(call layer_inc,$<) -c $< -o $@
 
 build/san/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	@echo "CC (asan) $<"
-	@$(CC) $(CFLAGS_SAN) -c $< -o $@
+	@$(CC) $(CFLAGS_SAN) $(call layer_inc,$<) -c $< -o $@
 
 build/phevlife: $(REL_OBJ) build/rel/cli/main.o
 	@echo "LD $@"
@@ -49,14 +61,43 @@ build/san/phevlife: $(SAN_OBJ) build/san/cli/main.o
 	@echo "LD $@"
 	@$(CC) $(CFLAGS_SAN) $^ -o $@ $(LIBS)
 
-build/san/tests/%: tests/unit/%.c $(SAN_OBJ) $(HDRS)
+# Unit tests link their layer and those below only: the engine's neither jansson,
+# libmicrohttpd nor SQLite; the JSON ones jansson; the Slurm ones no server; the store and
+# routing ones everything.
+UNIT_API := test_bank test_vehicle_json
+UNIT_SLURM := test_spool
+UNIT_SERVER := test_store test_routes
+UNIT_CORE := $(filter-out $(UNIT_API) $(UNIT_SLURM) $(UNIT_SERVER),$(patsubst tests/unit/%.c,%,$(UNIT_SRC)))
+san_of = $(patsubst %.c,build/san/%.o,$(1))
+SAN_CORE := $(call san_of,$(CORE_SRC))
+SAN_API := $(SAN_CORE) $(call san_of,$(API_SRC))
+SAN_SLURM := $(SAN_API) $(call san_of,$(SLURM_SRC) $(filter-out cli/main.c,$(CLI_SRC)))
+LIBS_CORE := -lm -pthread
+LIBS_API := -ljansson $(LIBS_CORE)
+
+$(patsubst %,build/san/tests/%,$(UNIT_CORE)): build/san/tests/%: tests/unit/%.c $(SAN_CORE) $(HDRS)
 	@mkdir -p $(dir $@)
 	@echo "LD $@"
-	@$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
+	@$(CC) $(CFLAGS_SAN) $(INC_core) -Itests/unit $< $(SAN_CORE) -o $@ $(LIBS_CORE) -lcmocka
+
+$(patsubst %,build/san/tests/%,$(UNIT_API)): build/san/tests/%: tests/unit/%.c $(SAN_API) $(HDRS)
+	@mkdir -p $(dir $@)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $(INC_api) -Itests/unit $< $(SAN_API) -o $@ $(LIBS_API) -lcmocka
+
+$(patsubst %,build/san/tests/%,$(UNIT_SLURM)): build/san/tests/%: tests/unit/%.c $(SAN_SLURM) $(HDRS)
+	@mkdir -p $(dir $@)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $(INC_slurm) -Icli -Itests/unit $< $(SAN_SLURM) -o $@ $(LIBS_API) -lcmocka
+
+$(patsubst %,build/san/tests/%,$(UNIT_SERVER)): build/san/tests/%: tests/unit/%.c $(SAN_OBJ) $(HDRS)
+	@mkdir -p $(dir $@)
+	@echo "LD $@"
+	@$(CC) $(CFLAGS_SAN) $(INC_server) -Itests/unit $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
 
 build/bench: tests/bench/bench.c $(REL_OBJ) $(HDRS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_REL) $< $(REL_OBJ) -o $@ $(LIBS)
+	$(CC) $(CFLAGS_REL) $(INC_ALL) $< $(REL_OBJ) -o $@ $(LIBS)
 
 deps:
 	@sh tools/install-deps.sh
@@ -74,7 +115,7 @@ cli-test: build/san/phevlife
 build/san/tests/slurm_watch: tests/slurm/test_watch.c $(SAN_OBJ) $(HDRS)
 	@mkdir -p $(dir $@)
 	@echo "LD $@"
-	@$(CC) $(CFLAGS_SAN) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
+	@$(CC) $(CFLAGS_SAN) $(INC_ALL) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
 
 slurm-test: build/san/phevlife build/san/tests/slurm_watch
 	@bash tests/slurm/run.sh build/san/phevlife build/san/tests/slurm_watch

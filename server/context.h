@@ -15,7 +15,9 @@ typedef struct {
     int port;      /* 0: any free port (printed) */
     char bind[64]; /* IPv4 address to listen on */
     char db[PHEV_PATH_MAX];
-    char root[PHEV_PATH_MAX]; /* holds migrations/, static/, server/openapi.json */
+    /* --root: a source tree whose migrations/, static/ and server/openapi.json are read instead
+     * of the embedded ones (development); "" for the embedded ones */
+    char root[PHEV_PATH_MAX];
     char admin_token_file[PHEV_PATH_MAX];
     int workers;
     int http_threads;
@@ -38,8 +40,8 @@ typedef struct {
     atomic_int draining; /* stopping: new work answers 503 while the workers checkpoint */
     char *openapi;       /* the OpenAPI document, validated at start-up */
     size_t openapi_len;
-    char static_dir[PHEV_PATH_MAX + 16];
-    int port; /* the port actually bound */
+    char static_dir[PHEV_PATH_MAX + 16]; /* "": the embedded dashboard */
+    int port;                            /* the port actually bound */
 } phev_server;
 
 #endif

@@ -15,6 +15,7 @@
 #include "auth.h"
 #include "bank_cache.h"
 #include "context.h"
+#include "embedded.h"
 #include "http.h"
 #include "queue.h"
 #include "store.h"
@@ -179,23 +180,10 @@ static int is_dir(const char *p) {
     return stat(p, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-/* The current directory if it has migrations/, else the parent of the executable's directory. */
-static int find_root(phev_config *c) {
-    if (c->root[0]) return is_dir(c->root) ? 0 : bad("--root", "not a directory");
-    if (is_dir("migrations")) return snprintf(c->root, sizeof c->root, "."), 0;
-    char exe[PHEV_PATH_MAX];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n > 0) {
-        exe[n] = '\0';
-        for (int up = 0; up < 2; up++) {
-            char *slash = strrchr(exe, '/');
-            if (slash) *slash = '\0';
-        }
-        char m[PHEV_PATH_MAX + 16];
-        snprintf(m, sizeof m, "%s/migrations", exe);
-        if (is_dir(m)) return snprintf(c->root, sizeof c->root, "%s", exe), 0;
-    }
-    return bad("--root", "cannot find migrations/: run from the source tree or give --root");
+/* Without --root the data files are the embedded ones (embedded.h): nothing is read from the
+ * current directory or the source tree. */
+static int check_root(const phev_config *c) {
+    return !c->root[0] || is_dir(c->root) ? 0 : bad("--root", "not a directory");
 }
 
 static void dir_of(const char *path, char *out, size_t n) {
@@ -311,8 +299,15 @@ static int default_team(int created, const char *dbdir, char token[PHEV_TOKEN_MA
 
 static int load_openapi(phev_server *srv) {
     char path[PHEV_PATH_MAX + 32];
-    snprintf(path, sizeof path, "%s/server/openapi.json", srv->cfg.root);
-    srv->openapi = read_small(path, 4u << 20, &srv->openapi_len);
+    snprintf(path, sizeof path, "%s%sserver/openapi.json", srv->cfg.root,
+             srv->cfg.root[0] ? "/" : "");
+    const phev_embedded *emb = srv->cfg.root[0] ? NULL : phev_embedded_find(path);
+    if (emb && (srv->openapi = malloc(emb->len + 1))) {
+        memcpy(srv->openapi, emb->data, emb->len + 1);
+        srv->openapi_len = emb->len;
+    } else if (!emb) {
+        srv->openapi = read_small(path, 4u << 20, &srv->openapi_len);
+    }
     json_error_t e;
     json_t *j = srv->openapi ? json_loadb(srv->openapi, srv->openapi_len, 0, &e) : NULL;
     if (!j) {
@@ -347,16 +342,30 @@ static int lock_database(const char *db) {
     return 0; /* fd stays open, and locked, until the process ends */
 }
 
+/* The embedded migrations (names without their directory), or those of --root. */
+static int migrations_of(const phev_config *c, store_migration **m, int *n, char *source,
+                         size_t len, char *err, size_t errlen) {
+    if (c->root[0]) {
+        snprintf(source, len, "%s/migrations", c->root);
+        return store_migrations_read(source, m, n, err, errlen);
+    }
+    snprintf(source, len, "the migrations built into this phevlife");
+    return store_migrations_builtin(m, n, err, errlen);
+}
+
 static int open_store(phev_server *srv, int *created) {
-    char dbdir[PHEV_PATH_MAX], migrations[PHEV_PATH_MAX + 16], err[1024];
+    char dbdir[PHEV_PATH_MAX], source[PHEV_PATH_MAX + 16], err[1024];
     dir_of(srv->cfg.db, dbdir, sizeof dbdir);
     if (mkdirs(dbdir))
         return fprintf(stderr, "phevlife serve: cannot create %s: %s\n", dbdir, strerror(errno)),
                -1;
     if (lock_database(srv->cfg.db)) return -1;
-    snprintf(migrations, sizeof migrations, "%s/migrations", srv->cfg.root);
-    if (phev_store_init(srv->cfg.db, migrations, created, err, sizeof err))
-        return fprintf(stderr, "phevlife serve: %s\n", err), -1;
+    store_migration *m = NULL;
+    int n = 0;
+    int rc = migrations_of(&srv->cfg, &m, &n, source, sizeof source, err, sizeof err);
+    if (!rc) rc = phev_store_init(srv->cfg.db, m, n, source, created, err, sizeof err);
+    store_migrations_free(m, n);
+    if (rc) return fprintf(stderr, "phevlife serve: %s\n", err), -1;
     int requeued = 0;
     phev_store *s = phev_store_thread();
     if (!s || store_recover(s, &requeued) != STORE_OK)
@@ -402,7 +411,8 @@ static int start(phev_server *srv, struct MHD_Daemon **d) {
     int created = 0;
     char dbdir[PHEV_PATH_MAX], token[PHEV_TOKEN_MAX];
     dir_of(srv->cfg.db, dbdir, sizeof dbdir);
-    snprintf(srv->static_dir, sizeof srv->static_dir, "%s/static", srv->cfg.root);
+    if (srv->cfg.root[0])
+        snprintf(srv->static_dir, sizeof srv->static_dir, "%s/static", srv->cfg.root);
     if (load_openapi(srv) || open_store(srv, &created) || load_admin(srv, dbdir) ||
         default_team(created, dbdir, token))
         return -1;
@@ -418,7 +428,7 @@ int phev_cmd_serve(int argc, char **argv) {
     memset(&srv, 0, sizeof srv);
     int parsed = parse_options(argc, argv, &srv.cfg);
     if (parsed) return parsed > 0 ? 0 : 2;
-    if (find_root(&srv.cfg)) return 2;
+    if (check_root(&srv.cfg)) return 2;
     block_signals();
     umask(077); /* the database and the token files are the teams' business only */
     struct MHD_Daemon *d = NULL;

@@ -10,6 +10,7 @@
 #include "cycle_json.h"
 #include "day_json.h"
 #include "ids.h"
+#include "job_control.h"
 #include "json_read.h"
 #include "handlers_runs.h"
 #include "listing.h"
@@ -77,32 +78,24 @@ static int bank_name(const json_t *body, const char *seed_label, const json_t *p
 
 static void reply_bank(phev_request *rq, phev_response *rs, int64_t id, int status);
 
-static void too_many_queued(phev_request *rq, phev_response *rs, const char *what) {
-    phev_reply_problem(rs, 429, NULL,
-                       "your team already has %d queued %s (the limit, --max-queued); wait for "
-                       "some to start",
-                       rq->srv->cfg.max_queued, what);
-    phev_add_header(rs, "Retry-After", "10");
-}
-
 void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     json_t *body = phev_body_json(rq, rs);
     if (!body) return;
-    phev_error err = {{0}, {0}};
-    int status = 422;
+    phev_problem pb = PHEV_PROBLEM_INIT;
+    phev_error *err = &pb.err;
     phev_resolved seed = {NULL, 0, ""};
     json_t *params = NULL;
     char name[PHEV_BANK_NAME_MAX], *text = NULL;
     phev_store *s = phev_store_thread();
-    int ok = s && !phev_jread_object(body, "", &err) &&
-             !phev_bank_params_from_json(body, extra_keys, &(phev_bank_params){0}, &err);
+    int ok = s && !phev_jread_object(body, "", err) &&
+             !phev_bank_params_from_json(body, extra_keys, &(phev_bank_params){0}, err);
     if (ok && !json_object_get(body, "seed_cycle"))
-        ok = !phev_fail(&err, "/seed_cycle", "missing field 'seed_cycle'");
+        ok = !phev_fail(err, "/seed_cycle", "missing field 'seed_cycle'");
     ok = ok && !phev_resolve_cycle(s, rq->team_id, json_object_get(body, "seed_cycle"),
-                                   "/seed_cycle", &seed, &status, &err);
-    ok = ok && (params = resolved_params(body, seed.json, &err)) &&
-         !bank_name(body, seed.label, params, name, &err) && !check_generation(params, &err);
-    if (!s) status = 503;
+                                   "/seed_cycle", &seed, &pb);
+    ok = ok && (params = resolved_params(body, seed.json, err)) &&
+         !bank_name(body, seed.label, params, name, err) && !check_generation(params, err);
+    if (!s) pb.status = 503;
     if (ok) json_object_set_new(params, "name", json_string(name));
     int64_t id = 0;
     char public_id[PHEV_ID_MAX];
@@ -114,10 +107,8 @@ void phev_h_bank_create(phev_request *rq, phev_response *rs) {
     json_decref(params);
     phev_resolved_free(&seed);
     json_decref(body);
-    if (!ok && status == 503) return phev_reply_unavailable(rs, &err);
-    if (!ok && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
-    if (!ok) return phev_reply_invalid(rs, &err);
-    if (rc == STORE_LIMIT) return too_many_queued(rq, rs, "banks");
+    if (!ok) return phev_reply_problem_of(rs, &pb);
+    if (rc == STORE_LIMIT) return phev_reply_queue_full(rq, rs, "banks");
     if (rc != STORE_OK) return phev_reply_store_error(rs);
     phev_queue_notify(rq->srv->queue);
     reply_bank(rq, rs, id, 202);
@@ -137,13 +128,14 @@ typedef struct {
  * bank whose worker cannot write is `stalled`, with the store's message as its error. */
 static json_t *stored_json(const store_bank_row *r, int with_stats, int cycles, phev_queue *q) {
     char stall[512];
-    int stalled = !strcmp(r->status, "running") &&
+    int stalled = r->status == PHEV_STATUS_RUNNING &&
                   phev_queue_stalled(q, PHEV_JOB_BANK, r->id, stall, sizeof stall);
     json_t *o = json_object(), *p = json_loads(r->params, 0, NULL);
     json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", json_string(r->name));
     json_object_set_new(o, "builtin", json_false());
-    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
+    json_object_set_new(o, "status",
+                        json_string(stalled ? "stalled" : phev_status_name(r->status)));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     const json_t *seed = json_object_get(p, "seed_cycle");
     json_object_set_new(o, "seed_cycle",
@@ -287,13 +279,11 @@ void phev_h_bank_delete(phev_request *rq, phev_response *rs) {
                                   id);
     int64_t n;
     if (path_bank_id(rq, rs, &n)) return;
-    phev_store *s = phev_store_thread();
-    const char *was = NULL;
+    phev_job_status was;
+    int released;
     /* a running bank's worker stops first (it would otherwise generate for nothing) */
-    int rc = s ? store_bank_cancel(s, rq->team_id, n, &was) : STORE_ERROR;
-    if (rc == STORE_OK && !strcmp(was, "running"))
-        phev_queue_cancel(rq->srv->queue, PHEV_JOB_BANK, n, PHEV_CANCEL_WAIT_MS);
-    if (rc == STORE_OK) rc = store_bank_delete(s, rq->team_id, n);
+    if (phev_job_stop(rq, rs, PHEV_JOB_BANK, n, "bank", &was, &released)) return;
+    int rc = store_bank_delete(phev_store_thread(), rq->team_id, n);
     if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
     if (rc == STORE_CONFLICT)
         return phev_reply_problem(rs, 409, NULL, "bank '%s' is used by a queued or running run",
@@ -305,40 +295,30 @@ void phev_h_bank_delete(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* One cycle of a bank                                                                        */
 
-typedef struct {
-    json_t *body;
-    char status[16];
-} body_ctx;
-
-static void on_body(void *ctx, const store_bank_row *r) {
-    body_ctx *b = ctx;
-    b->body = r->body ? json_loads(r->body, 0, NULL) : NULL;
-    snprintf(b->status, sizeof b->status, "%s", r->status);
-}
-
 /* The bank of the path (preset or the team's done bank), from the cache. NULL after replying. */
 static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
     const char *id = rq->params[0];
     phev_error err = {{0}, {0}};
     if (is_preset(id)) return gated_preset(id, rs);
     int64_t n = 0;
-    body_ctx bc = {NULL, ""};
-    phev_store *s = phev_store_thread();
-    int rc = phev_resolve_id(s, PHEV_ID_BANK, id, &n);
-    if (rc == STORE_OK) rc = store_bank_get(s, rq->team_id, n, 1, on_body, &bc);
+    json_t *body = NULL;
+    phev_job_status status;
+    int rc = phev_resolve_bank_id(phev_store_thread(), rq->team_id, id, &n, &body, &status);
     if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id), NULL;
-    if (rc != STORE_OK) return phev_reply_store_error(rs), NULL;
-    if (!bc.body)
-        return phev_reply_problem(rs, 409, NULL, "bank '%s' is %s, not done", id, bc.status), NULL;
-    json_object_del(bc.body, "stats"); /* the same cache entry as runs on this bank */
+    if (rc != STORE_OK) return json_decref(body), phev_reply_store_error(rs), NULL;
+    if (!body)
+        return phev_reply_problem(rs, 409, NULL, "bank '%s' is %s, not done", id,
+                                  phev_status_name(status)),
+               NULL;
+    json_object_del(body, "stats"); /* the same cache entry as runs on this bank */
     /* not cached: regenerating its cycles takes up to seconds on this HTTP thread */
-    const phev_bank *b = phev_bank_cache_find(bc.body);
-    if (!b && phev_heavy_begin(rs, "banks regenerated")) return json_decref(bc.body), NULL;
+    const phev_bank *b = phev_bank_cache_find(body);
+    if (!b && phev_heavy_begin(rs, "banks regenerated")) return json_decref(body), NULL;
     if (!b) {
-        b = phev_bank_cache_get(bc.body, &err);
+        b = phev_bank_cache_get(body, &err);
         phev_heavy_end();
     }
-    json_decref(bc.body);
+    json_decref(body);
     if (!b) phev_reply_problem(rs, 500, NULL, "the stored bank is unreadable: %s", err.message);
     return b;
 }
@@ -404,15 +384,8 @@ void phev_h_bank_cancel(phev_request *rq, phev_response *rs) {
     if (is_preset(id)) return phev_reply_problem(rs, 409, NULL, "'%s' is a built-in bank", id);
     int64_t n;
     if (path_bank_id(rq, rs, &n)) return;
-    phev_store *s = phev_store_thread();
-    const char *was = NULL;
-    int rc = s ? store_bank_cancel(s, rq->team_id, n, &was) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND) return phev_reply_problem(rs, 404, NULL, "no bank '%s'", id);
-    if (rc != STORE_OK) return phev_reply_store_error(rs);
-    if (strcmp(was, "queued") && strcmp(was, "running"))
-        return phev_reply_problem(rs, 409, NULL, "bank '%s' is already %s", id, was);
-    int released = !strcmp(was, "queued") ||
-                   phev_queue_cancel(rq->srv->queue, PHEV_JOB_BANK, n, PHEV_CANCEL_WAIT_MS);
+    int released;
+    if (phev_job_cancel(rq, rs, PHEV_JOB_BANK, n, "bank", &released)) return;
     /* 202 only if the worker has not let go within the wait */
     reply_bank(rq, rs, n, released ? 200 : 202);
 }

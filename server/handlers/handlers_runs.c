@@ -9,6 +9,7 @@
 
 #include "day_json.h"
 #include "ids.h"
+#include "job_control.h"
 #include "json_read.h"
 #include "listing.h"
 #include "queue.h"
@@ -24,10 +25,8 @@
 static void add_progress(json_t *o, const store_run_row *r, int stalled) {
     double db = r->carry ? r->carry[1] : 0.0, dfc = r->carry ? r->carry[2] : 0.0;
     double p =
-        !strcmp(r->status, "done") ? 1.0 : phev_run_progress(r->days_done, r->max_days, db, dfc);
-    double eta = !stalled && (!strcmp(r->status, "running") || !strcmp(r->status, "queued"))
-                     ? phev_run_eta_s(p, r->compute_s)
-                     : -1.0;
+        r->status == PHEV_STATUS_DONE ? 1.0 : phev_run_progress(r->days_done, r->max_days, db, dfc);
+    double eta = !stalled && phev_status_active(r->status) ? phev_run_eta_s(p, r->compute_s) : -1.0;
     json_object_set_new(o, "progress", json_real(p));
     json_object_set_new(o, "eta_s", eta >= 0.0 ? json_real(eta) : json_null());
 }
@@ -36,7 +35,7 @@ static void add_progress(json_t *o, const store_run_row *r, int stalled) {
  * store's message as its error, until a write succeeds. */
 static json_t *run_json(const store_run_row *r, int64_t viewer, phev_queue *q) {
     char stall[512];
-    int stalled = !strcmp(r->status, "running") &&
+    int stalled = r->status == PHEV_STATUS_RUNNING &&
                   phev_queue_stalled(q, PHEV_JOB_RUN, r->id, stall, sizeof stall);
     json_t *o = json_object();
     json_object_set_new(o, "id", json_string(r->public_id));
@@ -47,7 +46,8 @@ static json_t *run_json(const store_run_row *r, int64_t viewer, phev_queue *q) {
     json_object_set_new(o, "shared", json_boolean(r->shared));
     json_object_set_new(o, "share_snapshot", json_boolean(r->share_snapshot));
     json_object_set_new(o, "tags", phev_json_parsed(r->tags));
-    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
+    json_object_set_new(o, "status",
+                        json_string(stalled ? "stalled" : phev_status_name(r->status)));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     json_object_set_new(o, "strategy", json_string(r->strategy));
     json_object_set_new(o, "inputs", phev_json_parsed(r->inputs));
@@ -141,51 +141,35 @@ void phev_h_run_create(phev_request *rq, phev_response *rs) {
     phev_store *s = phev_store_thread();
     if (!s) return json_decref(body), phev_reply_store_error(rs);
     phev_run_request r;
-    phev_error err = {{0}, {0}};
-    int status = 422;
-    int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, &r, &status, &err);
+    phev_problem pb = PHEV_PROBLEM_INIT;
+    int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, &r, &pb);
     json_decref(body);
-    if (rc && status == 503) return phev_reply_unavailable(rs, &err);
-    if (rc && status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message);
-    if (rc && status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message);
-    if (rc) return phev_reply_invalid(rs, &err);
+    if (rc) return phev_reply_problem_of(rs, &pb);
     int64_t id = 0;
     char public_id[PHEV_ID_MAX];
     rc = store_run_create(s, &r.row, &id, public_id);
     phev_run_request_free(&r);
     if (rc == STORE_LIMIT) {
-        phev_reply_problem(rs, 429, NULL,
-                           "your team already has %d queued runs (the limit, --max-queued); "
-                           "wait for some to start",
-                           rq->srv->cfg.max_queued);
-        phev_add_header(rs, "Retry-After", "10");
-        return;
+        return phev_reply_queue_full(rq, rs, "runs");
     }
     if (rc != STORE_OK) return phev_reply_store_error(rs);
     phev_queue_notify(rq->srv->queue);
     reply_run(rq, rs, id, 202, 0);
 }
 
-static const char *const statuses[] = {"queued", "running", "done", "failed", "cancelled", NULL};
-
-static int in_list(const char *v, const char *const *list) {
-    for (; *list; list++)
-        if (!strcmp(v, *list)) return 1;
-    return 0;
-}
-
 static int read_filter(phev_request *rq, phev_response *rs, store_run_filter *f) {
-    f->status = phev_query(rq, "status");
+    const char *status = phev_query(rq, "status");
+    phev_job_status st;
+    f->status = -1;
     f->strategy = phev_query(rq, "strategy");
     f->tag = phev_query(rq, "tag");
     f->shared = -1;
     f->mine = -1;
     phev_strategy_kind k;
     phev_error err;
-    if (f->status && !in_list(f->status, statuses))
-        return phev_reply_bad_param(rs, "status",
-                                    "'status' must be queued, running, done, failed or cancelled"),
-               -1;
+    if (status && phev_status_parse(status, &st))
+        return phev_reply_bad_param(rs, "status", "'status' must be %s", phev_status_names()), -1;
+    if (status) f->status = (int)st;
     if (f->strategy && phev_strategy_parse(f->strategy, &k, &err))
         return phev_reply_bad_param(rs, "strategy", "%s", err.message), -1;
     return phev_query_bool(rq, rs, "shared", &f->shared) ||
@@ -262,28 +246,11 @@ void phev_h_run_update(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* Cancel and delete                                                                          */
 
-/* Asks the store and the worker to stop the run; *was receives the status it had. */
-static int stop_run(phev_request *rq, phev_response *rs, int64_t id, const char **was,
-                    int *released) {
-    phev_store *s = phev_store_thread();
-    int rc = s ? store_run_cancel(s, rq->team_id, id, was) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND)
-        return phev_reply_problem(rs, 404, NULL, "no run '%s'", rq->params[0]), -1;
-    if (rc != STORE_OK) return phev_reply_store_error(rs), -1;
-    *released = 1;
-    if (!strcmp(*was, "running"))
-        *released = phev_queue_cancel(rq->srv->queue, PHEV_JOB_RUN, id, PHEV_CANCEL_WAIT_MS);
-    return 0;
-}
-
 void phev_h_run_cancel(phev_request *rq, phev_response *rs) {
     int64_t id;
     if (parse_run_id(rs, rq->params[0], &id) || require_owner(rq, rs, id)) return;
-    const char *was;
     int released;
-    if (stop_run(rq, rs, id, &was, &released)) return;
-    if (strcmp(was, "queued") && strcmp(was, "running"))
-        return phev_reply_problem(rs, 409, NULL, "run '%s' is already %s", rq->params[0], was);
+    if (phev_job_cancel(rq, rs, PHEV_JOB_RUN, id, "run", &released)) return;
     /* 202 only if the worker is still finishing its day (a long optimiser day) */
     reply_run(rq, rs, id, released ? 200 : 202, 0);
 }
@@ -291,9 +258,9 @@ void phev_h_run_cancel(phev_request *rq, phev_response *rs) {
 void phev_h_run_delete(phev_request *rq, phev_response *rs) {
     int64_t id;
     if (parse_run_id(rs, rq->params[0], &id) || require_owner(rq, rs, id)) return;
-    const char *was;
+    phev_job_status was;
     int released;
-    if (stop_run(rq, rs, id, &was, &released)) return;
+    if (phev_job_stop(rq, rs, PHEV_JOB_RUN, id, "run", &was, &released)) return;
     /* even if the worker has not let go yet, its next commit finds the run gone and drops it */
     int rc = store_run_delete(phev_store_thread(), rq->team_id, id);
     if (rc == STORE_NOT_FOUND)
@@ -363,7 +330,7 @@ static void on_info(void *ctx, const store_run_row *r) {
     run_info *i = ctx;
     i->found = 1;
     i->days_done = r->days_done;
-    snprintf(i->status, sizeof i->status, "%s", r->status);
+    snprintf(i->status, sizeof i->status, "%s", phev_status_name(r->status));
 }
 
 /* The visible run of the path: 0, or -1 after replying. */
@@ -528,7 +495,7 @@ typedef struct {
 static void on_compare_run(void *ctx, const store_run_row *r) {
     compare_row *c = ctx;
     c->run = run_json(r, c->viewer, NULL);
-    c->done = !strcmp(r->status, "done");
+    c->done = r->status == PHEV_STATUS_DONE;
 }
 
 /* The baseline's cumulative costs after each day, summed in day order as the CLI does. */

@@ -9,8 +9,6 @@
 
 #include "http.h"
 
-/* How long cancel and delete wait for the worker to let go of a running run. */
-#define PHEV_CANCEL_WAIT_MS 5000
 #define PHEV_COMPARE_MAX_RUNS 16
 
 void phev_h_run_create(phev_request *rq, phev_response *rs);

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "ids.h"
+#include "job_control.h"
 #include "json_read.h"
 #include "listing.h"
 #include "handlers_runs.h"
@@ -21,13 +22,14 @@ typedef struct {
     store_study_kind kind;
     phev_id_kind id_kind;
     phev_job_kind job;
-    const char *what, *path, *items; /* "sweep", "/api/v1/sweeps/", "cells" */
+    const char *what, *plural, *path, *items; /* "sweep", "sweeps", "/api/v1/sweeps/", "cells" */
 } study_type;
 
-static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP,     PHEV_JOB_SWEEP,
-                                      "sweep",     "/api/v1/sweeps/", "cells"};
+static const study_type sweep_type = {STORE_SWEEP, PHEV_ID_SWEEP,     PHEV_JOB_SWEEP, "sweep",
+                                      "sweeps",    "/api/v1/sweeps/", "cells"};
 static const study_type replace_type = {
-    STORE_REPLACE, PHEV_ID_REPLACE, PHEV_JOB_REPLACE, "replace study", "/api/v1/replace-studies/",
+    STORE_REPLACE,   PHEV_ID_REPLACE,       PHEV_JOB_REPLACE,
+    "replace study", "replacement studies", "/api/v1/replace-studies/",
     "rows"};
 
 /* ------------------------------------------------------------------------------------------ */
@@ -37,24 +39,25 @@ static const study_type replace_type = {
  * message as its error. */
 static json_t *study_json(const study_type *t, const store_study_row *r, phev_queue *q) {
     char stall[512];
-    int stalled =
-        !strcmp(r->status, "running") && phev_queue_stalled(q, t->job, r->id, stall, sizeof stall);
+    int stalled = r->status == PHEV_STATUS_RUNNING &&
+                  phev_queue_stalled(q, t->job, r->id, stall, sizeof stall);
     json_t *spec = r->spec ? json_loads(r->spec, 0, NULL) : NULL;
     if (!spec) spec = json_object();
     json_t *o = json_object();
     json_object_set_new(o, "id", json_string(r->public_id));
     json_object_set_new(o, "name", phev_json_string_or_null(r->name));
     json_object_set_new(o, "base", phev_json_parsed(r->base));
-    json_object_set_new(o, "status", json_string(stalled ? "stalled" : r->status));
+    json_object_set_new(o, "status",
+                        json_string(stalled ? "stalled" : phev_status_name(r->status)));
     json_object_set_new(o, "cancel_requested", json_boolean(r->cancel_requested));
     char done[32], total[32];
     snprintf(done, sizeof done, "%s_done", t->items);
     snprintf(total, sizeof total, "%s_total", t->items);
     json_object_set_new(o, done, json_integer(r->items_done));
     json_object_set_new(o, total, json_integer(r->items_total));
-    double p = !strcmp(r->status, "done") ? 1.0
-               : r->items_total > 0       ? (double)r->items_done / r->items_total
-                                          : 0.0;
+    double p = r->status == PHEV_STATUS_DONE ? 1.0
+               : r->items_total > 0          ? (double)r->items_done / r->items_total
+                                             : 0.0;
     json_object_set_new(o, "progress", json_real(p));
     json_object_set_new(o, "workers", json_integer(phev_study_workers(t->kind, r->id)));
     if (t->kind == STORE_SWEEP) {
@@ -150,10 +153,10 @@ static void on_item(void *ctx, int idx, const char *body, size_t len) {
     json_array_append_new(ctx, j ? j : json_null());
 }
 
-static json_t *items_of(const study_type *t, int64_t id, int *rc) {
+static json_t *items_of(int64_t id, int *rc) {
     json_t *a = json_array();
     phev_store *s = phev_store_thread();
-    *rc = s ? store_study_items(s, t->kind, id, on_item, a) : STORE_ERROR;
+    *rc = s ? store_study_items(s, id, on_item, a) : STORE_ERROR;
     return a;
 }
 
@@ -172,7 +175,7 @@ static void reply_study(const study_type *t, phev_request *rq, phev_response *rs
     free(v.bounds);
     if (with_items) {
         int rc;
-        json_object_set_new(v.out, t->items, items_of(t, id, &rc));
+        json_object_set_new(v.out, t->items, items_of(id, &rc));
         if (rc != STORE_OK) return json_decref(v.out), phev_reply_store_error(rs);
     }
     phev_reply_json(rs, status, v.out);
@@ -197,14 +200,9 @@ static json_t *run_body(const json_t *body, const char *const *own, const char *
 /* Builds the run request of the base run (checked as a run is), or replies. */
 static int base_run(phev_request *rq, phev_response *rs, phev_store *s, const json_t *body,
                     phev_run_request *r) {
-    phev_error err = {{0}, {0}};
-    int status = 422;
-    int rc = phev_run_request_build(s, rq->srv, rq->team_id, body, r, &status, &err);
-    if (!rc) return 0;
-    if (status == 503) return phev_reply_unavailable(rs, &err), -1;
-    if (status == 409) return phev_reply_problem(rs, 409, err.field, "%s", err.message), -1;
-    if (status == 500) return phev_reply_problem(rs, 500, NULL, "%s", err.message), -1;
-    return phev_reply_invalid(rs, &err), -1;
+    phev_problem pb = PHEV_PROBLEM_INIT;
+    if (!phev_run_request_build(s, rq->srv, rq->team_id, body, r, &pb)) return 0;
+    return phev_reply_problem_of(rs, &pb), -1;
 }
 
 /* The base run for display: the snapshot's parameters and prices, with the vehicle, the prices
@@ -247,13 +245,7 @@ static void create(const study_type *t, phev_request *rq, phev_response *rs, con
                                             spec, total, rq->srv->cfg.max_queued, &id, public_id)
                        : STORE_ERROR;
     free(base);
-    if (rc == STORE_LIMIT) {
-        phev_reply_problem(rs, 429, NULL,
-                           "your team already has %d queued %ss (the limit, --max-queued)",
-                           rq->srv->cfg.max_queued, t->what);
-        phev_add_header(rs, "Retry-After", "10");
-        return;
-    }
+    if (rc == STORE_LIMIT) return phev_reply_queue_full(rq, rs, t->plural);
     if (rc != STORE_OK) return phev_reply_store_error(rs);
     phev_queue_notify(rq->srv->queue);
     reply_study(t, rq, rs, id, 202, 0);
@@ -390,31 +382,20 @@ static void list(const study_type *t, phev_request *rq, phev_response *rs) {
 static void cancel(const study_type *t, phev_request *rq, phev_response *rs) {
     int64_t id;
     if (parse_id(t, rs, rq->params[0], &id)) return;
-    phev_store *s = phev_store_thread();
-    const char *was = NULL;
-    int rc = s ? store_study_cancel(s, t->kind, rq->team_id, id, &was) : STORE_ERROR;
-    if (rc == STORE_NOT_FOUND)
-        return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
-    if (rc != STORE_OK) return phev_reply_store_error(rs);
-    if (strcmp(was, "queued") && strcmp(was, "running"))
-        return phev_reply_problem(rs, 409, NULL, "%s '%s' is already %s", t->what, rq->params[0],
-                                  was);
     /* a running one stops before its workers' next simulated day; 202 only if they have not
      * let go within the wait */
-    int released = !strcmp(was, "queued") ||
-                   phev_queue_cancel(rq->srv->queue, t->job, id, PHEV_CANCEL_WAIT_MS);
+    int released;
+    if (phev_job_cancel(rq, rs, t->job, id, t->what, &released)) return;
     reply_study(t, rq, rs, id, released ? 200 : 202, 0);
 }
 
 static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
     int64_t id;
     if (parse_id(t, rs, rq->params[0], &id)) return;
-    phev_store *s = phev_store_thread();
-    const char *was = NULL;
-    int rc = s ? store_study_cancel(s, t->kind, rq->team_id, id, &was) : STORE_ERROR;
-    if (rc == STORE_OK && !strcmp(was, "running"))
-        phev_queue_cancel(rq->srv->queue, t->job, id, PHEV_CANCEL_WAIT_MS);
-    if (rc == STORE_OK) rc = store_study_delete(s, t->kind, rq->team_id, id);
+    phev_job_status was;
+    int released;
+    if (phev_job_stop(rq, rs, t->job, id, t->what, &was, &released)) return;
+    int rc = store_study_delete(phev_store_thread(), t->kind, rq->team_id, id);
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
     if (rc != STORE_OK) return phev_reply_store_error(rs);
@@ -458,7 +439,7 @@ void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
     }
     json_t *cell = NULL;
     phev_store *s = phev_store_thread();
-    int rc = s ? store_study_item(s, STORE_SWEEP, id, (int)index, on_one_item, &cell) : STORE_ERROR;
+    int rc = s ? store_study_item(s, id, (int)index, on_one_item, &cell) : STORE_ERROR;
     if (rc != STORE_OK && rc != STORE_NOT_FOUND) return view_free(&v), phev_reply_store_error(rs);
     /* one optimised day on this HTTP thread */
     if (phev_heavy_begin(rs, "cell days")) {

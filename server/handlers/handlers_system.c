@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,6 +11,7 @@
 #include <unistd.h>
 
 #include "bank_json.h"
+#include "embedded.h"
 #include "cycle_json.h"
 #include "metrics.h"
 #include "store.h"
@@ -192,15 +194,55 @@ static void not_found(phev_response *rs, const char *path) {
     phev_reply_problem(rs, 404, NULL, "no such file: %s", path);
 }
 
-void phev_h_static(phev_request *rq, phev_response *rs) {
-    if (strcmp(rq->method, "GET") && strcmp(rq->method, "HEAD")) {
-        phev_reply_problem(rs, 405, NULL, "static files are read with GET or HEAD");
-        phev_add_header(rs, "Allow", "GET, HEAD");
-        return;
+void phev_h_no_endpoint(phev_request *rq, phev_response *rs) {
+    phev_reply_problem(rs, 404, NULL, "no such endpoint: %s", rq->path);
+}
+
+/* The file's validators: an ETag of its size and version (the modification time of a file, a
+ * hash of embedded bytes) and, for a file on disk, its Last-Modified. */
+static void validators(phev_response *rs, const char *etag, const char *modified) {
+    phev_add_header(rs, "ETag", etag);
+    if (modified) phev_add_header(rs, "Last-Modified", modified);
+    /* module URLs carry no version: always revalidate (ETag, 304) so that after an upgrade a
+     * browser never runs old and new modules together */
+    phev_add_header(rs, "Cache-Control", "no-cache");
+}
+
+static int not_modified(const phev_request *rq, phev_response *rs, const char *etag) {
+    const char *inm = phev_header(rq, "If-None-Match");
+    if (!inm || strcmp(inm, etag)) return 0;
+    phev_reply_empty(rs, 304);
+    return 1;
+}
+
+/* FNV-1a: an embedded file's version for its ETag. */
+static uint64_t hash_of(const char *p, size_t n) {
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < n; i++) h = (h ^ (unsigned char)p[i]) * 1099511628211ull;
+    return h;
+}
+
+static void embedded_file(phev_request *rq, phev_response *rs, const char *rel) {
+    char path[STATIC_PATH_MAX + 16], etag[64];
+    snprintf(path, sizeof path, "static/%s", rel);
+    const phev_embedded *e = phev_embedded_find(path);
+    if (!e) return not_found(rs, rq->path);
+    snprintf(etag, sizeof etag, "\"%llx-%llx\"", (unsigned long long)e->len,
+             (unsigned long long)hash_of(e->data, e->len));
+    if (!not_modified(rq, rs, etag)) {
+        rs->status = 200;
+        rs->content_type = content_type_of(rel);
+        rs->embedded = e->data;
+        rs->len = e->len;
     }
+    validators(rs, etag, NULL);
+}
+
+void phev_h_static(phev_request *rq, phev_response *rs) {
     const char *rel = rq->path[0] == '/' ? rq->path + 1 : rq->path;
     if (!*rel) rel = "index.html";
     if (!safe_path(rel)) return not_found(rs, rq->path);
+    if (!rq->srv->static_dir[0]) return embedded_file(rq, rs, rel);
     char full[PHEV_PATH_MAX + STATIC_PATH_MAX + 2];
     snprintf(full, sizeof full, "%s/%s", rq->srv->static_dir, rel);
     int fd = open(full, O_RDONLY | O_CLOEXEC);
@@ -215,19 +257,13 @@ void phev_h_static(phev_request *rq, phev_response *rs) {
     struct tm tm;
     gmtime_r(&st.st_mtim.tv_sec, &tm);
     strftime(modified, sizeof modified, "%a, %d %b %Y %H:%M:%S GMT", &tm);
-    const char *inm = phev_header(rq, "If-None-Match");
-    if (inm && !strcmp(inm, etag)) {
+    if (not_modified(rq, rs, etag)) {
         close(fd);
-        phev_reply_empty(rs, 304);
     } else {
         rs->status = 200;
         rs->content_type = content_type_of(rel);
         rs->fd = fd;
         rs->fd_len = (size_t)st.st_size;
     }
-    phev_add_header(rs, "ETag", etag);
-    phev_add_header(rs, "Last-Modified", modified);
-    /* module URLs carry no version: always revalidate (ETag, 304) so that after an upgrade a
-     * browser never runs old and new modules together */
-    phev_add_header(rs, "Cache-Control", "no-cache");
+    validators(rs, etag, modified);
 }

@@ -9,6 +9,8 @@ void phev_h_healthz(phev_request *rq, phev_response *rs);
 void phev_h_metrics(phev_request *rq, phev_response *rs);
 void phev_h_openapi(phev_request *rq, phev_response *rs);
 void phev_h_presets(phev_request *rq, phev_response *rs);
+/* Any method on a path under /api/ that is no endpoint: 404. */
+void phev_h_no_endpoint(phev_request *rq, phev_response *rs);
 /* GET/HEAD of a file under the static directory; "/" is index.html. Content type by extension,
  * ETag and Last-Modified, 304 on If-None-Match; index.html revalidates every time (no-cache),
  * other files are cached for an hour. */

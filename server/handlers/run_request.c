@@ -100,21 +100,20 @@ static void resolved_free(resolved_set *x) {
 }
 
 static int resolve_all(phev_store *s, int64_t team, const json_t *body, resolved_set *x,
-                       int *status, phev_error *err) {
+                       phev_problem *pb) {
     const char *price_set;
     const json_t *cycle = json_object_get(body, "cycle"), *bank = json_object_get(body, "bank");
     if (phev_resolve_vehicle(s, team, json_object_get(body, "vehicle"), "/vehicle", &x->vehicle,
-                             &price_set, status, err) ||
+                             &price_set, pb) ||
         phev_resolve_prices(s, team, json_object_get(body, "prices"), "/prices", price_set,
-                            &x->prices, status, err))
+                            &x->prices, pb))
         return -1;
-    *status = 422;
     if (!cycle == !bank)
-        return phev_fail(err, cycle ? "/bank" : "/cycle",
-                         cycle ? "give either a cycle or a bank, not both"
-                               : "a run needs a cycle or a bank");
-    if (cycle) return phev_resolve_cycle(s, team, cycle, "/cycle", &x->cycle, status, err);
-    return phev_resolve_bank(s, team, bank, "/bank", &x->bank, status, err);
+        return phev_problem_set(pb, 422, cycle ? "/bank" : "/cycle", "%s",
+                                cycle ? "give either a cycle or a bank, not both"
+                                      : "a run needs a cycle or a bank");
+    if (cycle) return phev_resolve_cycle(s, team, cycle, "/cycle", &x->cycle, pb);
+    return phev_resolve_bank(s, team, bank, "/bank", &x->bank, pb);
 }
 
 static json_t *snapshot_of(const resolved_set *x, const phev_run_params *p) {
@@ -154,18 +153,16 @@ static int check_snapshot(const json_t *snap, const phev_server *srv, phev_error
 }
 
 static int build(phev_store *s, const phev_server *srv, int64_t team, const json_t *body,
-                 phev_run_request *out, resolved_set *x, int *status, phev_error *err) {
-    *status = 422;
+                 phev_run_request *out, resolved_set *x, phev_problem *pb) {
+    phev_error *err = &pb->err;
+    pb->status = 422;
     if (phev_jread_object(body, "", err) || check_keys(body, err)) return -1;
     phev_run_params p;
     phev_run_params_init(&p);
     int rc = phev_run_params_from_json(body, &p, err);
-    if (!rc) rc = resolve_all(s, team, body, x, status, err);
+    if (!rc) rc = resolve_all(s, team, body, x, pb);
     json_t *snap = rc ? NULL : snapshot_of(x, &p);
-    if (!rc) {
-        *status = 422;
-        rc = check_snapshot(snap, srv, err);
-    }
+    if (!rc) rc = check_snapshot(snap, srv, err); /* a 422 */
     const char *strategy = phev_strategy_name(p.strategy.kind);
     char default_name[PHEV_RUN_NAME_MAX + 1];
     snprintf(default_name, sizeof default_name, "%s on %s", strategy,
@@ -185,11 +182,11 @@ static int build(phev_store *s, const phev_server *srv, int64_t team, const json
 }
 
 int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team, const json_t *body,
-                           phev_run_request *out, int *status, phev_error *err) {
+                           phev_run_request *out, phev_problem *pb) {
     memset(out, 0, sizeof *out);
     resolved_set x;
     memset(&x, 0, sizeof x);
-    int rc = build(s, srv, team, body, out, &x, status, err);
+    int rc = build(s, srv, team, body, out, &x, pb);
     if (!rc) {
         store_run_new *r = &out->row;
         r->team_id = team;
@@ -204,10 +201,8 @@ int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team, 
         r->cycle_id = x.cycle.id;
         r->bank_id = x.bank.id;
         r->max_queued = srv->cfg.max_queued;
-        if (!out->snapshot || !out->inputs || !out->name || !out->tags_json) {
-            *status = 500;
-            rc = phev_fail(err, "/", "out of memory");
-        }
+        if (!out->snapshot || !out->inputs || !out->name || !out->tags_json)
+            rc = phev_problem_set(pb, 500, "/", "out of memory");
     }
     resolved_free(&x);
     if (rc) phev_run_request_free(out);

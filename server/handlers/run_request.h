@@ -13,7 +13,7 @@
 #include <jansson.h>
 
 #include "context.h"
-#include "error.h"
+#include "http.h"
 #include "store.h"
 
 #define PHEV_RUN_NAME_MAX 128
@@ -27,9 +27,9 @@ typedef struct {
     int n_tags;
 } phev_run_request;
 
-/* 0, or -1 with err and *status: 422 (invalid), 409 (a bank not done), 503 (store). */
+/* 0, or -1 with the problem: 422 (invalid), 409 (a bank not done), 503 (store), 500. */
 int phev_run_request_build(phev_store *s, const phev_server *srv, int64_t team, const json_t *body,
-                           phev_run_request *out, int *status, phev_error *err);
+                           phev_run_request *out, phev_problem *pb);
 void phev_run_request_free(phev_run_request *r);
 
 /* The "tags" member: strings, no duplicates; *json the array as stored. */

@@ -19,7 +19,6 @@
 
 #include "auth.h"
 #include "day_json.h"
-#include "handlers_system.h"
 #include "metrics.h"
 #include "routes.h"
 #include "store.h"
@@ -190,6 +189,29 @@ void phev_reply_unavailable(phev_response *rs, const phev_error *err) {
     if (!err->message[0]) return phev_reply_store_error(rs);
     phev_reply_problem(rs, 503, NULL, "%s", err->message);
     phev_add_header(rs, "Retry-After", "1");
+}
+
+int phev_problem_set(phev_problem *p, int status, const char *pointer, const char *fmt, ...) {
+    p->status = status;
+    snprintf(p->err.field, sizeof p->err.field, "%s", pointer ? pointer : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(p->err.message, sizeof p->err.message, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+void phev_reply_problem_of(phev_response *rs, const phev_problem *p) {
+    switch (p->status) {
+    case 422:
+        return phev_reply_invalid(rs, &p->err);
+    case 503:
+        return phev_reply_unavailable(rs, &p->err);
+    case 500:
+        return phev_reply_problem(rs, 500, NULL, "%s", p->err.message);
+    default:
+        return phev_reply_problem(rs, p->status, p->err.field, "%s", p->err.message);
+    }
 }
 
 void phev_add_header(phev_response *rs, const char *name, const char *value) {
@@ -415,15 +437,8 @@ static void dispatch(phev_request *rq, int too_large, phev_response *rs) {
     char scratch[PHEV_HTTP_URL_MAX + 1], allowed[128];
     const phev_route *r = phev_route_match(rq->method, rq->path, rq->params, &rq->n_params, scratch,
                                            sizeof scratch, allowed, sizeof allowed);
-    /* the metrics label: a route pattern, never the raw path (its cardinality is unbounded) */
-    rq->route = r                                              ? r->pattern
-                : strncmp(rq->path, "/api/", 5) && !allowed[0] ? "static"
-                                                               : "unmatched";
+    rq->route = phev_route_label(r);
     if (check_utf8(rq, r, rs) || refused_while_stopping(rq, rs)) return;
-    if (!r && !allowed[0] && strncmp(rq->path, "/api/", 5)) {
-        phev_h_static(rq, rs);
-        return;
-    }
     if (!r && allowed[0]) {
         phev_reply_problem(rs, 405, NULL, "%s is not allowed here; allowed: %s", rq->method,
                            allowed);
@@ -678,6 +693,8 @@ static struct MHD_Response *mhd_response(phev_response *rs, int keep_alive_s) {
     if (rs->fd >= 0) {
         m = MHD_create_response_from_fd(rs->fd_len, rs->fd);
         if (!m) close(rs->fd);
+    } else if (rs->embedded) {
+        m = MHD_create_response_from_buffer(rs->len, (void *)rs->embedded, MHD_RESPMEM_PERSISTENT);
     } else {
         m = MHD_create_response_from_buffer(rs->len, rs->body, MHD_RESPMEM_MUST_FREE);
         if (m) rs->body = NULL;

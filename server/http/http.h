@@ -56,6 +56,7 @@ typedef struct {
     const char *content_type;
     int fd; /* a file to send instead of body (static files), -1 if none */
     size_t fd_len;
+    const char *embedded; /* with len: bytes of the program to send (embedded.h), or NULL */
     int n_headers;
     char *header_name[PHEV_MAX_HEADERS], *header_value[PHEV_MAX_HEADERS];
 } phev_response;
@@ -95,6 +96,30 @@ void phev_reply_store_error(phev_response *rs);
  * the store's. */
 void phev_reply_unavailable(phev_response *rs, const phev_error *err);
 void phev_add_header(phev_response *rs, const char *name, const char *value);
+
+/* An error on its way to the client: the status it answers with and what went wrong (the JSON
+ * pointer of the offending member, a message), together. 422 a bad or unknown value (the
+ * initial status: api/ fills `err` through &p->err), 409 a conflict (a bank not generated yet),
+ * 503 the store failed or the server is busy (an empty message: the store's), 500 out of
+ * memory or an encoding failure. */
+typedef struct {
+    int status;
+    phev_error err;
+} phev_problem;
+#define PHEV_PROBLEM_INIT                                                                          \
+    {                                                                                              \
+        422, {                                                                                     \
+            {0}, {                                                                                 \
+                0                                                                                  \
+            }                                                                                      \
+        }                                                                                          \
+    }
+/* Sets both and returns -1 (as phev_fail does). */
+int phev_problem_set(phev_problem *p, int status, const char *pointer, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+/* Its problem document: 422 as phev_reply_invalid, 503 as phev_reply_unavailable, others with
+ * the pointer (none for 500). */
+void phev_reply_problem_of(phev_response *rs, const phev_problem *p);
 
 /* Work of up to seconds on an HTTP thread (a sweep cell's day recomputed, a bank regenerated
  * into the cache): at most PHEV_HEAVY_MAX at once over all requests, so that a burst cannot take

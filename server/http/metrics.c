@@ -25,7 +25,7 @@ static long g_bucket[N_BUCKETS + 1];
 static double g_latency_sum;
 static long g_latency_count;
 static long g_days;
-static long g_finished[3]; /* done, failed, cancelled since start */
+static long g_finished[PHEV_STATUS_N]; /* by final status, since start */
 
 static const char *method_name(const char *m) {
     static const char *const known[] = {"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"};
@@ -58,10 +58,10 @@ void phev_metrics_days(long n) {
     pthread_mutex_unlock(&g_mu);
 }
 
-void phev_metrics_runs_finished(const char *status) {
-    int i = !strcmp(status, "done") ? 0 : !strcmp(status, "failed") ? 1 : 2;
+void phev_metrics_runs_finished(phev_job_status status) {
+    if (!phev_status_final(status)) return;
     pthread_mutex_lock(&g_mu);
-    g_finished[i]++;
+    g_finished[status]++;
     pthread_mutex_unlock(&g_mu);
 }
 
@@ -94,17 +94,18 @@ static void add(text *t, const char *fmt, ...) {
 static void render_store(text *t, phev_store *s) {
     store_counts c;
     if (!s || store_counts_get(s, &c) != STORE_OK) return;
-    static const char *const st[] = {"queued", "running", "done", "failed", "cancelled"};
     add(t, "# HELP phevlife_runs Runs in the store by status.\n# TYPE phevlife_runs gauge\n");
-    for (int i = 0; i < 5; i++) add(t, "phevlife_runs{status=\"%s\"} %ld\n", st[i], c.runs[i]);
+    for (int i = 0; i < PHEV_STATUS_N; i++)
+        add(t, "phevlife_runs{status=\"%s\"} %ld\n", phev_status_name((phev_job_status)i),
+            c.runs[i]);
     add(t,
         "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
         "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
-        c.runs[0] + c.banks_queued);
+        c.runs[PHEV_STATUS_QUEUED] + c.banks[PHEV_STATUS_QUEUED]);
     add(t,
         "# HELP phevlife_banks_generating Banks being generated.\n"
         "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
-        c.banks_running);
+        c.banks[PHEV_STATUS_RUNNING]);
     add(t,
         "# HELP phevlife_stored_days Days stored over all runs.\n"
         "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
@@ -148,13 +149,12 @@ char *phev_metrics_render(phev_store *s, int workers, int busy, size_t *len) {
         "# HELP phevlife_days_computed_total Days computed by the workers since start.\n"
         "# TYPE phevlife_days_computed_total counter\nphevlife_days_computed_total %ld\n",
         g_days);
-    add(&t,
-        "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
-        "# TYPE phevlife_runs_finished_total counter\n"
-        "phevlife_runs_finished_total{status=\"done\"} %ld\n"
-        "phevlife_runs_finished_total{status=\"failed\"} %ld\n"
-        "phevlife_runs_finished_total{status=\"cancelled\"} %ld\n",
-        g_finished[0], g_finished[1], g_finished[2]);
+    add(&t, "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
+            "# TYPE phevlife_runs_finished_total counter\n");
+    for (int i = 0; i < PHEV_STATUS_N; i++)
+        if (phev_status_final((phev_job_status)i))
+            add(&t, "phevlife_runs_finished_total{status=\"%s\"} %ld\n",
+                phev_status_name((phev_job_status)i), g_finished[i]);
     render_requests(&t);
     pthread_mutex_unlock(&g_mu);
     *len = t.len;

@@ -12,7 +12,8 @@
 /* `route` is the route's pattern ("/api/v1/runs/{id}") or "other"; `status` the HTTP code. */
 void phev_metrics_request(const char *route, const char *method, int status, double seconds);
 void phev_metrics_days(long n);
-void phev_metrics_runs_finished(const char *status);
+/* A run ended done, failed or cancelled. */
+void phev_metrics_runs_finished(phev_job_status status);
 
 /* The exposition text (malloc'd, *len bytes); `busy` is the number of workers computing. */
 char *phev_metrics_render(phev_store *s, int workers, int busy, size_t *len);

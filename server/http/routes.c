@@ -62,6 +62,9 @@ static const phev_route routes[] = {
     {"DELETE", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_delete},
     {"POST", V1 "/replace-studies/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE,
      phev_h_replace_cancel},
+    /* the fallbacks, not endpoints of the API (outside the OpenAPI document) */
+    {.method = PHEV_ANY_METHOD, .pattern = "/api/{rest*}", .fn = phev_h_no_endpoint},
+    {.method = "GET", .pattern = "/{file*}", .fn = phev_h_static},
 };
 #define N_ROUTES (sizeof routes / sizeof routes[0])
 
@@ -80,7 +83,17 @@ static int split(const char *path, char *scratch, size_t len, char **seg, int *n
     return 0;
 }
 
-/* Whether the pattern matches the segments; its {..} segments go to params. */
+/* A pattern ending in "{name*}": the rest of the path, any number of segments. */
+static int is_fallback(const phev_route *r) {
+    return strstr(r->pattern, "*}") != NULL;
+}
+
+const char *phev_route_label(const phev_route *r) {
+    if (r && r->fn == phev_h_static) return "static";
+    return r && !is_fallback(r) ? r->pattern : "unmatched";
+}
+
+/* Whether the pattern matches the segments; its {..} segments go to params (not a "{name*}"). */
 static int matches(const char *pattern, char **seg, int n, const char **params, int *n_params) {
     int i = 0, np = 0;
     for (const char *p = pattern; *p;) {
@@ -88,6 +101,10 @@ static int matches(const char *pattern, char **seg, int n, const char **params, 
         if (!*p) break;
         const char *end = strchr(p, '/');
         size_t plen = end ? (size_t)(end - p) : strlen(p);
+        if (p[0] == '{' && p[plen - 2] == '*') {
+            *n_params = np;
+            return 1;
+        }
         if (i == n) return 0;
         if (p[0] == '{') {
             if (np == PHEV_MAX_PATH_PARAMS) return 0;
@@ -118,17 +135,21 @@ const phev_route *phev_route_match(const char *method, const char *path, const c
     if (split(path, scratch, scratch_len, seg, &n)) return NULL;
     const char *want = strcmp(method, "HEAD") ? method : "GET";
     const phev_route *found = NULL;
-    for (size_t r = 0; r < N_ROUTES; r++) {
-        const char *tmp[PHEV_MAX_PATH_PARAMS];
-        int nt;
-        if (!matches(routes[r].pattern, seg, n, tmp, &nt)) continue;
-        add_allowed(allowed, allowed_len, routes[r].method);
-        if (!strcmp(routes[r].method, "GET")) add_allowed(allowed, allowed_len, "HEAD");
-        if (!found && !strcmp(routes[r].method, want)) {
-            found = &routes[r];
-            memcpy(params, tmp, sizeof tmp);
-            *n_params = nt;
+    /* the endpoints first; the fallbacks only for a path none of them has */
+    for (int fallbacks = 0; fallbacks < 2 && !allowed[0]; fallbacks++)
+        for (size_t r = 0; r < N_ROUTES; r++) {
+            const char *tmp[PHEV_MAX_PATH_PARAMS];
+            int nt = 0, any = !strcmp(routes[r].method, PHEV_ANY_METHOD);
+            if (is_fallback(&routes[r]) != fallbacks ||
+                !matches(routes[r].pattern, seg, n, tmp, &nt))
+                continue;
+            add_allowed(allowed, allowed_len, any ? method : routes[r].method);
+            if (!strcmp(routes[r].method, "GET")) add_allowed(allowed, allowed_len, "HEAD");
+            if (!found && (any || !strcmp(routes[r].method, want))) {
+                found = &routes[r];
+                memcpy(params, tmp, sizeof tmp);
+                *n_params = nt;
+            }
         }
-    }
     return found;
 }

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "bank_exec.h"
 #include "metrics.h"
 #include "run_exec.h"
 #include "store.h"
@@ -96,10 +97,6 @@ static void on_stalled(void *arg, phev_job_kind kind, int64_t id, const char *ms
     pthread_mutex_unlock(&w->q->mu);
 }
 
-static const char *outcome_status(phev_exec_outcome o) {
-    return o == PHEV_EXEC_DONE ? "done" : o == PHEV_EXEC_FAILED ? "failed" : "cancelled";
-}
-
 /* Wakes the idle workers (without posting work) so that they join a study just opened. */
 static void wake_idle(void *arg) {
     phev_queue *q = arg;
@@ -150,12 +147,12 @@ static int work_once(worker *w, phev_store *s) {
         o = phev_bank_exec(s, &j, &ctl);
     } else {
         o = phev_run_exec(s, &j.run, &ctl);
-        if (o == PHEV_EXEC_DONE || o == PHEV_EXEC_FAILED || o == PHEV_EXEC_CANCELLED)
-            phev_metrics_runs_finished(outcome_status(o));
+        if (phev_status_final(phev_exec_status(o))) phev_metrics_runs_finished(phev_exec_status(o));
     }
     if (o == PHEV_EXEC_STORE_ERROR)
         fprintf(stderr, "phevlife serve: %s %lld: the store failed; it resumes at restart\n",
-                j.kind == STORE_JOB_BANK ? "bank" : "run", (long long)w->id);
+                phev_job_kind_name(j.kind == STORE_JOB_BANK ? PHEV_JOB_BANK : PHEV_JOB_RUN),
+                (long long)w->id);
     store_job_free(&j);
     let_go(w);
     return 1;

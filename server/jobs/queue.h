@@ -11,7 +11,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "run_exec.h"
+#include "lifecycle.h"
 
 #define PHEV_QUEUE_MAX_WORKERS 256
 #define PHEV_QUEUE_POLL_S 1

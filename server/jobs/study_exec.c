@@ -13,12 +13,6 @@
 #include "run_json.h"
 #include "sweep_json.h"
 
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + ts.tv_nsec * 1e-9;
-}
-
 typedef struct {
     json_t *snapshot, *spec_json;
     phev_run_inputs in;
@@ -51,19 +45,13 @@ static void batch_clear(study_batch *b) {
     for (int i = 0; i < b->n; i++) free(b->body[i]);
     b->n = 0;
     b->compute_s = 0.0;
-    b->started = now_s();
+    b->started = phev_exec_now_s();
 }
 
 /* An empty batch, its clock started. */
 static void batch_init(study_batch *b) {
     memset(b, 0, sizeof *b);
     batch_clear(b);
-}
-
-static char *dump(json_t *j) {
-    char *s = j ? json_dumps(j, PHEV_JSON_FLAGS) : NULL;
-    json_decref(j);
-    return s;
 }
 
 static void state_free(study_state *x) {
@@ -132,13 +120,9 @@ static char *compute_bounds(study_state *x, phev_error *err) {
         }
         json_array_append_new(out, phev_ratio_bounds_to_json(&b));
     }
-    char *text = dump(out);
+    char *text = phev_exec_dump(out);
     if (!text) phev_fail(err, "/bounds", "out of memory");
     return text;
-}
-
-static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
-    return rc == STORE_OK ? ok : rc == STORE_NOT_FOUND ? PHEV_EXEC_GONE : PHEV_EXEC_STORE_ERROR;
 }
 
 typedef struct {
@@ -152,7 +136,7 @@ static int write_study(phev_store *s, const void *arg) {
 }
 
 static int commit(phev_store *s, const store_study_claim *c, study_batch *b, const char *bounds,
-                  const char *status, const char *error, int *cancelled,
+                  phev_job_status status, const char *error, int *cancelled,
                   const phev_exec_control *ctl) {
     store_study_batch sb = {.kind = c->kind,
                             .id = c->id,
@@ -164,8 +148,7 @@ static int commit(phev_store *s, const store_study_claim *c, study_batch *b, con
                             .status = status,
                             .error = error};
     study_write w = {sb, cancelled};
-    int rc = phev_exec_write(s, ctl, c->kind == STORE_SWEEP ? PHEV_JOB_SWEEP : PHEV_JOB_REPLACE,
-                             c->id, write_study, &w);
+    int rc = phev_exec_write(s, ctl, store_study_job(c->kind), c->id, write_study, &w);
     batch_clear(b);
     return rc;
 }
@@ -226,7 +209,7 @@ static study_job *job_new(phev_store *s, const store_study_claim *c) {
     j->c.spec = dup_text(c->spec, &ok);
     j->c.bounds = dup_text(c->bounds, &ok);
     j->stored = calloc((size_t)(c->items_total > 0 ? c->items_total : 1), 1);
-    if (!ok || !j->stored || store_study_indices(s, c->kind, c->id, on_stored, j) != STORE_OK) {
+    if (!ok || !j->stored || store_study_indices(s, c->id, on_stored, j) != STORE_OK) {
         job_free(j);
         return NULL;
     }
@@ -290,8 +273,7 @@ static void job_halt(study_job *j, halt_reason why, const phev_error *err) {
     int none = HALT_NONE;
     if (!atomic_compare_exchange_strong(&j->halt, &none, (int)why) || !err) return;
     pthread_mutex_lock(&jobs_mu);
-    snprintf(j->error, sizeof j->error, "%s%s%s", err->field, *err->field ? ": " : "",
-             err->message);
+    phev_exec_error_text(err, j->error, sizeof j->error);
     pthread_mutex_unlock(&jobs_mu);
 }
 
@@ -329,14 +311,14 @@ static char *compute_item(study_state *x, study_job *j, int i, phev_error *err) 
     if (j->c.kind == STORE_SWEEP) {
         phev_sweep_cell cell;
         if (phev_sweep_run_cell(&x->spec, i, &cell, err)) return NULL;
-        return dump(phev_sweep_cell_to_json(&x->spec, &cell));
+        return phev_exec_dump(phev_sweep_cell_to_json(&x->spec, &cell));
     }
     phev_replace_row row;
     int horizon;
     if (job_horizon(j, x, &horizon, err) ||
         phev_replace_study(&x->base, &x->replace.thresholds[i], 1, horizon, &row, err))
         return NULL;
-    return dump(phev_replace_row_to_json(&row));
+    return phev_exec_dump(phev_replace_row_to_json(&row));
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -345,7 +327,7 @@ static char *compute_item(study_state *x, study_job *j, int i, phev_error *err) 
 /* Commits the batch; a cancel request, a deleted study or a store failure halts the job. */
 static void flush(phev_store *s, study_job *j, study_batch *b, const phev_exec_control *ctl) {
     int cancelled = 0;
-    int rc = commit(s, &j->c, b, NULL, NULL, NULL, &cancelled, ctl);
+    int rc = commit(s, &j->c, b, NULL, PHEV_STATUS_RUNNING, NULL, &cancelled, ctl);
     if (rc == STORE_NOT_FOUND)
         job_halt(j, HALT_GONE, NULL);
     else if (rc != STORE_OK)
@@ -370,7 +352,7 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
         if (helper && yields(ctl, posted_at_join)) break;
         int i = job_next(j);
         if (i < 0) break;
-        double t0 = now_s();
+        double t0 = phev_exec_now_s();
         char *body = compute_item(x, j, i, &err);
         if (!body) {
             /* stopped within the item: it is not stored, so a resume computes it again */
@@ -379,8 +361,8 @@ static void work(phev_store *s, study_job *j, study_state *x, const phev_exec_co
         }
         b.idx[b.n] = i;
         b.body[b.n++] = body;
-        b.compute_s += now_s() - t0;
-        if (b.n == PHEV_STUDY_BATCH_ITEMS || now_s() - b.started >= PHEV_EXEC_BATCH_S)
+        b.compute_s += phev_exec_now_s() - t0;
+        if (b.n == PHEV_STUDY_BATCH_ITEMS || phev_exec_now_s() - b.started >= PHEV_EXEC_BATCH_S)
             flush(s, j, &b, ctl);
     }
     if (b.n) flush(s, j, &b, ctl); /* flush empties the batch */
@@ -395,11 +377,12 @@ static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
     int cancelled;
     switch ((halt_reason)atomic_load(&j->halt)) {
     case HALT_FAILED:
-        return outcome_of(commit(s, &j->c, &b, NULL, "failed", j->error, &cancelled, ctl),
-                          PHEV_EXEC_FAILED);
+        return phev_exec_outcome_of(
+            commit(s, &j->c, &b, NULL, PHEV_STATUS_FAILED, j->error, &cancelled, ctl),
+            PHEV_EXEC_FAILED);
     case HALT_CANCELLED: {
         /* not found: a commit that saw the request already cancelled it */
-        int rc = commit(s, &j->c, &b, NULL, "cancelled", NULL, &cancelled, ctl);
+        int rc = commit(s, &j->c, &b, NULL, PHEV_STATUS_CANCELLED, NULL, &cancelled, ctl);
         return rc == STORE_ERROR ? PHEV_EXEC_STORE_ERROR : PHEV_EXEC_CANCELLED;
     }
     case HALT_GONE:
@@ -410,29 +393,32 @@ static phev_exec_outcome finish(phev_store *s, study_job *j, study_state *x,
         break;
     }
     if (atomic_load(ctl->stop) || atomic_load(&j->next) < j->c.items_total)
-        return outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled, ctl),
-                          PHEV_EXEC_REQUEUED);
+        return phev_exec_outcome_of(
+            commit(s, &j->c, &b, NULL, PHEV_STATUS_QUEUED, NULL, &cancelled, ctl),
+            PHEV_EXEC_REQUEUED);
     if (j->c.kind != STORE_SWEEP || !x->sweep.bounds || j->c.bounds)
-        return outcome_of(commit(s, &j->c, &b, NULL, "done", NULL, &cancelled, ctl),
-                          PHEV_EXEC_DONE);
+        return phev_exec_outcome_of(
+            commit(s, &j->c, &b, NULL, PHEV_STATUS_DONE, NULL, &cancelled, ctl), PHEV_EXEC_DONE);
     phev_error err = {{0}, {0}};
-    double t0 = now_s();
+    double t0 = phev_exec_now_s();
     char *bounds = compute_bounds(x, &err);
-    b.compute_s = now_s() - t0;
+    b.compute_s = phev_exec_now_s() - t0;
     phev_exec_outcome o;
     if (bounds)
-        o = outcome_of(commit(s, &j->c, &b, bounds, "done", NULL, &cancelled, ctl), PHEV_EXEC_DONE);
+        o = phev_exec_outcome_of(
+            commit(s, &j->c, &b, bounds, PHEV_STATUS_DONE, NULL, &cancelled, ctl), PHEV_EXEC_DONE);
     else if (atomic_load(ctl->stop))
-        o = outcome_of(commit(s, &j->c, &b, NULL, "queued", NULL, &cancelled, ctl),
-                       PHEV_EXEC_REQUEUED);
+        o = phev_exec_outcome_of(
+            commit(s, &j->c, &b, NULL, PHEV_STATUS_QUEUED, NULL, &cancelled, ctl),
+            PHEV_EXEC_REQUEUED);
     else if (atomic_load(&j->halt) == HALT_CANCELLED) {
-        int rc = commit(s, &j->c, &b, NULL, "cancelled", NULL, &cancelled, ctl);
+        int rc = commit(s, &j->c, &b, NULL, PHEV_STATUS_CANCELLED, NULL, &cancelled, ctl);
         o = rc == STORE_ERROR ? PHEV_EXEC_STORE_ERROR : PHEV_EXEC_CANCELLED;
     } else {
         char msg[600];
-        snprintf(msg, sizeof msg, "%s%s%s", err.field, *err.field ? ": " : "", err.message);
-        o = outcome_of(commit(s, &j->c, &b, NULL, "failed", msg, &cancelled, ctl),
-                       PHEV_EXEC_FAILED);
+        phev_exec_error_text(&err, msg, sizeof msg);
+        o = phev_exec_outcome_of(
+            commit(s, &j->c, &b, NULL, PHEV_STATUS_FAILED, msg, &cancelled, ctl), PHEV_EXEC_FAILED);
     }
     free(bounds);
     return o;
@@ -476,8 +462,9 @@ phev_exec_outcome phev_study_exec(phev_store *s, const store_study_claim *c,
         study_batch b;
         batch_init(&b);
         int cancelled;
-        return outcome_of(commit(s, c, &b, NULL, "cancelled", NULL, &cancelled, ctl),
-                          PHEV_EXEC_CANCELLED);
+        return phev_exec_outcome_of(
+            commit(s, c, &b, NULL, PHEV_STATUS_CANCELLED, NULL, &cancelled, ctl),
+            PHEV_EXEC_CANCELLED);
     }
     study_job *j = job_new(s, c);
     if (!j) return PHEV_EXEC_STORE_ERROR;

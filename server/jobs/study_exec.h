@@ -17,7 +17,7 @@
 #include <jansson.h>
 
 #include "error.h"
-#include "run_exec.h"
+#include "exec.h"
 #include "store.h"
 
 #define PHEV_STUDY_BATCH_ITEMS 200

@@ -1,6 +1,9 @@
 /* The service's persistent store: SQLite in WAL mode, one connection per thread, every statement
  * prepared once per connection with bound parameters (no SQL is ever built from input). All SQL
- * of the service lives in store.c and migrations/.
+ * of the service lives in server/store/ and migrations/: db.c (connection, health, migrations),
+ * library.c (teams, vehicles, prices, cycles, banks), jobs.c (the lifecycle of every job kind,
+ * claims, recovery, counts), runs.c (runs and their days), studies.c (sweeps and replacement
+ * studies). Job statuses are jobs/lifecycle.h's.
  *
  * Rows come back through callbacks that receive a view (`const char *` into SQLite's buffers,
  * valid only during the call), so that a handler turns them into JSON without copies. Functions
@@ -12,6 +15,7 @@
 #include <stdint.h>
 
 #include "ids.h"
+#include "lifecycle.h"
 
 #define STORE_OK 0
 #define STORE_NOT_FOUND 1 /* no such row, or not visible to the team */
@@ -22,15 +26,27 @@
 typedef struct phev_store phev_store;
 
 /* The schema this program reads and writes (PRAGMA user_version after the migrations). */
-#define PHEV_STORE_SCHEMA 5
+#define PHEV_STORE_SCHEMA 6
 
-/* Opens the database (creating it), sets WAL mode and applies every migrations/NNN_name.sql
- * newer than PRAGMA user_version in order, each in its own transaction. *created tells a new
- * database (user_version was 0). Refuses a read-only database and one left below
- * PHEV_STORE_SCHEMA (an incomplete migrations/), with the reason in errbuf. Must run before any
- * other call. */
-int phev_store_init(const char *db_path, const char *migrations_dir, int *created, char *errbuf,
-                    size_t errlen);
+/* One schema migration: its file name (NNN_name.sql, numbered from 001 without gaps) and its
+ * SQL, a script that is part of the program (embedded.h, or a source tree's migrations/). */
+typedef struct {
+    const char *name, *sql;
+} store_migration;
+/* The NNN_name.sql files of dir, read (names and texts malloc'd): 0, or -1 with the reason. */
+int store_migrations_read(const char *dir, store_migration **out, int *n, char *errbuf,
+                          size_t errlen);
+/* The same from the migrations embedded in the program (embedded.h). */
+int store_migrations_builtin(store_migration **out, int *n, char *errbuf, size_t errlen);
+void store_migrations_free(store_migration *m, int n);
+
+/* Opens the database (creating it), sets WAL mode and applies the migrations (in any order
+ * here; refused with a gap or a duplicate number) newer than PRAGMA user_version in order, each
+ * in its own transaction. *created tells a new database (user_version was 0). Refuses a
+ * read-only database and one left below PHEV_STORE_SCHEMA (`source`, where the migrations came
+ * from, is named then), with the reason in errbuf. Must run before any other call. */
+int phev_store_init(const char *db_path, const store_migration *m, int n, const char *source,
+                    int *created, char *errbuf, size_t errlen);
 /* From now on every write checks first that the write-ahead log is still the file SQLite has
  * open (same inode): a WAL deleted or replaced under the running server would lose every write
  * since the last checkpoint at the next crash, so writes are then refused (STORE_ERROR, "the
@@ -93,8 +109,9 @@ int store_object_delete(phev_store *s, store_kind kind, int64_t team, int64_t id
 /* ---- banks ---- */
 typedef struct {
     int64_t id, team_id;
-    const char *name, *status, *params, *body, *error, *created_at, *finished_at;
+    const char *name, *params, *body, *error, *created_at, *finished_at;
     const char *public_id;
+    phev_job_status status;
     int cancel_requested;
 } store_bank_row;
 typedef void (*store_bank_cb)(void *ctx, const store_bank_row *row);
@@ -107,12 +124,18 @@ int store_bank_get(phev_store *s, int64_t team, int64_t id, int with_body, store
 int store_bank_list(phev_store *s, int64_t team, int64_t before_id, int limit, store_bank_cb cb,
                     void *ctx);
 int store_bank_delete(phev_store *s, int64_t team, int64_t id);
-/* As store_run_cancel: a queued bank is cancelled at once, a running one asked to stop. */
-int store_bank_cancel(phev_store *s, int64_t team, int64_t id, const char **status);
-/* The end of a running bank: "done" with body, "failed" with error, "cancelled", or "queued"
- * (back to the queue: the server stops). STORE_NOT_FOUND when it is no longer running. */
-int store_bank_finish(phev_store *s, int64_t id, const char *status, const char *body,
+/* The end of a running bank: done with body, failed with error, cancelled, or queued (back to
+ * the queue: the server stops); STORE_ERROR for a status the lifecycle does not allow.
+ * STORE_NOT_FOUND when it is no longer running. */
+int store_bank_finish(phev_store *s, int64_t id, phev_job_status status, const char *body,
                       const char *error);
+
+/* ---- every job kind: runs, banks, sweeps, replacement studies ---- */
+/* The lifecycle's cancel (jobs/lifecycle.h) on the team's job: a queued one becomes cancelled
+ * at once, a running one gets cancel_requested (its worker stops it), a finished one is left as
+ * it is (the caller answers 409). *was receives the status found. */
+int store_job_cancel(phev_store *s, phev_job_kind kind, int64_t team, int64_t id,
+                     phev_job_status *was);
 
 /* ---- runs ---- */
 typedef struct {
@@ -127,8 +150,9 @@ typedef struct {
 
 typedef struct {
     int64_t id, team_id;
-    const char *team_name, *name, *status, *strategy, *tags, *inputs, *snapshot, *summary,
-        *eol_reason, *error, *created_at, *started_at, *finished_at;
+    const char *team_name, *name, *strategy, *tags, *inputs, *snapshot, *summary, *eol_reason,
+        *error, *created_at, *started_at, *finished_at;
+    phev_job_status status;
     int shared, max_days, days_done, cancel_requested;
     double compute_s;
     const double *carry; /* soc, delta_b, delta_fc (for the progress estimate); NULL before day 1 */
@@ -138,9 +162,10 @@ typedef struct {
 typedef void (*store_run_cb)(void *ctx, const store_run_row *row);
 
 typedef struct {
-    const char *status, *strategy, *tag; /* NULL: any */
-    int shared;                          /* -1 any, 0, 1 */
-    int mine;                            /* -1 any, 1 the caller's only, 0 other teams' only */
+    int status;                 /* a phev_job_status, or -1: any */
+    const char *strategy, *tag; /* NULL: any */
+    int shared;                 /* -1 any, 0, 1 */
+    int mine;                   /* -1 any, 1 the caller's only, 0 other teams' only */
 } store_run_filter;
 
 int store_run_create(phev_store *s, const store_run_new *r, int64_t *id,
@@ -155,9 +180,6 @@ int store_run_list(phev_store *s, int64_t viewer_team, const store_run_filter *f
 int store_run_update(phev_store *s, int64_t team, int64_t id, const char *name, int shared,
                      int share_snapshot, const char *tags_json, const char *const *tags,
                      int n_tags);
-/* A queued run becomes cancelled at once; a running one gets cancel_requested (the worker stops
- * it). *status receives the status found ("queued", "running", ... static strings). */
-int store_run_cancel(phev_store *s, int64_t team, int64_t id, const char **status);
 int store_run_delete(phev_store *s, int64_t team, int64_t id);
 /* The owner of a run visible to viewer_team (for "only the owner may change it"). */
 int store_run_owner(phev_store *s, int64_t viewer_team, int64_t id, int64_t *owner);
@@ -167,11 +189,14 @@ typedef void (*store_day_cb)(void *ctx, int day, const char *body, size_t len, c
 int store_days(phev_store *s, int64_t run_id, int from, int to, int with_profile, store_day_cb cb,
                void *ctx);
 
-/* ---- sweeps and replacement studies (issue 7): same shape, items computed in order ---- */
+/* ---- sweeps and replacement studies (issue 7): one table, items computed in order ---- */
 typedef enum { STORE_SWEEP, STORE_REPLACE, STORE_N_STUDY_KINDS } store_study_kind;
+/* The study kind's job kind (PHEV_JOB_SWEEP, PHEV_JOB_REPLACE). */
+phev_job_kind store_study_job(store_study_kind kind);
 typedef struct {
     int64_t id, team_id;
-    const char *name, *status, *spec, *bounds, *error, *created_at, *started_at, *finished_at;
+    const char *name, *spec, *bounds, *error, *created_at, *started_at, *finished_at;
+    phev_job_status status;
     const char *base;     /* the base run for display (migration 004); NULL for older studies */
     const char *snapshot; /* only when asked for */
     const char *public_id;
@@ -191,21 +216,15 @@ int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t 
 /* Newest first, ids below before_id. */
 int store_study_list(phev_store *s, store_study_kind kind, int64_t team, int64_t before_id,
                      int limit, store_study_cb cb, void *ctx);
-/* As store_run_cancel. */
-int store_study_cancel(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
-                       const char **status);
 /* Also while running: the worker's next commit finds it gone and drops its items. */
 int store_study_delete(phev_store *s, store_study_kind kind, int64_t team, int64_t id);
 /* The items committed so far, in order (the caller has checked the team owns the study). */
-int store_study_items(phev_store *s, store_study_kind kind, int64_t id, store_item_cb cb,
-                      void *ctx);
+int store_study_items(phev_store *s, int64_t id, store_item_cb cb, void *ctx);
 /* The indices of the committed items, in no order (a resumed study computes the others). */
 typedef void (*store_index_cb)(void *ctx, int idx);
-int store_study_indices(phev_store *s, store_study_kind kind, int64_t id, store_index_cb cb,
-                        void *ctx);
+int store_study_indices(phev_store *s, int64_t id, store_index_cb cb, void *ctx);
 /* One committed item; STORE_NOT_FOUND if not (yet) computed. */
-int store_study_item(phev_store *s, store_study_kind kind, int64_t id, int idx, store_item_cb cb,
-                     void *ctx);
+int store_study_item(phev_store *s, int64_t id, int idx, store_item_cb cb, void *ctx);
 
 typedef struct {
     store_study_kind kind;
@@ -225,7 +244,7 @@ typedef struct {
     const char *const *body;
     const char *bounds; /* NULL: keep */
     double compute_s;
-    const char *status; /* NULL: stays running (or becomes cancelled when asked) */
+    phev_job_status status; /* running: stays running (or becomes cancelled when asked) */
     const char *error;
 } store_study_batch;
 /* Commits the items and the progress (items_done: the items stored) in one transaction;
@@ -273,8 +292,8 @@ typedef struct {
     const void *summary_state;
     size_t summary_state_len;
     const char *summary_json;
-    double compute_s;   /* added to the run's total */
-    const char *status; /* NULL: stays running; else "done", "failed", "cancelled", "queued" */
+    double compute_s;       /* added to the run's total */
+    phev_job_status status; /* running: stays running; else done, failed, cancelled, queued */
     const char *eol_reason, *error;
 } store_batch;
 /* STORE_NOT_FOUND when the run is gone or no longer running (deleted meanwhile): nothing is
@@ -288,8 +307,7 @@ int store_recover(phev_store *s, int *requeued);
 
 /* ---- metrics ---- */
 typedef struct {
-    long runs[5]; /* queued, running, done, failed, cancelled */
-    long banks_queued, banks_running;
+    long runs[PHEV_STATUS_N], banks[PHEV_STATUS_N]; /* by phev_job_status */
     long days;
     long teams;
 } store_counts;

@@ -48,8 +48,19 @@ for i, f in enumerate(files):
     d.executescript(open(f).read())
     d.execute('PRAGMA user_version = %d' % (i + 1))
 s = sqlite3.connect(src)
+# the current schema keeps sweeps and replacement studies in one table (migration 006): an older
+# one had a table of each, their rows numbered per kind, as views of the current one show them
+for kind, table, items, fk in [('sweep', 'sweeps', 'sweep_cells', 'sweep_id'),
+                               ('replace', 'replace_studies', 'replace_rows', 'study_id')]:
+    s.execute("CREATE TEMP VIEW %s AS SELECT ROW_NUMBER() OVER (ORDER BY id) AS id, team_id, name, "
+              "status, snapshot, spec, items_total, items_done, bounds, cancel_requested, error, "
+              "compute_s, created_at, started_at, finished_at, base, public_id FROM studies "
+              "WHERE kind = '%s'" % (table, kind))
+    s.execute("CREATE TEMP VIEW %s AS SELECT x.id, v.id AS %s, x.idx, x.body FROM study_items x "
+              "JOIN studies t ON t.id = x.study_id JOIN %s v ON v.public_id = t.public_id"
+              % (items, fk, table))
 tables = ['teams', 'vehicles', 'prices', 'cycles', 'banks', 'runs', 'run_tags', 'days',
-          'sweeps', 'sweep_cells', 'replace_studies', 'replace_rows']
+          'sweeps', 'sweep_cells', 'replace_studies', 'replace_rows', 'studies', 'study_items']
 for t in tables:
     have = [r[1] for r in d.execute('PRAGMA table_info(%s)' % t)]
     if not have: continue
@@ -158,6 +169,52 @@ for (const upTo of [1, 4]) {
   });
 }
 
+// Migration 006 moves sweeps and replacement studies, with their cells and rows, from a table of
+// each kind into one: a database of schema 5 holding both kinds reads back as it was written.
+test('a database at schema 5 with sweeps and replacement studies reads back identically after 006', { timeout: 180000 }, async () => {
+  populated = populated || await populate();
+  const { source, made } = populated;
+  const data = olderDatabase(source, 5);
+  const old = spawnSync('python3', ['-c', `
+import sqlite3, sys
+d = sqlite3.connect(sys.argv[1])
+print(d.execute('PRAGMA user_version').fetchone()[0],
+      d.execute('SELECT COUNT(*) FROM sweeps').fetchone()[0],
+      d.execute('SELECT COUNT(*) FROM sweep_cells').fetchone()[0],
+      d.execute('SELECT COUNT(*) FROM replace_studies').fetchone()[0],
+      d.execute('SELECT COUNT(*) FROM replace_rows').fetchone()[0])
+`, join(data, 'phevlife.db')], { encoding: 'utf8' });
+  assert.equal(old.status, 0, old.stderr);
+  assert.deepEqual(old.stdout.trim().split(' ').map(Number), [5, 1, made.cells.length, 1, 2]);
+  const srv = await new Server({ dir: data, workers: 1 }).start();
+  try {
+    for (const kind of ['sweeps', 'replace-studies']) {
+      const r = await srv.get(`/api/v1/${kind}/${made[kind].id}`);
+      assert.equal(r.status, 200, `${kind}: ${r.text}`);
+      assert.deepStrictEqual(r.json, made[kind], kind);
+      assert.deepEqual((await srv.get(`/api/v1/${kind}`)).json.items.map((x) => x.id), [made[kind].id]);
+    }
+    assert.deepEqual((await srv.get(`/api/v1/sweeps/${made.sweeps.id}/cells`)).json.cells, made.cells);
+    // a kind's id is not found as the other kind
+    assertProblem(await srv.get(`/api/v1/sweeps/${made['replace-studies'].id}`), 404);
+    assertProblem(await srv.get(`/api/v1/replace-studies/${made.sweeps.id}`), 404);
+    // the upgraded store takes a new study of each kind after the moved ones
+    const sweep = (await srv.post('/api/v1/sweeps', { vehicle: 'lsv-leadacid', cycle: 'nycc', dp: { soc_points: 21, u_points: 4 }, strategies: ['cdcs'], axes: { h2: [2, 6] } })).json;
+    const study = (await srv.post('/api/v1/replace-studies', { vehicle: 'lsv-leadacid', cycle: 'nycc', strategy: 'cdcs', thresholds: [0.8, 1], horizon_days: 40 })).json;
+    for (const [kind, id] of [['sweeps', sweep.id], ['replace-studies', study.id]]) {
+      const done = await waitFor(`${kind} ${id}`, async () => {
+        const x = (await srv.get(`/api/v1/${kind}/${id}`)).json;
+        return x.status === 'done' && x;
+      }, 60000);
+      if (kind === 'replace-studies') assert.deepEqual(done.rows, made[kind].rows, 'the same inputs give the same rows');
+      assert.deepEqual((await srv.get(`/api/v1/${kind}`)).json.items.map((x) => x.id), [id, made[kind].id]);
+    }
+    assert.deepEqual((await srv.get(`/api/v1/sweeps/${sweep.id}/cells`)).json.cells, made.cells);
+  } finally {
+    await srv.stop();
+  }
+});
+
 test('a failing migration stops the start and rolls back; a gap in the numbering is refused', { timeout: 60000 }, async () => {
   const data = tempDir();
   dirs.push(data);
@@ -193,5 +250,5 @@ test('a failing migration stops the start and rolls back; a gap in the numbering
   const fresh = tempDir();
   dirs.push(fresh);
   const short = await startFails({ dir: fresh, root: rootWith(4).dir, workers: 1 });
-  assert.match(short.err, /the database is at schema version 4; this phevlife needs 5/);
+  assert.match(short.err, /the database is at schema version 4; this phevlife needs 6/);
 });

@@ -15,7 +15,7 @@ FUZZ_JOBS_NICE ?= 19
 FUZZ_HARNESSES := body_runs body_sweeps body_replace body_banks body_library request \
 	vehicle_json cycle bank_json cli_options
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined
-FUZZ_CFLAGS := $(CSTD) $(SERVER_INC) -Itests/fuzz $(WARN) -Wno-unused-function -O1 -g \
+FUZZ_CFLAGS := $(CSTD) $(INC_ALL) -Itests/fuzz $(WARN) -Wno-unused-function -O1 -g \
 	-fno-omit-frame-pointer -fno-math-errno -pthread $(FUZZ_SAN) -DFUZZ_ROOT='"$(CURDIR)"'
 FUZZ_OBJ := $(patsubst %.c,build/fuzz/obj/%.o,$(LIB_SRC))
 # the CLI harness compiles these files itself, to reach their static parsers
@@ -68,7 +68,7 @@ fuzz-test: fuzz-build
 # Line coverage of the corpus (the grown one in build/fuzz/corpus and the seeds): each harness
 # rebuilt with clang's source-based coverage, its corpus replayed once, and llvm-cov's report of
 # the files it reaches.   make fuzz-coverage   (after make fuzz)
-FUZZ_COV_CFLAGS := $(CSTD) $(SERVER_INC) -Itests/fuzz -O0 -g -pthread -fprofile-instr-generate \
+FUZZ_COV_CFLAGS := $(CSTD) $(INC_ALL) -Itests/fuzz -O0 -g -pthread -fprofile-instr-generate \
 	-fcoverage-mapping -DFUZZ_ROOT='"$(CURDIR)"'
 FUZZ_COV_OBJ := $(patsubst %.c,build/fuzz/cov/obj/%.o,$(LIB_SRC))
 LLVM_PROFDATA ?= $(shell command -v llvm-profdata-14 || command -v llvm-profdata)

@@ -159,7 +159,11 @@ static void make_resources(void) {
 static void open_store(void) {
     char err[1024];
     int created;
-    if (phev_store_init(g_db, FUZZ_ROOT "/migrations", &created, err, sizeof err)) die(err);
+    store_migration *m = NULL;
+    int n = 0, rc = store_migrations_read(FUZZ_ROOT "/migrations", &m, &n, err, sizeof err);
+    if (!rc) rc = phev_store_init(g_db, m, n, FUZZ_ROOT "/migrations", &created, err, sizeof err);
+    store_migrations_free(m, n);
+    if (rc) die(err);
     if (!phev_store_thread()) die("no store connection");
     make_resources();
 }
