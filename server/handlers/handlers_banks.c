@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "bank_cache.h"
+#include "csv.h"
 #include "bank_json.h"
 #include "bank_params_json.h"
 #include "cycle_json.h"
@@ -343,12 +344,8 @@ static const phev_bank *path_bank(phev_request *rq, phev_response *rs) {
     return b;
 }
 
-static int wants_csv(const phev_request *rq) {
-    const char *f = phev_query(rq, "format"), *accept = phev_header(rq, "Accept");
-    return (f && !strcmp(f, "csv")) || (!f && accept && strstr(accept, "text/csv"));
-}
-
-static void reply_csv(phev_response *rs, const phev_cycle *c) {
+static void reply_cycle_csv(phev_request *rq, phev_response *rs, const phev_cycle *c,
+                            long long index) {
     char *buf = NULL;
     size_t len = 0;
     FILE *f = open_memstream(&buf, &len);
@@ -359,11 +356,16 @@ static void reply_csv(phev_response *rs, const phev_cycle *c) {
         free(buf);
         return phev_reply_problem(rs, 500, NULL, "cannot write the CSV");
     }
-    phev_reply_raw(rs, 200, "text/csv; charset=utf-8", buf, len);
+    phev_csv_text t = {buf, len, len, 0};
+    char name[128];
+    snprintf(name, sizeof name, "bank-%s-cycle-%lld.csv", rq->params[0], index);
+    phev_reply_csv(rs, &t, name);
 }
 
 void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
     long long index = 0;
+    int csv;
+    if (phev_csv_wanted(rq, rs, &csv)) return;
     if (phev_parse_digits(rq->params[1], PHEV_BANK_MAX_COUNT - 1, &index))
         return phev_reply_problem(rs, 404, NULL, "no cycle '%s' (indexes are 0 to count - 1)",
                                   rq->params[1]);
@@ -380,8 +382,8 @@ void phev_h_bank_cycle(phev_request *rq, phev_response *rs) {
         phev_bank_cache_release(b);
         return phev_reply_problem(rs, 500, NULL, "%s", err.message);
     }
-    if (wants_csv(rq))
-        reply_csv(rs, &c);
+    if (csv)
+        reply_cycle_csv(rq, rs, &c, index);
     else {
         json_t *o = json_object();
         json_object_set_new(o, "bank", json_string(rq->params[0]));

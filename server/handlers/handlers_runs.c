@@ -7,7 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "csv.h"
 #include "day_json.h"
+#include "days_csv.h"
 #include "ids.h"
 #include "json_read.h"
 #include "listing.h"
@@ -431,10 +433,36 @@ static int read_fields(phev_request *rq, phev_response *rs, char *buf, size_t n,
     return 0;
 }
 
+/* The days as CSV: "day" and the fields asked (once each), or every day field. */
+static void reply_days_csv(phev_request *rq, phev_response *rs, int64_t id, long from, long to,
+                           const days_ctx *c) {
+    const char *cols[MAX_FIELDS + 1] = {"day"};
+    int n = 1;
+    if (!c->n_fields) {
+        pthread_once(&g_keys_once, make_day_keys);
+        n = 0;
+        for (void *it = json_object_iter(g_day_keys); it && n < MAX_FIELDS + 1;
+             it = json_object_iter_next(g_day_keys, it))
+            cols[n++] = json_object_iter_key(it);
+    }
+    for (int i = 0; i < c->n_fields; i++) {
+        int seen = 0;
+        for (int j = 0; j < n; j++) seen |= !strcmp(cols[j], c->fields[i]);
+        if (!seen) cols[n++] = c->fields[i];
+    }
+    char name[128];
+    if (phev_query(rq, "from") || phev_query(rq, "to"))
+        snprintf(name, sizeof name, "run-%s-days-%ld-%ld.csv", rq->params[0], from, to);
+    else
+        snprintf(name, sizeof name, "run-%s-days.csv", rq->params[0]);
+    phev_reply_days_csv(rs, id, (int)from, (int)to, cols, n, name);
+}
+
 void phev_h_run_days(phev_request *rq, phev_response *rs) {
     int64_t id;
     run_info info;
-    if (visible_run(rq, rs, &id, &info)) return;
+    int csv;
+    if (phev_csv_wanted(rq, rs, &csv) || visible_run(rq, rs, &id, &info)) return;
     long from = 1, to = -1; /* no 'to': up to the last committed day */
     if (phev_query_int(rq, rs, "from", 1, PHEV_MAX_DAYS, &from) ||
         phev_query_int(rq, rs, "to", 1, PHEV_MAX_DAYS, &to))
@@ -446,6 +474,7 @@ void phev_h_run_days(phev_request *rq, phev_response *rs) {
     memset(&c, 0, sizeof c);
     char fields[2048];
     if (read_fields(rq, rs, fields, sizeof fields, &c)) return;
+    if (csv) return reply_days_csv(rq, rs, id, from, to, &c);
     putf(&c.out,
          "{\"run\":\"%s\",\"status\":\"%s\",\"days_done\":%d,\"from\":%ld,\"to\":%ld,\"days\":[",
          rq->params[0], info.status, info.days_done, from, to);
@@ -476,10 +505,28 @@ static void on_one_day(void *ctx, int day, const char *body, size_t len, const c
     put(&c->out, "}", 1);
 }
 
+/* The day's profile as CSV: one row per decision interval. */
+static void reply_profile_csv(phev_request *rq, phev_response *rs, day_ctx *c, long long d) {
+    json_t *day = json_loadb(c->out.buf, c->out.len, 0, NULL);
+    free(c->out.buf);
+    const json_t *profile = json_object_get(day, "profile");
+    char name[128];
+    snprintf(name, sizeof name, "run-%s-day-%lld-profile.csv", rq->params[0], d);
+    if (profile)
+        phev_reply_csv_arrays(rs, profile, name);
+    else
+        phev_reply_problem(rs, 404, NULL,
+                           "day %lld of run '%s' has no profile (kept for the first day, every "
+                           "100th, the last and the run's profile_days)",
+                           d, rq->params[0]);
+    json_decref(day);
+}
+
 void phev_h_run_day(phev_request *rq, phev_response *rs) {
     int64_t id;
     run_info info;
-    if (visible_run(rq, rs, &id, &info)) return;
+    int csv;
+    if (phev_csv_wanted(rq, rs, &csv) || visible_run(rq, rs, &id, &info)) return;
     long long d = 0;
     if (phev_parse_digits(rq->params[1], PHEV_MAX_DAYS, &d) || d < 1 || d > info.days_done)
         return phev_reply_problem(rs, 404, NULL, "run '%s' has days 1 to %d", rq->params[0],
@@ -492,6 +539,7 @@ void phev_h_run_day(phev_request *rq, phev_response *rs) {
         return phev_reply_store_error(rs);
     }
     if (!c.found) return phev_reply_problem(rs, 404, NULL, "day %lld is not stored", d);
+    if (csv) return reply_profile_csv(rq, rs, &c, d);
     phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
 }
 
@@ -629,11 +677,31 @@ static json_t *compare_json(compare_row *rows, int n, int b, const history *h, c
     return out;
 }
 
+/* The comparison as CSV: one row per run, the baseline's id in each. */
+static void reply_compare_csv(phev_response *rs, json_t *cmp, char names[][PHEV_ID_MAX], int n) {
+    json_t *runs = json_object_get(cmp, "runs"), *base = json_object_get(cmp, "baseline"), *run;
+    json_t *first = json_pack("{sO}", "baseline", base);
+    size_t i;
+    json_array_foreach(runs, i, run) json_object_set(run, "baseline", base);
+    /* the runs' ids while the name stays short enough for any file system */
+    char name[256] = "compare";
+    size_t len = strlen(name);
+    for (int k = 0; k < n; k++) len += 1 + strlen(names[k]);
+    for (int k = 0; k < n && len < 200; k++) strcat(strcat(name, "-"), names[k]);
+    if (len >= 200)
+        snprintf(name + strlen(name), sizeof name - strlen(name), "-%d-runs-%s", n,
+                 json_string_value(base));
+    strcat(name, ".csv");
+    phev_reply_csv_rows(rs, first, runs, name);
+    json_decref(first);
+    json_decref(cmp);
+}
+
 void phev_h_compare(phev_request *rq, phev_response *rs) {
     int64_t ids[PHEV_COMPARE_MAX_RUNS];
     char names[PHEV_COMPARE_MAX_RUNS][PHEV_ID_MAX];
-    int n, b, max_days;
-    if (read_run_ids(rq, rs, ids, names, &n, &b)) return;
+    int n, b, max_days, csv;
+    if (phev_csv_wanted(rq, rs, &csv) || read_run_ids(rq, rs, ids, names, &n, &b)) return;
     phev_store *s = phev_store_thread();
     if (!s) return phev_reply_store_error(rs);
     compare_row rows[PHEV_COMPARE_MAX_RUNS];
@@ -644,6 +712,8 @@ void phev_h_compare(phev_request *rq, phev_response *rs) {
         h.cum = calloc((size_t)(max_days > 0 ? max_days : 1), sizeof *h.cum);
         if (!h.cum || store_days(s, ids[b], 1, max_days, 0, on_history_day, &h) != STORE_OK)
             phev_reply_store_error(rs);
+        else if (csv)
+            reply_compare_csv(rs, compare_json(rows, n, b, &h, names[b]), names, n);
         else
             phev_reply_json(rs, 200, compare_json(rows, n, b, &h, names[b]));
     }

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "csv.h"
 #include "ids.h"
 #include "json_read.h"
 #include "listing.h"
@@ -165,11 +166,34 @@ static int load(const study_type *t, phev_request *rq, phev_response *rs, int wi
     return load_row(t, rq, rs, with_snapshot, *id, v);
 }
 
+/* The study's items as CSV (sweep-ID-cells.csv, replace-study-ID-rows.csv); a study without
+ * rows yet still has the header of its rows. */
+static void reply_items_csv(const study_type *t, phev_response *rs, view_ctx *v, json_t *items) {
+    phev_replace_row zero;
+    memset(&zero, 0, sizeof zero);
+    json_t *first = t->kind == STORE_REPLACE ? phev_replace_row_to_json(&zero) : NULL;
+    char name[128];
+    snprintf(name, sizeof name, "%s-%s-%s.csv", t->kind == STORE_SWEEP ? "sweep" : "replace-study",
+             v->id, t->items);
+    phev_reply_csv_rows(rs, first, items, name);
+    json_decref(first);
+    json_decref(items);
+    json_decref(v->out);
+}
+
 static void reply_study(const study_type *t, phev_request *rq, phev_response *rs, int64_t id,
                         int status, int with_items) {
     view_ctx v;
-    if (load_row(t, rq, rs, 0, id, &v)) return;
+    int csv = 0;
+    if ((with_items && phev_csv_wanted(rq, rs, &csv)) || load_row(t, rq, rs, 0, id, &v)) return;
     free(v.bounds);
+    if (with_items && csv) {
+        int rc;
+        json_t *items = items_of(t, id, &rc);
+        if (rc != STORE_OK)
+            return json_decref(items), json_decref(v.out), phev_reply_store_error(rs);
+        return reply_items_csv(t, rs, &v, items);
+    }
     if (with_items) {
         int rc;
         json_object_set_new(v.out, t->items, items_of(t, id, &rc));
@@ -448,7 +472,8 @@ static void on_one_item(void *ctx, int idx, const char *body, size_t len) {
 void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
     int64_t id;
     view_ctx v;
-    if (load(&sweep_type, rq, rs, 1, &id, &v)) return;
+    int csv;
+    if (phev_csv_wanted(rq, rs, &csv) || load(&sweep_type, rq, rs, 1, &id, &v)) return;
     long total = (long)json_integer_value(json_object_get(v.out, "cells_total"));
     long long index = 0;
     if (phev_parse_digits(rq->params[1], PHEV_SWEEP_MAX_DAY_CELLS, &index) || index >= total) {
@@ -473,6 +498,14 @@ void phev_h_sweep_cell(phev_request *rq, phev_response *rs) {
         view_free(&v);
         return phev_reply_problem(rs, 500, NULL, "cannot recompute cell %lld: %s%s%s", index,
                                   err.field, *err.field ? ": " : "", err.message);
+    }
+    if (csv) {
+        char name[128];
+        snprintf(name, sizeof name, "sweep-%s-cell-%lld-profile.csv", v.id, index);
+        phev_reply_csv_arrays(rs, json_object_get(day, "profile"), name);
+        json_decref(cell);
+        json_decref(day);
+        return view_free(&v);
     }
     json_t *o = json_object();
     json_object_set_new(o, "sweep", json_incref(json_object_get(v.out, "id")));

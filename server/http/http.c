@@ -100,10 +100,18 @@ static const char *reason(int status) {
     }
 }
 
+static void clear_stream(phev_response *rs) {
+    if (rs->stream && rs->stream_free) rs->stream_free(rs->stream_ctx);
+    rs->stream = NULL;
+    rs->stream_free = NULL;
+    rs->stream_ctx = NULL;
+}
+
 static void clear_body(phev_response *rs) {
     free(rs->body);
     rs->body = NULL;
     rs->len = 0;
+    clear_stream(rs);
 }
 
 void phev_reply_raw(phev_response *rs, int status, const char *content_type, char *body,
@@ -113,6 +121,15 @@ void phev_reply_raw(phev_response *rs, int status, const char *content_type, cha
     rs->content_type = content_type;
     rs->body = body;
     rs->len = body ? len : 0;
+}
+
+void phev_reply_stream(phev_response *rs, int status, const char *content_type,
+                       long (*stream)(void *ctx, char *buf, size_t max),
+                       void (*stream_free)(void *ctx), void *ctx) {
+    phev_reply_raw(rs, status, content_type, NULL, 0);
+    rs->stream = stream;
+    rs->stream_free = stream_free;
+    rs->stream_ctx = ctx;
 }
 
 void phev_reply_empty(phev_response *rs, int status) {
@@ -200,6 +217,7 @@ void phev_add_header(phev_response *rs, const char *name, const char *value) {
 }
 
 void phev_response_free(phev_response *rs) {
+    clear_stream(rs);
     free(rs->body);
     for (int i = 0; i < rs->n_headers; i++) {
         free(rs->header_name[i]);
@@ -398,6 +416,36 @@ static int check_utf8(phev_request *rq, const phev_route *r, phev_response *rs) 
     return -1;
 }
 
+typedef struct {
+    const phev_route *r;
+    int found;
+    char unknown[128]; /* the first parameter the route does not take ("" an empty name) */
+} query_scan;
+
+static int check_key(void *ctx, const char *key, const char *value) {
+    (void)value;
+    query_scan *q = ctx;
+    if (phev_route_takes(q->r, key)) return 0;
+    q->found = 1;
+    snprintf(q->unknown, sizeof q->unknown, "%s", key);
+    return 1;
+}
+
+/* 0 when the route takes every query parameter given (routes.c declares them), else a 400
+ * naming the first it does not: a misspelt parameter must not be silently ignored. */
+static int check_query(phev_request *rq, const phev_route *r, phev_response *rs) {
+    query_scan q = {r, 0, ""};
+    phev_request_each(rq, 0, check_key, &q);
+    if (!q.found) return 0;
+    if (!r->query[0])
+        phev_reply_bad_param(rs, q.unknown, "unknown query parameter '%s': %s %s takes none",
+                             q.unknown, r->method, r->pattern);
+    else
+        phev_reply_bad_param(rs, q.unknown, "unknown query parameter '%s'; %s %s takes: %s",
+                             q.unknown, r->method, r->pattern, r->query);
+    return -1;
+}
+
 /* While the server stops, only reads are answered: anything that would queue or change work
  * gets 503 (the workers are checkpointing). */
 static int refused_while_stopping(const phev_request *rq, phev_response *rs) {
@@ -434,7 +482,7 @@ static void dispatch(phev_request *rq, int too_large, phev_response *rs) {
         phev_reply_problem(rs, 404, NULL, "no such endpoint: %s", rq->path);
         return;
     }
-    if (authenticate(rq, r, rs)) return;
+    if (authenticate(rq, r, rs) || check_query(rq, r, rs)) return;
     if (too_large) {
         phev_reply_problem(rs, 413, NULL, "the body exceeds the limit of %zu bytes (--max-body)",
                            rq->srv->cfg.max_body);
@@ -531,12 +579,33 @@ static int add_length(void *ctx, const char *key, const char *value) {
     return 0;
 }
 
+/* A streamed body read whole into rs->body (answers made without a connection). */
+static void drain_stream(phev_response *rs) {
+    size_t cap = 0;
+    char *buf = NULL;
+    long n = 1;
+    while (n > 0) {
+        if (rs->len + 4096 > cap) {
+            cap = cap ? 2 * cap : 65536;
+            char *grown = realloc(buf, cap);
+            if (!grown) break;
+            buf = grown;
+        }
+        n = rs->stream(rs->stream_ctx, buf + rs->len, cap - rs->len);
+        if (n > 0) rs->len += (size_t)n;
+    }
+    clear_stream(rs);
+    rs->body = buf;
+    if (n != 0) phev_reply_problem(rs, 500, NULL, "the streamed answer failed");
+}
+
 void phev_http_answer(phev_request *rq, int body_too_large, phev_response *rs) {
     length_sum l = {strlen(rq->path)};
     phev_request_each(rq, 0, add_length, &l);
     if (check_framing(rq, l.len, 0, rs)) return;
     dispatch(rq, body_too_large, rs);
     if (rs->status == 0) phev_reply_problem(rs, 500, NULL, "the handler gave no answer");
+    if (rs->stream) drain_stream(rs);
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -673,9 +742,46 @@ static int limits_init(const phev_config *cfg) {
 
 /* keep_alive_s: the idle time after which the connection is closed (--header-timeout), told to
  * the client so that it does not send its next request on a connection the server is closing. */
+typedef struct {
+    long (*read)(void *ctx, char *buf, size_t max);
+    void (*done)(void *ctx);
+    void *ctx;
+} stream_glue;
+
+static ssize_t stream_read(void *cls, uint64_t pos, char *buf, size_t max) {
+    (void)pos;
+    stream_glue *g = cls;
+    long n = g->read(g->ctx, buf, max);
+    return n > 0    ? (ssize_t)n
+           : n == 0 ? MHD_CONTENT_READER_END_OF_STREAM
+                    : MHD_CONTENT_READER_END_WITH_ERROR;
+}
+
+static void stream_done(void *cls) {
+    stream_glue *g = cls;
+    if (g->done) g->done(g->ctx);
+    free(g);
+}
+
+/* A streamed body goes out in chunks of this size (the buffer libmicrohttpd fills). */
+#define STREAM_BLOCK (64u << 10)
+
+static struct MHD_Response *stream_response(phev_response *rs) {
+    stream_glue *g = malloc(sizeof *g);
+    if (!g) return NULL;
+    *g = (stream_glue){rs->stream, rs->stream_free, rs->stream_ctx};
+    struct MHD_Response *m = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, STREAM_BLOCK,
+                                                               stream_read, g, stream_done);
+    if (!m) return free(g), NULL;
+    rs->stream = NULL; /* libmicrohttpd frees it now */
+    return m;
+}
+
 static struct MHD_Response *mhd_response(phev_response *rs, int keep_alive_s) {
     struct MHD_Response *m;
-    if (rs->fd >= 0) {
+    if (rs->stream) {
+        m = stream_response(rs);
+    } else if (rs->fd >= 0) {
         m = MHD_create_response_from_fd(rs->fd_len, rs->fd);
         if (!m) close(rs->fd);
     } else {

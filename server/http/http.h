@@ -58,13 +58,20 @@ typedef struct {
     size_t fd_len;
     int n_headers;
     char *header_name[PHEV_MAX_HEADERS], *header_value[PHEV_MAX_HEADERS];
+    /* A body written while it leaves (long CSV answers, csv.h) instead of body: stream(ctx, buf,
+     * max) writes up to max bytes and returns how many, 0 at the end, -1 on an error (the
+     * connection is then cut); stream_free(ctx) once the answer is over. */
+    long (*stream)(void *ctx, char *buf, size_t max);
+    void (*stream_free)(void *ctx);
+    void *stream_ctx;
 } phev_response;
 
 int phev_http_start(phev_server *srv, struct MHD_Daemon **out);
 void phev_http_stop(struct MHD_Daemon *d);
 
 /* The whole answer to a request whose body has been read (body_too_large: it was over
- * --max-body): framing, routing, authentication, checks and the handler. Free the response with
+ * --max-body): framing, routing, authentication, checks and the handler; a streamed body is
+ * read into `body` (or the answer becomes a 500 if it fails). Free the response with
  * phev_response_free. */
 void phev_http_answer(phev_request *rq, int body_too_large, phev_response *rs);
 void phev_response_free(phev_response *rs);
@@ -82,6 +89,10 @@ void phev_reply_json(phev_response *rs, int status, json_t *body);
 void phev_reply_raw(phev_response *rs, int status, const char *content_type, char *body,
                     size_t len);
 void phev_reply_empty(phev_response *rs, int status);
+/* A streamed body (see phev_response.stream); it owns ctx from here on. */
+void phev_reply_stream(phev_response *rs, int status, const char *content_type,
+                       long (*stream)(void *ctx, char *buf, size_t max),
+                       void (*stream_free)(void *ctx), void *ctx);
 /* A problem document; `pointer` (a JSON pointer into the body) may be NULL. */
 void phev_reply_problem(phev_response *rs, int status, const char *pointer, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));

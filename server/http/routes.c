@@ -12,56 +12,64 @@
 
 #define V1 "/api/v1"
 #define MAX_SEGMENTS 16
+/* the cursor pages of every list (listing.h) */
+#define LIST "limit next cursor"
 
 static const phev_route routes[] = {
-    {"GET", "/healthz", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_healthz},
-    {"GET", "/metrics", PHEV_AUTH_METRICS, PHEV_BODY_NONE, phev_h_metrics},
-    {"GET", V1 "/openapi.json", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_openapi},
-    {"GET", V1 "/presets", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_presets},
-    {"POST", V1 "/teams", PHEV_AUTH_ADMIN, PHEV_BODY_JSON, phev_h_team_create},
-    {"GET", V1 "/teams", PHEV_AUTH_ADMIN, PHEV_BODY_NONE, phev_h_team_list},
-    {"GET", V1 "/team", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_team_self},
-    {"POST", V1 "/vehicles", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_vehicle_create},
-    {"GET", V1 "/vehicles", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_list},
-    {"GET", V1 "/vehicles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_get},
-    {"DELETE", V1 "/vehicles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_delete},
-    {"POST", V1 "/prices", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_prices_create},
-    {"GET", V1 "/prices", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_list},
-    {"GET", V1 "/prices/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_get},
-    {"DELETE", V1 "/prices/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_delete},
-    {"POST", V1 "/cycles", PHEV_AUTH_TEAM, PHEV_BODY_JSON_OR_CSV, phev_h_cycle_create},
-    {"GET", V1 "/cycles", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_list},
-    {"GET", V1 "/cycles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_get},
-    {"DELETE", V1 "/cycles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_delete},
-    {"POST", V1 "/banks", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_bank_create},
-    {"GET", V1 "/banks", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_list},
-    {"GET", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_get},
-    {"DELETE", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_delete},
-    {"GET", V1 "/banks/{id}/cycles/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cycle},
-    {"POST", V1 "/banks/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cancel},
-    {"POST", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_run_create},
-    {"GET", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_list},
-    {"GET", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_get},
-    {"PATCH", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_run_update},
-    {"DELETE", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_delete},
-    {"POST", V1 "/runs/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_cancel},
-    {"GET", V1 "/runs/{id}/days", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_days},
-    {"GET", V1 "/runs/{id}/days/{day}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_day},
-    {"GET", V1 "/compare", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_compare},
-    {"POST", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_sweep_create},
-    {"GET", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_list},
-    {"GET", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_get},
-    {"DELETE", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_delete},
-    {"GET", V1 "/sweeps/{id}/cells", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cells},
-    {"GET", V1 "/sweeps/{id}/cells/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cell},
-    {"GET", V1 "/sweeps/{id}/bounds", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_bounds},
-    {"POST", V1 "/sweeps/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cancel},
-    {"POST", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_replace_create},
-    {"GET", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_list},
-    {"GET", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_get},
-    {"DELETE", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_delete},
+    {"GET", "/healthz", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_healthz, ""},
+    {"GET", "/metrics", PHEV_AUTH_METRICS, PHEV_BODY_NONE, phev_h_metrics, ""},
+    {"GET", V1 "/openapi.json", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_openapi, ""},
+    {"GET", V1 "/presets", PHEV_AUTH_NONE, PHEV_BODY_NONE, phev_h_presets, ""},
+    {"POST", V1 "/teams", PHEV_AUTH_ADMIN, PHEV_BODY_JSON, phev_h_team_create, ""},
+    {"GET", V1 "/teams", PHEV_AUTH_ADMIN, PHEV_BODY_NONE, phev_h_team_list, LIST},
+    {"GET", V1 "/team", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_team_self, ""},
+    {"POST", V1 "/vehicles", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_vehicle_create, ""},
+    {"GET", V1 "/vehicles", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_list, LIST},
+    {"GET", V1 "/vehicles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_get, ""},
+    {"DELETE", V1 "/vehicles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_vehicle_delete, ""},
+    {"POST", V1 "/prices", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_prices_create, "name"},
+    {"GET", V1 "/prices", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_list, LIST},
+    {"GET", V1 "/prices/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_get, ""},
+    {"DELETE", V1 "/prices/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_prices_delete, ""},
+    {"POST", V1 "/cycles", PHEV_AUTH_TEAM, PHEV_BODY_JSON_OR_CSV, phev_h_cycle_create, "name"},
+    {"GET", V1 "/cycles", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_list, LIST},
+    {"GET", V1 "/cycles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_get, "samples"},
+    {"DELETE", V1 "/cycles/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_cycle_delete, ""},
+    {"POST", V1 "/banks", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_bank_create, ""},
+    {"GET", V1 "/banks", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_list, LIST},
+    {"GET", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_get, "cycles"},
+    {"DELETE", V1 "/banks/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_delete, ""},
+    {"GET", V1 "/banks/{id}/cycles/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cycle,
+     "format"},
+    {"POST", V1 "/banks/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_bank_cancel, ""},
+    {"POST", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_run_create, ""},
+    {"GET", V1 "/runs", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_list,
+     LIST " status strategy tag shared mine"},
+    {"GET", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_get, "snapshot"},
+    {"PATCH", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_run_update, ""},
+    {"DELETE", V1 "/runs/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_delete, ""},
+    {"POST", V1 "/runs/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_cancel, ""},
+    {"GET", V1 "/runs/{id}/days", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_days,
+     "from to fields format"},
+    {"GET", V1 "/runs/{id}/days/{day}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_run_day, "format"},
+    {"GET", V1 "/compare", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_compare, "runs baseline format"},
+    {"POST", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_sweep_create, ""},
+    {"GET", V1 "/sweeps", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_list, LIST},
+    {"GET", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_get, ""},
+    {"DELETE", V1 "/sweeps/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_delete, ""},
+    {"GET", V1 "/sweeps/{id}/cells", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cells, "format"},
+    {"GET", V1 "/sweeps/{id}/cells/{index}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cell,
+     "format"},
+    {"GET", V1 "/sweeps/{id}/bounds", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_bounds, ""},
+    {"POST", V1 "/sweeps/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_sweep_cancel, ""},
+    {"POST", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_JSON, phev_h_replace_create, ""},
+    {"GET", V1 "/replace-studies", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_list, LIST},
+    {"GET", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_get,
+     "format"},
+    {"DELETE", V1 "/replace-studies/{id}", PHEV_AUTH_TEAM, PHEV_BODY_NONE, phev_h_replace_delete,
+     ""},
     {"POST", V1 "/replace-studies/{id}/cancel", PHEV_AUTH_TEAM, PHEV_BODY_NONE,
-     phev_h_replace_cancel},
+     phev_h_replace_cancel, ""},
 };
 #define N_ROUTES (sizeof routes / sizeof routes[0])
 
@@ -106,6 +114,14 @@ static void add_allowed(char *allowed, size_t len, const char *method) {
     if (strstr(allowed, method)) return;
     size_t used = strlen(allowed);
     snprintf(allowed + used, len - used, "%s%s", used ? ", " : "", method);
+}
+
+int phev_route_takes(const phev_route *r, const char *key) {
+    size_t n = strlen(key);
+    if (n == 0) return 0;
+    for (const char *p = r->query; (p = strstr(p, key)); p += n)
+        if ((p == r->query || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return 1;
+    return 0;
 }
 
 const phev_route *phev_route_match(const char *method, const char *path, const char **params,

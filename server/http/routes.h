@@ -1,7 +1,8 @@
 /* The service's routes: method, path pattern ("{name}" matches one segment), who may call it,
- * what body it takes, and its handler. Paths outside /api/v1 that match no route are static
- * files (handlers_system.h). The table is the one place that lists every endpoint; the OpenAPI
- * document (server/openapi.json) describes the same set, which the API tests check. */
+ * what body it takes, its handler and the query parameters it takes. Paths outside /api/v1 that
+ * match no route are static files (handlers_system.h). The table is the one place that lists every
+ * endpoint; the OpenAPI document (server/openapi.json) describes the same set, which the API tests
+ * check. */
 #ifndef PHEV_ROUTES_H
 #define PHEV_ROUTES_H
 
@@ -21,6 +22,9 @@ typedef struct {
     phev_auth_kind auth;
     phev_body_kind body;
     phev_handler fn;
+    /* The query parameters it takes, separated by blanks; any other is a 400 naming it
+     * (checked for every route before its handler runs). */
+    const char *query;
 } phev_route;
 
 /* The route of method and path, its parameters pointing into `scratch` (a copy of the path cut
@@ -29,5 +33,8 @@ typedef struct {
 const phev_route *phev_route_match(const char *method, const char *path, const char **params,
                                    int *n_params, char *scratch, size_t scratch_len, char *allowed,
                                    size_t allowed_len);
+
+/* Whether the route takes the query parameter `key`. */
+int phev_route_takes(const phev_route *r, const char *key);
 
 #endif

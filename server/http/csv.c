@@ -1,0 +1,342 @@
+#include "csv.h"
+
+#include <ctype.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "day_json.h"
+
+/* ------------------------------------------------------------------------------------------ */
+/* Which form                                                                                 */
+
+/* The q value of the media range `want` in an Accept header (-1 when it is not listed). */
+static double accept_q(const char *accept, const char *want) {
+    double best = -1.0;
+    size_t wn = strlen(want);
+    for (const char *p = accept; p && *p;) {
+        while (*p == ' ' || *p == '\t' || *p == ',') p++;
+        const char *end = strchr(p, ','), *type_end = p;
+        if (!end) end = p + strlen(p);
+        while (type_end < end && *type_end != ';' && *type_end != ' ' && *type_end != '\t')
+            type_end++;
+        if ((size_t)(type_end - p) == wn && !strncasecmp(p, want, wn)) {
+            double q = 1.0;
+            for (const char *a = type_end; a < end; a++)
+                if ((*a == 'q' || *a == 'Q') && a + 1 < end && a[1] == '=' &&
+                    (a[-1] == ';' || a[-1] == ' ' || a[-1] == '\t'))
+                    q = strtod(a + 2, NULL);
+            if (q > best) best = q;
+        }
+        p = end;
+    }
+    return best;
+}
+
+int phev_csv_wanted(const phev_request *rq, phev_response *rs, int *csv) {
+    const char *f = phev_query(rq, "format");
+    if (f) {
+        *csv = !strcmp(f, "csv");
+        if (*csv || !strcmp(f, "json")) return 0;
+        phev_reply_bad_param(rs, "format", "'format' must be json or csv");
+        return -1;
+    }
+    const char *accept = phev_header(rq, "Accept");
+    double q_csv = accept_q(accept, "text/csv"), q_json = accept_q(accept, "application/json");
+    *csv = q_csv > 0.0 && q_csv > q_json;
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Text                                                                                       */
+
+static void put(phev_csv_text *t, const char *s, size_t n) {
+    if (t->failed) return;
+    if (t->len + n + 1 > t->cap) {
+        size_t cap = t->cap ? t->cap : 65536;
+        while (cap < t->len + n + 1) cap *= 2;
+        char *grown = realloc(t->buf, cap);
+        if (!grown) {
+            t->failed = 1;
+            return;
+        }
+        t->buf = grown;
+        t->cap = cap;
+    }
+    memcpy(t->buf + t->len, s, n);
+    t->len += n;
+    t->buf[t->len] = '\0';
+}
+
+void phev_csv_free(phev_csv_text *t) {
+    free(t->buf);
+    memset(t, 0, sizeof *t);
+}
+
+/* A field, quoted when it holds a separator, a quote or a line break (RFC 4180). */
+static void put_text(phev_csv_text *t, const char *s, size_t n) {
+    if (!memchr(s, ',', n) && !memchr(s, '"', n) && !memchr(s, '\n', n) && !memchr(s, '\r', n))
+        return put(t, s, n);
+    put(t, "\"", 1);
+    for (const char *q; (q = memchr(s, '"', n)); n -= (size_t)(q + 1 - s), s = q + 1) {
+        put(t, s, (size_t)(q + 1 - s));
+        put(t, "\"", 1);
+    }
+    put(t, s, n);
+    put(t, "\"", 1);
+}
+
+/* A value as the JSON writes it: numbers with the JSON's 17 significant digits (jansson's own
+ * encoder, so that the two forms hold the same text), null as nothing. */
+static void put_value(phev_csv_text *t, const json_t *v) {
+    char num[64];
+    switch (v ? json_typeof(v) : JSON_NULL) {
+    case JSON_NULL:
+        return;
+    case JSON_TRUE:
+        return put(t, "true", 4);
+    case JSON_FALSE:
+        return put(t, "false", 5);
+    case JSON_INTEGER:
+    case JSON_REAL: {
+        size_t n = json_dumpb(v, num, sizeof num, JSON_ENCODE_ANY | PHEV_JSON_FLAGS);
+        return put(t, num, n < sizeof num ? n : 0);
+    }
+    case JSON_STRING:
+        return put_text(t, json_string_value(v), json_string_length(v));
+    default: {
+        char *s = json_dumps(v, JSON_ENCODE_ANY | PHEV_JSON_FLAGS);
+        if (!s) {
+            t->failed = 1;
+            return;
+        }
+        put_text(t, s, strlen(s));
+        free(s);
+    }
+    }
+}
+
+void phev_csv_header(phev_csv_text *t, const char *const *cols, int n) {
+    for (int i = 0; i < n; i++) {
+        if (i) put(t, ",", 1);
+        put_text(t, cols[i], strlen(cols[i]));
+    }
+    put(t, "\r\n", 2);
+}
+
+/* The member of o at the dotted path ("summary.cost_total"), NULL when absent. */
+static const json_t *member(const json_t *o, const char *path) {
+    char key[256];
+    while (o && json_is_object(o)) {
+        const char *dot = strchr(path, '.');
+        if (!dot) return json_object_get(o, path);
+        size_t n = (size_t)(dot - path);
+        if (n >= sizeof key) return NULL;
+        memcpy(key, path, n);
+        key[n] = '\0';
+        o = json_object_get(o, key);
+        path = dot + 1;
+    }
+    return NULL;
+}
+
+void phev_csv_row(phev_csv_text *t, const json_t *o, const char *const *cols, int n) {
+    for (int i = 0; i < n; i++) {
+        if (i) put(t, ",", 1);
+        put_value(t, member(o, cols[i]));
+    }
+    put(t, "\r\n", 2);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Columns                                                                                    */
+
+void phev_csv_columns_free(phev_csv_columns *c) {
+    for (int i = 0; i < c->n; i++) free(c->name[i]);
+    free(c->name);
+    memset(c, 0, sizeof *c);
+}
+
+static int has_column(const phev_csv_columns *c, const char *path) {
+    for (int i = 0; i < c->n; i++)
+        if (!strcmp(c->name[i], path)) return 1;
+    return 0;
+}
+
+/* Whether path is parent or lies under it ("a.b" under "a"). */
+static int under(const char *path, const char *parent, size_t pn) {
+    return !strncmp(path, parent, pn) && (path[pn] == '\0' || path[pn] == '.');
+}
+
+/* Adds path after the last column of its parent object (so that a member first seen in a later
+ * row sits beside its siblings), else at the end. */
+static int add_column(phev_csv_columns *c, const char *path) {
+    if (has_column(c, path)) return 0;
+    if (c->n == c->cap) {
+        int cap = c->cap ? 2 * c->cap : 64;
+        char **grown = realloc(c->name, (size_t)cap * sizeof *grown);
+        if (!grown) return -1;
+        c->name = grown;
+        c->cap = cap;
+    }
+    char *copy = strdup(path);
+    if (!copy) return -1;
+    const char *dot = strrchr(path, '.');
+    int at = c->n;
+    for (int i = 0; dot && i < c->n; i++)
+        if (under(c->name[i], path, (size_t)(dot - path))) at = i + 1;
+    memmove(c->name + at + 1, c->name + at, (size_t)(c->n - at) * sizeof *c->name);
+    c->name[at] = copy;
+    c->n++;
+    return 0;
+}
+
+static int collect(phev_csv_columns *c, const json_t *o, const char *prefix) {
+    const char *key;
+    const json_t *v;
+    json_object_foreach((json_t *)o, key, v) {
+        char path[512];
+        int n = snprintf(path, sizeof path, "%s%s%s", prefix, *prefix ? "." : "", key);
+        if (n < 0 || (size_t)n >= sizeof path) continue;
+        int rc =
+            json_is_object(v) && json_object_size(v) ? collect(c, v, path) : add_column(c, path);
+        if (rc) return -1;
+    }
+    return 0;
+}
+
+/* A member that is null in one row and an object in another is the object's columns. */
+static void drop_parents(phev_csv_columns *c) {
+    int k = 0;
+    for (int i = 0; i < c->n; i++) {
+        size_t n = strlen(c->name[i]);
+        int parent = 0;
+        for (int j = 0; j < c->n && !parent; j++)
+            parent = j != i && under(c->name[j], c->name[i], n) && c->name[j][n] == '.';
+        if (parent)
+            free(c->name[i]);
+        else
+            c->name[k++] = c->name[i];
+    }
+    c->n = k;
+}
+
+int phev_csv_columns_of(const json_t *first, const json_t *rows, phev_csv_columns *c) {
+    memset(c, 0, sizeof *c);
+    size_t i;
+    const json_t *o;
+    if (first && collect(c, first, "")) return phev_csv_columns_free(c), -1;
+    json_array_foreach(rows, i, o) {
+        if (json_is_object(o) && collect(c, o, "")) return phev_csv_columns_free(c), -1;
+    }
+    drop_parents(c);
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Replies                                                                                    */
+
+static void attach(phev_response *rs, const char *filename) {
+    char v[512];
+    snprintf(v, sizeof v, "attachment; filename=\"%s\"", filename);
+    phev_add_header(rs, "Content-Disposition", v);
+}
+
+void phev_reply_csv(phev_response *rs, phev_csv_text *t, const char *filename) {
+    if (t->failed) {
+        phev_csv_free(t);
+        return phev_reply_problem(rs, 500, NULL, "out of memory writing the CSV");
+    }
+    if (!t->buf) put(t, "", 0);
+    phev_reply_raw(rs, 200, PHEV_CSV_TYPE, t->buf ? t->buf : strdup(""), t->len);
+    memset(t, 0, sizeof *t);
+    attach(rs, filename);
+}
+
+void phev_reply_csv_rows(phev_response *rs, const json_t *first, const json_t *rows,
+                         const char *filename) {
+    phev_csv_columns c;
+    if (phev_csv_columns_of(first, rows, &c))
+        return phev_reply_problem(rs, 500, NULL, "out of memory writing the CSV");
+    phev_csv_text t = {0};
+    phev_csv_header(&t, (const char *const *)c.name, c.n);
+    size_t i;
+    const json_t *o;
+    json_array_foreach(rows, i, o) phev_csv_row(&t, o, (const char *const *)c.name, c.n);
+    phev_csv_columns_free(&c);
+    phev_reply_csv(rs, &t, filename);
+}
+
+void phev_reply_csv_arrays(phev_response *rs, const json_t *o, const char *filename) {
+    const char *cols[32] = {0};
+    const json_t *arrays[32] = {0};
+    int n = 0;
+    size_t rows = 0;
+    const char *key;
+    const json_t *v;
+    json_object_foreach((json_t *)o, key, v) {
+        if (!json_is_array(v) || n == 32) continue;
+        cols[n] = key;
+        arrays[n++] = v;
+        if (json_array_size(v) > rows) rows = json_array_size(v);
+    }
+    phev_csv_text t = {0};
+    phev_csv_header(&t, cols, n);
+    for (size_t r = 0; r < rows; r++) {
+        for (int i = 0; i < n; i++) {
+            if (i) put(&t, ",", 1);
+            put_value(&t, json_array_get(arrays[i], r));
+        }
+        put(&t, "\r\n", 2);
+    }
+    phev_reply_csv(rs, &t, filename);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Streams                                                                                    */
+
+typedef struct {
+    phev_csv_page_fn next;
+    void (*done)(void *ctx);
+    void *ctx;
+    phev_csv_text page; /* the rows written, not yet sent from `sent` on */
+    size_t sent;
+    int last; /* the source said the page was its last */
+} csv_stream;
+
+static long stream_read(void *cls, char *buf, size_t max) {
+    csv_stream *s = cls;
+    while (s->sent == s->page.len && !s->last) {
+        s->page.len = s->sent = 0;
+        int rc = s->next(s->ctx, &s->page);
+        if (rc < 0 || s->page.failed) return -1;
+        s->last = rc == 0;
+    }
+    size_t n = s->page.len - s->sent;
+    if (n > max) n = max;
+    memcpy(buf, s->page.buf + s->sent, n);
+    s->sent += n;
+    return (long)n;
+}
+
+static void stream_free(void *cls) {
+    csv_stream *s = cls;
+    if (s->done) s->done(s->ctx);
+    phev_csv_free(&s->page);
+    free(s);
+}
+
+void phev_reply_csv_stream(phev_response *rs, const char *filename, phev_csv_page_fn next,
+                           void *ctx, void (*done)(void *ctx)) {
+    csv_stream *s = calloc(1, sizeof *s);
+    if (!s) {
+        if (done) done(ctx);
+        return phev_reply_problem(rs, 500, NULL, "out of memory");
+    }
+    s->next = next;
+    s->done = done;
+    s->ctx = ctx;
+    phev_reply_stream(rs, 200, PHEV_CSV_TYPE, stream_read, stream_free, s);
+    attach(rs, filename);
+}
