@@ -1,6 +1,5 @@
 #include "days_csv.h"
 
-#include <jansson.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -24,11 +23,8 @@ typedef struct {
 static void on_day(void *ctx, int day, const char *body, size_t len, const char *profile) {
     (void)day, (void)profile;
     page_ctx *p = ctx;
-    json_t *d = json_loadb(body, len, 0, NULL);
-    if (!d) return;
-    phev_csv_row(p->out, d, (const char *const *)p->src->cols, p->src->n_cols);
-    json_decref(d);
-    p->rows++;
+    if (!phev_csv_row_text(p->out, body, len, (const char *const *)p->src->cols, p->src->n_cols))
+        p->rows++;
 }
 
 static int next_page(void *ctx, phev_csv_text *out) {

@@ -150,6 +150,135 @@ void phev_csv_row(phev_csv_text *t, const json_t *o, const char *const *cols, in
 }
 
 /* ------------------------------------------------------------------------------------------ */
+/* Rows from stored JSON text                                                                 */
+
+/* One member of a JSON object's text: its key (without quotes) and its value's text (a string's
+ * without quotes). */
+typedef struct {
+    const char *key, *value;
+    size_t key_len, value_len;
+    char kind;   /* '"' string, '{' object or array, 'n' null, 'v' a number, true or false */
+    int escaped; /* a string with backslash escapes */
+} text_member;
+
+#define MAX_MEMBERS 128
+
+static const char *skip_ws(const char *p, const char *end) {
+    while (p < end && (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')) p++;
+    return p;
+}
+
+/* The end of the string whose opening quote is at p[-1] (its closing quote), NULL if none. */
+static const char *string_end(const char *p, const char *end, int *escaped) {
+    for (; p < end; p++) {
+        if (*p == '\\') {
+            *escaped = 1;
+            p++;
+        } else if (*p == '"') {
+            return p;
+        }
+    }
+    return NULL;
+}
+
+/* Past the object or array that opens at p, NULL if it does not close. */
+static const char *nested_end(const char *p, const char *end) {
+    int depth = 0, escaped;
+    for (; p < end; p++) {
+        if (*p == '"') {
+            if (!(p = string_end(p + 1, end, &escaped))) return NULL;
+        } else if (*p == '{' || *p == '[') {
+            depth++;
+        } else if ((*p == '}' || *p == ']') && --depth == 0) {
+            return p + 1;
+        }
+    }
+    return NULL;
+}
+
+/* The members of the object text, in order; -1 when the text is not one. */
+static int scan_object(const char *p, size_t len, text_member *m, int *n) {
+    const char *end = p + len;
+    *n = 0;
+    p = skip_ws(p, end);
+    if (p == end || *p++ != '{') return -1;
+    for (;;) {
+        p = skip_ws(p, end);
+        if (p < end && *p == '}' && *n == 0) return 0;
+        if (p == end || *p != '"' || *n == MAX_MEMBERS) return -1;
+        text_member *t = &m[(*n)++];
+        int escaped = 0;
+        t->key = p + 1;
+        if (!(p = string_end(p + 1, end, &escaped)) || escaped) return -1;
+        t->key_len = (size_t)(p - t->key);
+        p = skip_ws(p + 1, end);
+        if (p == end || *p++ != ':') return -1;
+        p = skip_ws(p, end);
+        if (p == end) return -1;
+        t->escaped = 0;
+        t->kind = *p == '"' ? '"' : *p == '{' || *p == '[' ? '{' : *p == 'n' ? 'n' : 'v';
+        if (t->kind == '"') {
+            t->value = p + 1;
+            if (!(p = string_end(p + 1, end, &t->escaped))) return -1;
+            t->value_len = (size_t)(p - t->value);
+            p++;
+        } else {
+            t->value = p;
+            if (t->kind == '{') {
+                if (!(p = nested_end(p, end))) return -1;
+            } else {
+                while (p < end && *p != ',' && *p != '}' && *p != ' ' && *p != '\n') p++;
+            }
+            t->value_len = (size_t)(p - t->value);
+        }
+        p = skip_ws(p, end);
+        if (p < end && *p == ',') {
+            p++;
+            continue;
+        }
+        return p < end && *p == '}' ? 0 : -1;
+    }
+}
+
+static void put_member(phev_csv_text *t, const text_member *m) {
+    if (m->kind == 'n') return;
+    if (m->kind != '"' || !m->escaped) return put_text(t, m->value, m->value_len);
+    /* a string with escapes: decoded by jansson */
+    json_t *v = json_loadb(m->value - 1, m->value_len + 2, JSON_DECODE_ANY, NULL);
+    if (!v) t->failed = 1;
+    put_value(t, v);
+    json_decref(v);
+}
+
+int phev_csv_row_text(phev_csv_text *t, const char *text, size_t len, const char *const *cols,
+                      int n) {
+    text_member m[MAX_MEMBERS];
+    int nm, at = 0;
+    if (scan_object(text, len, m, &nm)) {
+        json_t *o = json_loadb(text, len, 0, NULL);
+        if (!o) return -1;
+        phev_csv_row(t, o, cols, n);
+        json_decref(o);
+        return 0;
+    }
+    for (int i = 0; i < n; i++) {
+        if (i) put(t, ",", 1);
+        size_t cl = strlen(cols[i]);
+        /* the members come in the columns' order, so the search mostly stops at once */
+        for (int k = 0; k < nm; k++) {
+            const text_member *c = &m[(at + k) % nm];
+            if (c->key_len == cl && !memcmp(c->key, cols[i], cl)) {
+                put_member(t, c);
+                at = (at + k + 1) % nm;
+                break;
+            }
+        }
+    }
+    put(t, "\r\n", 2);
+    return 0;
+}
+
+/* ------------------------------------------------------------------------------------------ */
 /* Columns                                                                                    */
 
 void phev_csv_columns_free(phev_csv_columns *c) {

@@ -33,6 +33,13 @@ void phev_csv_header(phev_csv_text *t, const char *const *cols, int n);
  * when absent or null. */
 void phev_csv_row(phev_csv_text *t, const json_t *o, const char *const *cols, int n);
 
+/* The same from the JSON text of an object whose members are not nested objects (a stored day):
+ * its values' text is copied as it is, so that the CSV holds exactly the JSON's digits (a nested
+ * member, which has no column, or text this cannot scan, goes through jansson). -1 when the
+ * text is not JSON. */
+int phev_csv_row_text(phev_csv_text *t, const char *text, size_t len, const char *const *cols,
+                      int n);
+
 /* The column names of a list of objects: every leaf member, nested objects flattened as
  * `parent.member`, in the order first seen (`first`, which may be NULL, is seen first). Free
  * with phev_csv_columns_free. */
