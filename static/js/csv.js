@@ -1,45 +1,8 @@
-// The one CSV writer of the dashboard (RFC 4180): a header row of the API's field names, then one
-// row per object of the API's JSON. Numbers are written in the shortest form that reads back to
-// the same double (JS's own), null as an empty field, text quoted when it holds a comma, a quote
-// or a line break. Views never format CSV themselves: they hand rows to csvRows or csvColumns.
+// CSV in the dashboard: parsing only (a cycle upload's preview). Every CSV the dashboard offers
+// for download is the server's own (download.js serverCsv), so there is one CSV writer, the
+// service's.
 
-function cell(v) {
-  if (v === null || v === undefined) return '';
-  if (typeof v === 'number') return Number.isFinite(v) ? String(v) : '';
-  if (typeof v === 'boolean') return v ? 'true' : 'false';
-  const s = typeof v === 'object' ? JSON.stringify(v) : String(v);
-  return /[",\r\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
-}
-
-function lines(header, rows) {
-  const out = [header.map(cell).join(',')];
-  for (const r of rows) out.push(r.map(cell).join(','));
-  return `${out.join('\r\n')}\r\n`;
-}
-
-/**
- * Objects as rows: `fields` names the columns in order; without it, every key the objects have,
- * in the order first seen (the API writes its fields in one order).
- */
-export function csvRows(objects, fields) {
-  let header = fields;
-  if (!header) {
-    const seen = new Set();
-    for (const o of objects) for (const k of Object.keys(o)) seen.add(k);
-    header = [...seen];
-  }
-  return lines(header, objects.map((o) => header.map((k) => o[k])));
-}
-
-/** Columns {field: [...]} of equal length as rows, the columns in the order of `fields`. */
-export function csvColumns(cols, fields) {
-  const n = fields.length ? cols[fields[0]].length : 0;
-  const rows = new Array(n);
-  for (let i = 0; i < n; i++) rows[i] = fields.map((f) => cols[f][i]);
-  return lines(fields, rows);
-}
-
-/** Parses CSV text (as written above, or by a spreadsheet) into rows of strings. */
+/** Parses CSV text (RFC 4180, as the server or a spreadsheet writes it) into rows of strings. */
 export function parseCsv(text) {
   const rows = [];
   let row = [];

@@ -1,8 +1,9 @@
 // Downloads: a chart as a PNG (its canvas with its title and legend drawn under it) and a table's
-// or chart's data as CSV. Every control records the API URL its data came from (data-source), so
-// that the server's own `?format=csv` answer can replace the local CSV once the server has it;
-// until then CSV is offered only where the rows the page holds are exactly the API's rows.
+// or chart's data as CSV. Every control records the API URL its data came from (data-source); the
+// CSV is the server's own answer to that URL with `?format=csv` (serverCsv): the API's field
+// names and the JSON's very digits, one writer for the dashboard, scripts and curl.
 import { h } from './ui.js';
+import { api } from './api.js';
 
 /** Saves `blob` as a file named `name` (an <a download> click). */
 export function saveBlob(blob, name) {
@@ -12,6 +13,11 @@ export function saveBlob(blob, name) {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+/** The CSV download of an API URL: the server's `?format=csv` answer to it. */
+export function serverCsv(url, label = 'CSV') {
+  return { label, url, text: () => api(url, { query: { format: 'csv' }, text: true }) };
 }
 
 /** A file name from an API path: /runs/run_3/days?fields=.. -> runs-run_3-days.csv. */

@@ -3,6 +3,7 @@
 // command u): the run detail's kept days and a sweep cell's recomputed day draw the same charts.
 import { fmt } from './ui.js';
 import { chart, COMPONENT, stepped } from './charts.js';
+import { serverCsv } from './download.js';
 
 /** True when the day carries a profile with at least one interval. */
 export function hasProfile(d) {
@@ -21,9 +22,11 @@ export function profileNote(d, currency) {
 
 /**
  * Draws the power chart into `powerEl` and the SOC chart into `socEl`, linked by cursor `group`;
- * `sources` names the API URL the day came from; returns the charts (each with phevDestroy()).
+ * `sources` names the API URL the day came from (its CSV download is that URL's CSV: one row per
+ * interval); returns the charts (each with phevDestroy()).
  */
 export function drawDayProfile(powerEl, socEl, d, group, sources = []) {
+  const csv = () => sources.map((u) => serverCsv(u, 'profile'));
   const p = d.profile;
   const n = p.t_s.length;
   const step = p.step_s || (n > 1 ? p.t_s[1] - p.t_s[0] : 1);
@@ -35,7 +38,7 @@ export function drawDayProfile(powerEl, socEl, d, group, sources = []) {
   const demand = p.p_batt_w.map((b, i) => (b === null || p.p_fc_w[i] === null ? null : (b + p.p_fc_w[i]) / 1000));
   return [
     chart(powerEl, {
-      name: 'profile', group, sources, x: { label: 'time in drive (s)' }, height: 230,
+      name: 'profile', group, sources, csv, x: { label: 'time in drive (s)' }, height: 230,
       y: { label: 'power on the bus (kW)' },
       series: [
         { label: 'demand (battery + fuel cell)', color: '#adb5bd', width: 1, paths: stepped(), digits: 2, fill: '#adb5bd22' },
@@ -45,7 +48,7 @@ export function drawDayProfile(powerEl, socEl, d, group, sources = []) {
       data: [x, hold(demand), hold(kw(p.p_batt_w)), hold(kw(p.p_fc_w))],
     }),
     chart(socEl, {
-      name: 'profile-soc', group, sources, x: { label: 'time in drive (s)' }, height: 170,
+      name: 'profile-soc', group, sources, csv, x: { label: 'time in drive (s)' }, height: 170,
       y: { label: 'SOC, u (–)', min: 0, max: 1, digits: 1 },
       series: [
         { label: 'SOC', color: '#1c7ed6', width: 2, points: n < 60, digits: 3 },

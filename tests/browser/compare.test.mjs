@@ -7,7 +7,7 @@
 import { test, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
-import { waitRun, screenshot, charts, canvasInk, samePrinted } from './harness.mjs';
+import { waitRun, screenshot, charts, canvasInk, samePrinted, assertCsvRows } from './harness.mjs';
 import { browserSuite } from './suite.mjs';
 
 const R = {};
@@ -250,6 +250,16 @@ test('downloads: a chart as PNG, a run\u2019s days as CSV equal to the API\u2019
   assert.deepEqual(lines[0], fields, 'the header is the API\u2019s field names');
   assert.equal(lines.length - 1, api.days.length, 'one row per day');
   api.days.forEach((d, i) => fields.forEach((f, j) => assert.equal(Number(lines[i + 1][j]), d[f], `day ${d.day} ${f}`)));
+  // the lifetime table and the cost bars download the API's comparison (GET /compare?format=csv)
+  const cmp = await call('GET', `/compare?runs=${all()}&baseline=${R.sr}`);
+  const want = cmp.runs.map((r) => ({ ...r, baseline: cmp.baseline }));
+  for (const sel of ['#lifetime-panel .dl-csv', '#chart-cmp-components .dl-csv']) {
+    await page.waitForSelector(sel);
+    const [file] = await Promise.all([page.waitForEvent('download'), page.click(sel)]);
+    const header = assertCsvRows(readFileSync(await file.path(), 'utf8'), want, sel);
+    for (const col of ['baseline', 'id', 'name', 'summary.cost_total', 'relative_total.total', 'relative_same_day.total'])
+      assert.ok(header.includes(col), `${sel}: a ${col} column`);
+  }
   const source = await page.getAttribute('#lifetime-panel .downloads', 'data-source');
   assert.match(source, new RegExp(`^/compare\\?runs=${all()}&baseline=${R.sr}$`), 'the table knows its API URL');
   await screenshot(page, 'compare-four-runs');

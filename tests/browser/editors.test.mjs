@@ -9,7 +9,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, mkdtempSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { waitRun, screenshot, charts, canvasInk, samePrinted } from './harness.mjs';
+import { waitRun, screenshot, charts, canvasInk, samePrinted, assertCsvRows } from './harness.mjs';
 import { browserSuite } from './suite.mjs';
 
 const ctx = browserSuite();
@@ -249,6 +249,15 @@ test('a run\u2019s days download as CSV equal to the API\u2019s rows; charts dow
   assert.ok(fields.includes('cost_total') && fields.includes('infeasible_s'));
   assert.equal(lines.length - 1, 30);
   api.days.forEach((d, i) => fields.forEach((f, j) => assert.equal(Number(lines[i + 1][j]), d[f], `day ${d.day} ${f}`)));
+  // the kept day's profile charts download that day's profile (GET /runs/{id}/days/{day}?format=csv)
+  await page.waitForSelector('#chart-profile .dl-csv');
+  const purl = await page.getAttribute('#chart-profile .dl-csv', 'data-url');
+  assert.match(purl, new RegExp(`^/runs/${r.id}/days/\\d+$`));
+  const pcsv = await download(() => page.click('#chart-profile .dl-csv'));
+  const { profile } = await call('GET', purl);
+  const cols = ['t_s', 'u', 'soc', 'p_batt_w', 'p_fc_w'];
+  const intervals = profile.t_s.map((_, i) => Object.fromEntries(cols.map((k) => [k, profile[k][i]])));
+  assert.deepEqual(assertCsvRows(pcsv.bytes.toString('utf8'), intervals, 'profile'), cols);
   for (const name of ['degradation', 'daily-cost', 'profile']) {
     const png = await download(() => page.click(`#chart-${name} .dl-png`));
     assert.equal(png.name, `${name}.png`);

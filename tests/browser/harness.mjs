@@ -7,6 +7,8 @@ import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import assert from 'node:assert/strict';
+import { parseCsv } from '../../static/js/csv.js';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const ARTIFACTS = path.join(ROOT, 'tests', 'artifacts');
@@ -160,4 +162,24 @@ export function samePrinted(text, value) {
   if (value === null || value === undefined) return t === '–' || t === 'n/a';
   const decimals = (t.split('.')[1] || '').length;
   return Math.abs(Number(t) - value) <= 0.5 * 10 ** -decimals + 1e-9;
+}
+
+/**
+ * Asserts that a downloaded CSV holds exactly the API's objects: one row per object, each column
+ * (a member path, `parent.member` for nested ones) the object's value (numbers equal as numbers,
+ * null as an empty field). Returns the header.
+ */
+export function assertCsvRows(text, objects, label = 'csv') {
+  const [header, ...rows] = parseCsv(text).filter((r) => r.length > 1 || r[0] !== '');
+  assert.equal(rows.length, objects.length, `${label}: one row per object`);
+  const at = (o, p) => p.split('.').reduce((v, k) => (v && typeof v === 'object' ? v[k] : undefined), o);
+  rows.forEach((row, i) => header.forEach((col, j) => {
+    const v = at(objects[i], col);
+    const what = `${label} row ${i} ${col}`;
+    if (v === null || v === undefined) assert.equal(row[j], '', what);
+    else if (typeof v === 'number') assert.equal(Number(row[j]), v, what);
+    else if (typeof v === 'object') assert.deepEqual(JSON.parse(row[j]), v, what);
+    else assert.equal(row[j], String(v), what);
+  }));
+  return header;
 }

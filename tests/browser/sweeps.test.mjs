@@ -7,7 +7,7 @@
 import { test, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
-import { screenshot, canvasInk, charts } from './harness.mjs';
+import { screenshot, canvasInk, charts, assertCsvRows } from './harness.mjs';
 import { browserSuite } from './suite.mjs';
 
 const ctx = browserSuite({ timeout: 15000 });
@@ -145,10 +145,13 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
   // the heatmap downloads: its cells as CSV (the API's rows) and the map as PNG
   const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#heatmap-cost_total .dl-csv')]);
   assert.equal(csv.suggestedFilename(), `sweeps-${sweepId}-cells.csv`);
-  const lines = readFileSync(await csv.path(), 'utf8').trim().split(/\r?\n/).map((l) => l.split(','));
-  const keys = Object.keys(res.cells[0]);
-  assert.deepEqual(lines[0], keys);
-  res.cells.forEach((c, i) => keys.forEach((k, j) => assert.equal(lines[i + 1][j], typeof c[k] === 'number' ? String(c[k]) : String(c[k] ?? ''), `cell ${i} ${k}`)));
+  const header = assertCsvRows(readFileSync(await csv.path(), 'utf8'), res.cells, 'cells');
+  assert.deepEqual(header, Object.keys(res.cells[0]), 'the header is the cells\u2019 field names');
+  // the selected cell's day downloads its profile: one row per interval, the API's numbers
+  const [prof] = await Promise.all([page.waitForEvent('download'), page.click('#chart-cell-day .dl-csv')]);
+  const cols = ['t_s', 'u', 'soc', 'p_batt_w', 'p_fc_w'];
+  const intervals = day.profile.t_s.map((_, i) => Object.fromEntries(cols.map((k) => [k, day.profile[k][i]])));
+  assert.deepEqual(assertCsvRows(readFileSync(await prof.path(), 'utf8'), intervals, 'cell profile'), cols);
   const [png] = await Promise.all([page.waitForEvent('download'), page.click('#heatmap-cost_total .dl-png')]);
   assert.equal(readFileSync(await png.path()).toString('latin1', 1, 4), 'PNG');
 

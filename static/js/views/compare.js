@@ -8,9 +8,8 @@
 import { api, apiList, fetchDays } from '../api.js';
 import { h, clear, fmt, ratio, badge, progressBar, routeParams, setRouteParams } from '../ui.js';
 import { chart, emptyChart, stackedBars, runStyles, lineSwatch, movingAverage, cumulative, COMPONENT } from '../charts.js';
-import { downloadBar } from '../download.js';
+import { downloadBar, serverCsv } from '../download.js';
 import { runPicker } from '../picker.js';
-import { csvColumns } from '../csv.js';
 import { dataTable } from '../table.js';
 import { isMine, isActive, runTeam, runCaveat } from '../model.js';
 import { runWithSnapshot, flatParams, differingPaths, paramInfo, paramText, paramUsed } from '../params.js';
@@ -236,7 +235,7 @@ export function compareView() {
     sameBox.querySelector('#same-day-title').textContent = `Each run at its end-of-life day relative to ${b ? b.name : 'the baseline'} on that same day`;
     tableBox.querySelector('#lifetime-note').textContent = `thesis table 6; battery includes pack replacements${state.ratioError ? ` · ${state.ratioError}` : ''}`;
     const url = `/compare?runs=${state.picked.join(',')}&baseline=${baseId()}`;
-    clear(lifeDownloads, downloadBar({ name: 'compare', sources: [url] }));
+    clear(lifeDownloads, downloadBar({ name: 'compare', sources: [url], csv: compareCsv() }));
   }
 
   /** Says in words which runs left demand undelivered: their costs are not comparable. */
@@ -256,8 +255,16 @@ export function compareView() {
     chartKey = '';
   }
 
+  /** The lifetime table's CSV: the API's comparison of the finished runs picked (it compares
+   * finished runs only; none while the baseline runs). */
+  function compareCsv() {
+    if (!state.ratios) return [];
+    const [done, base] = state.ratios.key.split('|');
+    return [serverCsv(`/compare?runs=${done}&baseline=${base}`, 'lifetime table')];
+  }
+
   function csvOf(runs) {
-    return () => runs.map((r) => ({ label: r.name, url: daysUrl(r.id), text: () => csvColumns(state.days.get(r.id), ['day', ...FIELDS]) }));
+    return () => runs.map((r) => serverCsv(daysUrl(r.id), r.name));
   }
 
   function chartData(runs) {
@@ -299,7 +306,7 @@ export function compareView() {
     const stacks = barStacks(models);
     const barsCfg = () => ({ name: 'cmp-components', y: { label: `lifetime cost (${state.currency || 'money'})`, min: 0 },
       categories: runs.map((r) => `${runCaveat(r) ? '\u26a0 ' : ''}${shortName(r.name)}`),
-      stacks, sources: [`/compare?runs=${state.picked.join(',')}&baseline=${baseId()}`] });
+      stacks, sources: [`/compare?runs=${state.picked.join(',')}&baseline=${baseId()}`], csv: compareCsv });
     if (!force && key === chartKey && charts.length) {
       // live: the same charts with more days; the bars (one per run) are redrawn
       const by = Object.fromEntries(charts.map((u) => [u.phev.name, u]));

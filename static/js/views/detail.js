@@ -7,7 +7,7 @@ import { h, clear, fmt, money, badge, progressBar, duration, when, routeParams, 
 import { chart, emptyChart, COMPONENT, movingAverage, cumulative, stack, strategyColor, STRATEGY } from '../charts.js';
 import { drawDayProfile, hasProfile, profileNote as dayNote } from '../profile.js';
 import { isMine, isActive, runProgress, runVehicle, runSource, runTeam, runInputs, currencyOf, runCaveat } from '../model.js';
-import { csvColumns } from '../csv.js';
+import { serverCsv } from '../download.js';
 
 export const DAY_FIELDS = ['cost_h2', 'cost_battery', 'cost_grid', 'cost_fc', 'cost_replacement', 'cost_total',
   'delta_b', 'delta_fc', 'soc_end_drive', 'soc_min', 'h2_kg', 'grid_kwh', 'infeasible_s'];
@@ -170,7 +170,7 @@ export function detailView(id) {
     const group = `run-${id}`;
     const x = { label: 'day' };
     const url = `/runs/${encodeURIComponent(id)}/days?fields=${['day', ...DAY_FIELDS].join(',')}`;
-    const csv = () => [{ label: 'days', url, text: () => csvColumns(state.cols, ['day', ...DAY_FIELDS]) }];
+    const csv = () => [serverCsv(url, 'days')];
     const src = { csv, sources: [url] };
 
     charts.push(chart(panels.degradation.body, {

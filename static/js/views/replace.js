@@ -3,8 +3,7 @@
 // without the forfeited remaining life of the packs taken out early, against the threshold.
 import { api, apiList, ApiError } from '../api.js';
 import { h, clear, fmt, badge, progressBar, duration, loading, columnFormat, when, routeParams, setRouteParams } from '../ui.js';
-import { csvRows } from '../csv.js';
-import { downloadBar } from '../download.js';
+import { downloadBar, serverCsv } from '../download.js';
 import { etaTracker } from '../model.js';
 import { chart, emptyChart, COMPONENT, STRATEGY } from '../charts.js';
 import { parseAxis } from './sweeps.js';
@@ -94,7 +93,7 @@ export function replaceView() {
     const cur = state.currency || 'money';
     const x = rows.map((r) => r.threshold);
     const url = `/replace-studies/${encodeURIComponent(s.id)}`;
-    const src = { sources: [url], csv: () => [{ label: 'rows', url, text: () => csvRows(s.rows || []) }] };
+    const src = { sources: [url], csv: () => [serverCsv(url, 'rows')] };
     charts.push(chart(chartBody, {
       name: 'replace-total', height: 260, ...src, x: { label: 'replace the pack at δ_b (–)' }, y: { label: `lifetime cost (${cur})` },
       series: [

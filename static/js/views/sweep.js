@@ -8,7 +8,7 @@ import { h, clear, fmt, badge, progressBar, duration, when, routeParams, setRout
 import { STRATEGY, strategyColor, emptyChart } from '../charts.js';
 import { drawDayProfile, hasProfile, profileNote } from '../profile.js';
 import { heatmap, tick } from '../heatmap.js';
-import { csvRows } from '../csv.js';
+import { serverCsv } from '../download.js';
 import { etaTracker } from '../model.js';
 import { axisInfo, axisLabel, isActiveSweep, sweepProgress, sweepVehicle, sweepPrices, sweepSource } from './sweeps.js';
 
@@ -338,7 +338,7 @@ export function sweepView(id) {
       maps.push(heatmap(body, {
         name: m.key,
         sources: [cellsUrl],
-        csv: () => [{ label: 'cells', url: cellsUrl, text: () => csvRows(state.cells) }],
+        csv: () => [serverCsv(cellsUrl, 'cells')],
         x: { label: axisLabel(state.x, state.currency), short: axisInfo(state.x).label, values: xa.values },
         y: { label: ya ? axisLabel(state.y, state.currency) : '', short: ya ? axisInfo(state.y).label : '', values: yValues },
         z,
