@@ -166,12 +166,32 @@ static int load(const study_type *t, phev_request *rq, phev_response *rs, int wi
     return load_row(t, rq, rs, with_snapshot, *id, v);
 }
 
+/* A cell of the sweep object's axes with every member zero: the columns of its cells. */
+static json_t *cell_columns(const json_t *sweep) {
+    phev_sweep_spec *s = calloc(1, sizeof *s);
+    phev_sweep_cell zero;
+    memset(&zero, 0, sizeof zero);
+    const json_t *axes = json_object_get(sweep, "axes"), *a;
+    size_t i;
+    phev_error err;
+    int ok = s != NULL;
+    json_array_foreach(axes, i, a) {
+        const char *name = json_string_value(json_object_get(a, "name"));
+        ok = ok && s->n_axes < PHEV_SWEEP_MAX_AXES && name &&
+             !phev_axis_parse(name, &s->axes[s->n_axes++].kind, &err);
+    }
+    json_t *o = ok ? (s->n_strategies = 1, phev_sweep_cell_to_json(s, &zero)) : NULL;
+    free(s);
+    return o;
+}
+
 /* The study's items as CSV (sweep-ID-cells.csv, replace-study-ID-rows.csv); a study without
- * rows yet still has the header of its rows. */
+ * items yet still has the header of its items. */
 static void reply_items_csv(const study_type *t, phev_response *rs, view_ctx *v, json_t *items) {
     phev_replace_row zero;
     memset(&zero, 0, sizeof zero);
-    json_t *first = t->kind == STORE_REPLACE ? phev_replace_row_to_json(&zero) : NULL;
+    json_t *first =
+        t->kind == STORE_REPLACE ? phev_replace_row_to_json(&zero) : cell_columns(v->out);
     char name[128];
     snprintf(name, sizeof name, "%s-%s-%s.csv", t->kind == STORE_SWEEP ? "sweep" : "replace-study",
              v->id, t->items);
