@@ -1,9 +1,9 @@
 /* The service's routes: method, path pattern ("{name}" matches one segment, a last "{name*}" the
- * rest of the path), who may call it, what body it takes, and its handler. The table is the one
- * place that lists every endpoint; the OpenAPI document (server/openapi.json) describes the same
- * set, which the API tests check. Its last entries are the fallbacks, tried only for a path no
- * other pattern matches: the rest of /api/ is no endpoint (404), and any other path is a file
- * of the dashboard (handlers_system.h). */
+ * rest of the path), who may call it, what body it takes, its handler and the query parameters it
+ * takes. The table is the one place that lists every endpoint; the OpenAPI document
+ * (server/openapi.json) describes the same set, which the API tests check. Its last entries are
+ * the fallbacks, tried only for a path no other pattern matches: the rest of /api/ is no endpoint
+ * (404), and any other path is a file of the dashboard (handlers_system.h). */
 #ifndef PHEV_ROUTES_H
 #define PHEV_ROUTES_H
 
@@ -26,6 +26,9 @@ typedef struct {
     phev_auth_kind auth;
     phev_body_kind body;
     phev_handler fn;
+    /* The query parameters it takes, separated by blanks; any other is a 400 naming it
+     * (checked for every route before its handler runs). */
+    const char *query;
 } phev_route;
 
 /* The route's label in the metrics: its pattern, "static" for the dashboard's files, and
@@ -38,5 +41,8 @@ const char *phev_route_label(const phev_route *r);
 const phev_route *phev_route_match(const char *method, const char *path, const char **params,
                                    int *n_params, char *scratch, size_t scratch_len, char *allowed,
                                    size_t allowed_len);
+
+/* Whether the route takes the query parameter `key`. */
+int phev_route_takes(const phev_route *r, const char *key);
 
 #endif
