@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "bank_cache.h"
 #include "run_exec.h"
 #include "store.h"
 #include "study_exec.h"
@@ -152,6 +153,13 @@ static void make_resources(void) {
          "[0.9,1],\"horizon_days\":5}",
          g_values[3]);
     work_one(s);
+    /* The preset bank is generated once per process, at its first use (seconds under the
+     * fuzzer's instrumentation on a busy machine): paid here, not by whichever input asks first,
+     * which would read as a hang. */
+    phev_error err;
+    const phev_bank *preset = phev_bank_cache_preset("hwfet-161", &err);
+    if (!preset) die("cannot build the preset bank");
+    phev_bank_cache_release(preset);
     snprintf(g_values[7], sizeof g_values[7], "%s", g_token);
     snprintf(g_values[8], sizeof g_values[8], "%s", ADMIN_TOKEN);
 }
