@@ -51,8 +51,8 @@ static const char *const sql_text[Q_N] = {
                    "SELECT 1, id, team_id, created_at FROM banks WHERE status = ?2) "
                    "SELECT j.kind, j.id FROM jobs j LEFT JOIN busy b ON b.team_id = j.team_id "
                    "ORDER BY COALESCE(b.n, 0), j.created_at, j.kind, j.id LIMIT 1",
-    [Q_RUN_CLAIMED] = "SELECT snapshot, days_done, carry_replacements, carry_soc, carry_delta_b, "
-                      "carry_delta_fc, summary_state, cancel_requested FROM runs WHERE id = ?1",
+    [Q_RUN_CLAIMED] = ("SELECT snapshot, days_done, carry_replacements, carry_soc, carry_delta_b, "
+                       "carry_delta_fc, summary_state, cancel_requested FROM runs WHERE id = ?1"),
     [Q_BANK_CLAIMED] = "SELECT params, cancel_requested FROM banks WHERE id = ?1",
     [Q_COUNT_DAYS] = "SELECT COALESCE(SUM(days_done), 0) FROM runs",
     [Q_COUNT_TEAMS] = "SELECT COUNT(*) FROM teams",

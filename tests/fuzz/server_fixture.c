@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "bank_exec.h"
 #include "run_exec.h"
 #include "store.h"
 #include "study_exec.h"
