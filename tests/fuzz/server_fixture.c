@@ -9,6 +9,7 @@
 
 #include "auth.h"
 #include "bank_cache.h"
+#include "bank_exec.h"
 #include "run_exec.h"
 #include "store.h"
 #include "study_exec.h"
