@@ -27,7 +27,7 @@ REL_OBJ := $(patsubst %.c,build/rel/%.o,$(LIB_SRC))
 SAN_OBJ := $(patsubst %.c,build/san/%.o,$(LIB_SRC))
 UNIT_BIN := $(patsubst tests/unit/%.c,build/san/tests/%,$(UNIT_SRC))
 
-.PHONY: all test unit cli-test slurm-test slurm-bench browser-test bench run format deps clean check-format reproduce
+.PHONY: all test unit cli-test openapi-check slurm-test slurm-bench browser-test bench run format deps clean check-format reproduce
 
 all: build/phevlife
 
@@ -62,7 +62,7 @@ deps:
 	@sh tools/install-deps.sh
 
 test: deps
-	@$(MAKE) --no-print-directory check-format unit cli-test slurm-test api-test fuzz-test browser-test
+	@$(MAKE) --no-print-directory check-format unit cli-test openapi-check slurm-test api-test fuzz-test browser-test
 
 unit: $(UNIT_BIN) build/san/phevlife
 	@sh tests/run-unit.sh $(UNIT_BIN)
@@ -87,8 +87,10 @@ bench: deps build/bench build/phevlife
 	@build/bench
 	@$(MAKE) --no-print-directory api-bench slurm-bench
 
+# `make run PORT=8090` when 8080 is taken.
+PORT ?= 8080
 run: deps build/phevlife
-	build/phevlife serve
+	build/phevlife serve --port $(PORT)
 
 # The thesis's case studies beside its figures, full grids (docs/validation.md, README.md).
 reproduce: deps build/phevlife
@@ -99,6 +101,15 @@ NPM_STAMP := node_modules/.package-lock.json
 $(NPM_STAMP): package.json package-lock.json
 	npm ci --no-audit --no-fund
 	@touch $@
+
+# the API tests validate every answer with Ajv (tests/api/openapi.mjs)
+api-test: $(NPM_STAMP)
+
+# The OpenAPI document: generated from the route table (server/gen_openapi.py --check) and valid
+# for a third-party validator (tests/api/openapi_lint.mjs: swagger-parser, operationIds, examples).
+openapi-check: build/phevlife $(NPM_STAMP)
+	@PHEVLIFE_BIN=build/phevlife python3 server/gen_openapi.py --check
+	@node tests/api/openapi_lint.mjs
 
 browser-test: build/phevlife $(NPM_STAMP)
 	@PHEVLIFE_BIN=build/phevlife node --test tests/browser/

@@ -11,10 +11,39 @@
 #include "bank_json.h"
 #include "commands.h"
 #include "options.h"
+#include "progress.h"
+
+static const phev_opt generate_opts[] = {
+    {"--seed-cycle", "NAME|FILE.csv", "the cycle the chain is learnt from"},
+    {"--count", "N", "cycles in the bank (1 to 10000; default 1000)"},
+    {"--target-km", "KM", "each cycle's distance (0 to 1000 km; default 161)"},
+    {"--seed", "S", "the random seed (0 to 2^53 - 1; default 1)"},
+    {"--speed-bin-kmh", "B", "the chain's speed bin (default 2)"},
+    {"--accel-bin", "A", "the chain's acceleration bin, m/s2 (default 0.25)"},
+    {"--out", "BANK.json", "the bank file to write (required)"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt show_opts[] = {
+    {"--show", "BANK.json|NAME", "a bank's statistics against its seed cycle"},
+    {"--index", "I", "with --csv: one cycle of the bank"},
+    {"--csv", NULL, "that cycle as time_s,speed_kmh"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group bank_groups[] = {
+    {"generate", generate_opts}, {"show", show_opts}, {"progress", phev_cli_quiet_opt},
+    {"help", phev_help_opts},    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_bank = {
+    "bank",
+    "--seed-cycle C --count N --target-km KM --seed S [--speed-bin-kmh B] [--accel-bin A]\n"
+    "                     --out BANK.json\n"
+    "       phevlife bank --show BANK.json|NAME [--index I --csv]",
+    "Generates a Markov drive-cycle bank (model.md 12) into a file, or shows one.\n", NULL,
+    bank_groups};
 
 typedef struct {
     const char *seed_cycle, *out, *show;
-    int count, index, csv;
+    int count, index, csv, quiet;
     double target_km, speed_bin, accel_bin;
     unsigned long long seed;
     int have_count, have_target, have_seed, have_index;
@@ -27,18 +56,48 @@ static int number(const char *v, double *out) {
     return end == v || *end || errno || !isfinite(*out) ? -1 : 0;
 }
 
+static int set_number(bank_args *a, const char *opt, double x, phev_error *err) {
+    if (!strcmp(opt, "--count")) {
+        if (x != floor(x) || x < 1 || x > PHEV_BANK_MAX_COUNT)
+            return phev_fail(err, "/count", "must be a whole number 1 to %d", PHEV_BANK_MAX_COUNT);
+        a->count = (int)x;
+        a->have_count = 1;
+    } else if (!strcmp(opt, "--target-km")) {
+        a->target_km = x;
+        a->have_target = 1;
+    } else if (!strcmp(opt, "--seed")) {
+        if (x != floor(x) || x < 0 || x > (double)PHEV_BANK_SEED_MAX)
+            return phev_fail(err, "/seed", "must be a whole number 0 to 2^53 - 1");
+        a->seed = (unsigned long long)x;
+        a->have_seed = 1;
+    } else if (!strcmp(opt, "--speed-bin-kmh")) {
+        a->speed_bin = x;
+    } else if (!strcmp(opt, "--accel-bin")) {
+        a->accel_bin = x;
+    } else {
+        if (x != floor(x) || x < 0 || x > PHEV_BANK_MAX_COUNT)
+            return phev_fail(err, "/index", "must be a cycle index");
+        a->index = (int)x;
+        a->have_index = 1;
+    }
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, bank_args *a, phev_error *err) {
     memset(a, 0, sizeof *a);
-    for (int i = 0; i < argc; i++) {
-        const char *opt = argv[i];
-        if (!strcmp(opt, "--csv")) {
-            a->csv = 1;
-            continue;
-        }
-        if (i + 1 >= argc) return phev_fail(err, opt, "needs a value");
-        const char *v = argv[++i];
+    phev_args args;
+    phev_args_init(&args, &phev_doc_bank, argc, argv);
+    const phev_opt *o;
+    const char *v;
+    int rc;
+    while ((rc = phev_args_next(&args, &o, &v, err)) == 1) {
+        const char *opt = o->name;
         double x;
-        if (!strcmp(opt, "--seed-cycle"))
+        if (!strcmp(opt, "--csv"))
+            a->csv = 1;
+        else if (!strcmp(opt, "--quiet"))
+            a->quiet = 1;
+        else if (!strcmp(opt, "--seed-cycle"))
             a->seed_cycle = v;
         else if (!strcmp(opt, "--out"))
             a->out = v;
@@ -46,33 +105,10 @@ static int parse_args(int argc, char **argv, bank_args *a, phev_error *err) {
             a->show = v;
         else if (number(v, &x))
             return phev_fail(err, opt, "'%s' is not a number", v);
-        else if (!strcmp(opt, "--count")) {
-            if (x != floor(x) || x < 1 || x > PHEV_BANK_MAX_COUNT)
-                return phev_fail(err, "/count", "must be a whole number 1 to %d",
-                                 PHEV_BANK_MAX_COUNT);
-            a->count = (int)x;
-            a->have_count = 1;
-        } else if (!strcmp(opt, "--target-km")) {
-            a->target_km = x;
-            a->have_target = 1;
-        } else if (!strcmp(opt, "--seed")) {
-            if (x != floor(x) || x < 0 || x > (double)PHEV_BANK_SEED_MAX)
-                return phev_fail(err, "/seed", "must be a whole number 0 to 2^53 - 1");
-            a->seed = (unsigned long long)x;
-            a->have_seed = 1;
-        } else if (!strcmp(opt, "--speed-bin-kmh"))
-            a->speed_bin = x;
-        else if (!strcmp(opt, "--accel-bin"))
-            a->accel_bin = x;
-        else if (!strcmp(opt, "--index")) {
-            if (x != floor(x) || x < 0 || x > PHEV_BANK_MAX_COUNT)
-                return phev_fail(err, "/index", "must be a cycle index");
-            a->index = (int)x;
-            a->have_index = 1;
-        } else
-            return phev_fail(err, opt, "unknown option");
+        else if (set_number(a, opt, x, err))
+            return -1;
     }
-    return 0;
+    return rc;
 }
 
 static void print_stats_row(const char *label, const phev_cycle_stats *s) {
@@ -145,7 +181,11 @@ static int generate(const bank_args *a, phev_error *err) {
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     phev_bank b;
-    rc = phev_bank_generate(&p, &b, err);
+    /* the engine asks before every attempt at a cycle: attempts, of at least `count` */
+    phev_progress progress;
+    phev_progress_begin(&progress, a->quiet, "bank", "attempts", p.count);
+    rc = phev_bank_generate_until(&p, &progress.tick, &b, err);
+    phev_progress_end(&progress);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     phev_cycle_free(&seed);
     if (rc) return 2;

@@ -205,7 +205,35 @@ static int parse_strategy_list(const char *list, phev_cli_options *o, phev_error
     return 0;
 }
 
-static void set_defaults(phev_cli_options *o, int compare) {
+const phev_opt phev_cli_run_opts[] = {
+    {"--vehicle", "PRESET|FILE.json", "the vehicle (`phevlife presets`; docs/json-formats.md)"},
+    {"--cycle", "NAME|FILE.csv", "the day's drive cycle (time_s,speed_kmh at 1 Hz)"},
+    {"--bank", "NAME|BANK.json", "a Markov cycle bank instead of --cycle"},
+    {"--prices", "SET|FILE.json|k=v,..",
+     "default, paper1, a file, or h2=..,battery=..,grid=..,fc=.."},
+    {"--days", "N", "stop after N days (1 to 20000; default: end of life)"},
+    {"--dp", "k=v,..", "decision_s, soc_points, u_points, kernel, reuse_tol, soft_weight, ..."},
+    {"--threads", "N", "the optimiser's threads within one day"},
+    {"--objective", "linear|quadratic", "the money objective's form"},
+    {"--schedule", "u1,u2,..", "the schedule strategy: one command per decision interval"},
+    {"--strategy-params", "k=v,..", "[setting=NAME,]soc_cs, u_min_cs, cs_tau_s, u_sr, ..."},
+    {"--replace-at", "DELTA", "replace the pack when delta_b reaches DELTA"},
+    {NULL, NULL, NULL},
+};
+const phev_opt phev_cli_strategy_opt[] = {
+    {"--strategy", "S", "required: unmanaged, cdcs, sr, schedule, ddp or ddp_nodeg"},
+    {NULL, NULL, NULL},
+};
+const phev_opt phev_cli_strategies_opt[] = {
+    {"--strategies", "S,S,..", "the strategies, the first the baseline"},
+    {NULL, NULL, NULL},
+};
+const phev_opt phev_cli_quiet_opt[] = {
+    {"--quiet", NULL, "no progress line on standard error (there is none off a terminal)"},
+    {NULL, NULL, NULL},
+};
+
+void phev_cli_init(phev_cli_options *o, int compare) {
     memset(o, 0, sizeof *o);
     o->strategy = phev_strategy_default(PHEV_STRATEGY_CDCS);
     o->objective = phev_objective_default();
@@ -218,37 +246,36 @@ static void set_defaults(phev_cli_options *o, int compare) {
     }
 }
 
-/* One option and its value; returns 1 if the option takes no value. */
-static int parse_option(phev_cli_options *o, const char *opt, const char *val, int compare,
-                        const char **vehicle, const char **prices, phev_error *err) {
-    if (!strcmp(opt, "--profile")) return o->profile = 1;
-    if (!strcmp(opt, "--json")) return o->json = 1;
-    if (!val) return phev_fail(err, opt, "needs a value");
-    if (!strcmp(opt, "--vehicle"))
-        *vehicle = val;
-    else if (!strcmp(opt, "--prices"))
-        *prices = val;
-    else if (!strcmp(opt, "--cycle")) {
-        if (o->has_cycle) phev_cycle_free(&o->cycle);
-        o->has_cycle = 0;
-        if (load_cycle(val, o, err)) return -1;
-        o->has_cycle = 1;
-    } else if (!strcmp(opt, "--bank")) {
-        if (o->has_bank) phev_bank_free(&o->bank);
-        o->has_bank = 0;
-        if (load_bank(val, &o->bank, err)) return -1;
-        o->has_bank = 1;
-    } else if (!strcmp(opt, "--strategy") && !compare) {
-        if (phev_strategy_parse(val, &o->strategy.kind, err)) return -1;
-    } else if (!strcmp(opt, "--strategies") && compare) {
-        if (parse_strategy_list(val, o, err)) return -1;
-    } else if (!strcmp(opt, "--strategy-params")) {
-        if (parse_kv_list(val, set_strategy_param, o, "/strategy_params", err)) return -1;
-    } else if (!strcmp(opt, "--dp")) {
-        if (parse_kv_list(val, set_dp, o, "/dp", err)) return -1;
-    } else if (!strcmp(opt, "--schedule")) {
-        if (parse_schedule(val, o, err)) return -1;
-    } else if (!strcmp(opt, "--days")) {
+static int set_flag(phev_cli_options *o, const char *opt) {
+    int *flag = !strcmp(opt, "--profile") ? &o->profile
+                : !strcmp(opt, "--json")  ? &o->json
+                : !strcmp(opt, "--csv")   ? &o->csv
+                : !strcmp(opt, "--quiet") ? &o->quiet
+                                          : NULL;
+    if (!flag) return 1;
+    *flag = 1;
+    return 0;
+}
+
+static int replace_cycle(phev_cli_options *o, const char *val, phev_error *err) {
+    if (o->has_cycle) phev_cycle_free(&o->cycle);
+    o->has_cycle = 0;
+    if (load_cycle(val, o, err)) return -1;
+    o->has_cycle = 1;
+    return 0;
+}
+
+static int replace_bank(phev_cli_options *o, const char *val, phev_error *err) {
+    if (o->has_bank) phev_bank_free(&o->bank);
+    o->has_bank = 0;
+    if (load_bank(val, &o->bank, err)) return -1;
+    o->has_bank = 1;
+    return 0;
+}
+
+static int set_number_option(phev_cli_options *o, const char *opt, const char *val,
+                             phev_error *err) {
+    if (!strcmp(opt, "--days")) {
         if (parse_int(val, &o->days) || o->days < 1 || o->days > PHEV_MAX_DAYS)
             return phev_fail(err, "/max_days", "--days must be 1 to %d", PHEV_MAX_DAYS);
     } else if (!strcmp(opt, "--replace-at")) {
@@ -265,35 +292,72 @@ static int parse_option(phev_cli_options *o, const char *opt, const char *val, i
         else
             return phev_fail(err, "/objective", "must be linear or quadratic");
     } else {
-        return phev_fail(err, opt, "unknown option");
+        return 1;
     }
     return 0;
 }
 
-int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev_error *err) {
-    set_defaults(o, compare);
-    const char *vehicle = NULL, *prices = NULL;
-    for (int i = 0; i < argc; i++) {
-        int rc = parse_option(o, argv[i], i + 1 < argc ? argv[i + 1] : NULL, compare, &vehicle,
-                              &prices, err);
-        if (rc < 0) return -1;
-        if (rc == 0) i++;
+int phev_cli_option(phev_cli_options *o, const char *opt, const char *val, phev_error *err) {
+    if (!set_flag(o, opt)) return 0;
+    if (!val) return 1;
+    if (!strcmp(opt, "--vehicle")) {
+        o->vehicle_arg = val;
+        return 0;
     }
-    if (!vehicle) return phev_fail(err, "/vehicle", "--vehicle PRESET|FILE.json is required");
-    if (phev_vehicle_load(vehicle, &o->vehicle, err)) return -1;
+    if (!strcmp(opt, "--prices")) {
+        o->prices_arg = val;
+        return 0;
+    }
+    if (!strcmp(opt, "--cycle")) return replace_cycle(o, val, err);
+    if (!strcmp(opt, "--bank")) return replace_bank(o, val, err);
+    if (!strcmp(opt, "--strategy")) {
+        o->has_strategy = 1;
+        return phev_strategy_parse(val, &o->strategy.kind, err) ? -1 : 0;
+    }
+    if (!strcmp(opt, "--strategies")) return parse_strategy_list(val, o, err);
+    if (!strcmp(opt, "--strategy-params"))
+        return parse_kv_list(val, set_strategy_param, o, "/strategy_params", err);
+    if (!strcmp(opt, "--dp")) return parse_kv_list(val, set_dp, o, "/dp", err);
+    if (!strcmp(opt, "--schedule")) return parse_schedule(val, o, err);
+    return set_number_option(o, opt, val, err);
+}
+
+int phev_cli_finish(phev_cli_options *o, int compare, phev_error *err) {
+    if (!o->vehicle_arg)
+        return phev_fail(err, "/vehicle", "--vehicle PRESET|FILE.json is required");
+    if (phev_vehicle_load(o->vehicle_arg, &o->vehicle, err)) return -1;
     if (!o->has_cycle && !o->has_bank)
         return phev_fail(err, "/cycle",
                          "--cycle NAME|FILE.csv or --bank NAME|FILE.json is required");
     if (o->has_cycle && o->has_bank)
         return phev_fail(err, "/bank", "give either --cycle or --bank, not both");
+    if (!compare && !o->has_strategy)
+        return phev_fail(err, "--strategy",
+                         "required: unmanaged, cdcs, sr, schedule, ddp or ddp_nodeg");
     /* the vehicle's own price set, which key=value pairs change (a preset or a file replaces
      * it), as a run body's prices do */
     o->prices = phev_prices_default();
-    if (phev_prices_load(phev_vehicle_preset_prices(vehicle), &o->prices, err)) return -1;
-    if (prices && phev_prices_load(prices, &o->prices, err)) return -1;
+    if (phev_prices_load(phev_vehicle_preset_prices(o->vehicle_arg), &o->prices, err)) return -1;
+    if (o->prices_arg && phev_prices_load(o->prices_arg, &o->prices, err)) return -1;
     if (o->profile && o->days != 1) return phev_fail(err, "--profile", "--profile needs --days 1");
     if (o->has_cycle) return phev_dp_check(&o->dp, o->cycle.n - 1, err);
     return phev_dp_check(&o->dp, 1, err);
+}
+
+int phev_cli_parse(const phev_cmd_doc *doc, int argc, char **argv, int compare, phev_cli_options *o,
+                   phev_error *err) {
+    phev_cli_init(o, compare);
+    phev_args a;
+    phev_args_init(&a, doc, argc, argv);
+    const phev_opt *opt;
+    const char *val;
+    int rc;
+    while ((rc = phev_args_next(&a, &opt, &val, err)) == 1) {
+        int took = phev_cli_option(o, opt->name, val, err);
+        if (took < 0) return -1;
+        if (took) return phev_fail(err, opt->name, "not an option of phevlife %s", doc->name);
+    }
+    return rc < 0 ? -1 : phev_cli_finish(o, compare, err);
 }
 
 void phev_cli_options_free(phev_cli_options *o) {

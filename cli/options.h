@@ -5,6 +5,7 @@
 
 #include <jansson.h>
 
+#include "args.h"
 #include "bank.h"
 #include "compare.h"
 #include "lifetime.h"
@@ -28,13 +29,33 @@ typedef struct {
     int days;
     double replace_at;
     int profile;
-    int json; /* compare: print JSON instead of the table */
+    int json;         /* compare: print JSON instead of the table */
+    int csv;          /* CSV instead of JSON lines or the table */
+    int quiet;        /* no progress line */
+    int has_strategy; /* --strategy given */
+    const char *vehicle_arg, *prices_arg;
     int n_strategies;
     phev_strategy_kind strategies[PHEV_CLI_MAX_STRATEGIES];
 } phev_cli_options;
 
-/* Parses argv (after the subcommand). `compare` selects the --strategies form. */
-int phev_cli_parse(int argc, char **argv, int compare, phev_cli_options *o, phev_error *err);
+/* The options every command that runs lifetimes has (run, compare, sweep, replace-study), the
+ * one-strategy ones (--strategy), the several-strategy ones (--strategies) and --quiet. */
+extern const phev_opt phev_cli_run_opts[];
+extern const phev_opt phev_cli_strategy_opt[];
+extern const phev_opt phev_cli_strategies_opt[];
+extern const phev_opt phev_cli_quiet_opt[];
+
+/* The defaults; `compare` selects the --strategies form (ddp, sr, cdcs, unmanaged). */
+void phev_cli_init(phev_cli_options *o, int compare);
+/* One option of the tables above (or --csv, --json, --profile) and its value: 0 when taken, 1
+ * when it is none of them, -1 with err on a bad value. */
+int phev_cli_option(phev_cli_options *o, const char *opt, const char *val, phev_error *err);
+/* After the options: the vehicle and prices loaded and the whole checked (--strategy is
+ * required unless `compare`). */
+int phev_cli_finish(phev_cli_options *o, int compare, phev_error *err);
+/* All three over argv by the command's table (run, compare). */
+int phev_cli_parse(const phev_cmd_doc *doc, int argc, char **argv, int compare, phev_cli_options *o,
+                   phev_error *err);
 void phev_cli_options_free(phev_cli_options *o);
 /* The run specification for one strategy of the options. */
 phev_run_spec phev_cli_spec(const phev_cli_options *o, phev_strategy_kind kind);

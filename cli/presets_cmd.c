@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "args.h"
 #include "bank.h"
 #include "commands.h"
 #include "cycle.h"
@@ -13,6 +14,94 @@
 #include "wear_curves.h"
 
 static const char *const price_sets[] = {"default", "paper1", NULL};
+
+static const phev_opt presets_opts[] = {
+    {"--show", "NAME", "a vehicle preset or price set as a complete JSON file to start from"},
+    {"--strategy-params", NULL, "the strategy parameters and settings as JSON"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group presets_groups[] = {
+    {"options", presets_opts},
+    {"help", phev_help_opts},
+    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_presets = {
+    "presets", "[--show NAME | --strategy-params]",
+    "What is built in: vehicles, price sets, cycles, banks, wear curves and strategy settings.\n"
+    "--show prints each number in the fewest digits that read back to the same double.\n",
+    NULL, presets_groups};
+
+static const phev_opt range_opts[] = {
+    {"--vehicle", "PRESET|FILE.json", "the vehicle"},
+    {"--cycle", "NAME", "the cycle repeated (default udds)"},
+    {"--soc-stop", "S", "the SOC to stop at (default the vehicle's soft floor)"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group range_groups[] = {
+    {"options", range_opts},
+    {"help", phev_help_opts},
+    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_range = {
+    "range", "--vehicle V [--cycle udds] [--soc-stop S]",
+    "All-electric range on the repeated cycle, as one JSON object.\n", NULL, range_groups};
+
+/* The fewest significant digits (15, 16 or 17) that read back to exactly v: 0.287, not
+ * 0.28699999999999998. A whole number keeps a ".0", as jansson writes reals. */
+static void shortest_real(char *buf, size_t n, double v) {
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, n, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    if (!strpbrk(buf, ".eEn")) snprintf(buf + strlen(buf), n - strlen(buf), ".0");
+}
+
+static void indent(int depth) {
+    printf("%*s", 2 * depth, "");
+}
+
+/* JSON indented by 2, reals at their shortest round trip; strings, integers and the rest as
+ * jansson writes them. */
+static void print_shortest(json_t *j, int depth) {
+    const char *key;
+    json_t *v;
+    size_t i, n = json_is_object(j) ? json_object_size(j) : json_array_size(j);
+    if (json_is_real(j)) {
+        char buf[40];
+        shortest_real(buf, sizeof buf, json_real_value(j));
+        fputs(buf, stdout);
+    } else if ((json_is_object(j) || json_is_array(j)) && n == 0) {
+        fputs(json_is_object(j) ? "{}" : "[]", stdout);
+    } else if (json_is_object(j)) {
+        puts("{");
+        i = 0;
+        json_object_foreach(j, key, v) {
+            json_t *name = json_string(key);
+            char *text = json_dumps(name, JSON_ENCODE_ANY);
+            indent(depth + 1);
+            printf("%s: ", text);
+            free(text);
+            json_decref(name);
+            print_shortest(v, depth + 1);
+            puts(++i < n ? "," : "");
+        }
+        indent(depth);
+        putchar('}');
+    } else if (json_is_array(j)) {
+        puts("[");
+        json_array_foreach(j, i, v) {
+            indent(depth + 1);
+            print_shortest(v, depth + 1);
+            puts(i + 1 < n ? "," : "");
+        }
+        indent(depth);
+        putchar(']');
+    } else {
+        char *text = json_dumps(j, JSON_ENCODE_ANY);
+        fputs(text, stdout);
+        free(text);
+    }
+}
 
 static void list_all(void) {
     printf("vehicles:\n");
@@ -88,21 +177,32 @@ static int show(const char *name) {
         return phev_cli_bad_input("--show",
                                   "not a vehicle or price preset (see `phevlife presets`)");
     }
-    char *s = json_dumps(j, JSON_REAL_PRECISION(17) | JSON_INDENT(2));
-    puts(s);
-    free(s);
+    print_shortest(j, 0);
+    putchar('\n');
     json_decref(j);
     return 0;
 }
 
 int phev_cmd_presets(int argc, char **argv) {
-    if (argc == 0) {
-        list_all();
-        return 0;
+    phev_args a;
+    phev_args_init(&a, &phev_doc_presets, argc, argv);
+    const phev_opt *opt;
+    const char *val, *name = NULL;
+    int params = 0, rc;
+    phev_error err;
+    while ((rc = phev_args_next(&a, &opt, &val, &err)) == 1) {
+        if (!strcmp(opt->name, "--show"))
+            name = val;
+        else
+            params = 1;
     }
-    if (argc == 2 && !strcmp(argv[0], "--show")) return show(argv[1]);
-    if (argc == 1 && !strcmp(argv[0], "--strategy-params")) return show_strategy_params();
-    return phev_cli_bad_input(argv[0], "usage: phevlife presets [--show NAME | --strategy-params]");
+    if (rc < 0) return phev_cli_bad_input(err.field, err.message);
+    if (name && params)
+        return phev_cli_bad_input("--show", "give --show NAME or --strategy-params, not both");
+    if (name) return show(name);
+    if (params) return show_strategy_params();
+    list_all();
+    return 0;
 }
 
 /* `phevlife range --vehicle V [--cycle C] [--soc-stop S]`: all-electric range on the repeated
@@ -110,28 +210,32 @@ int phev_cmd_presets(int argc, char **argv) {
 int phev_cmd_range(int argc, char **argv) {
     const char *vehicle = NULL, *cycle = "udds";
     double soc_stop = -1.0;
-    for (int i = 0; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--vehicle"))
-            vehicle = argv[i + 1];
-        else if (!strcmp(argv[i], "--cycle"))
-            cycle = argv[i + 1];
-        else if (!strcmp(argv[i], "--soc-stop")) {
+    phev_args a;
+    phev_args_init(&a, &phev_doc_range, argc, argv);
+    const phev_opt *opt;
+    const char *val;
+    int rc;
+    phev_error err;
+    while ((rc = phev_args_next(&a, &opt, &val, &err)) == 1) {
+        if (!strcmp(opt->name, "--vehicle"))
+            vehicle = val;
+        else if (!strcmp(opt->name, "--cycle"))
+            cycle = val;
+        else {
             char *end;
-            soc_stop = strtod(argv[i + 1], &end);
-            if (end == argv[i + 1] || *end) return phev_cli_bad_input("/soc_stop", "not a number");
-        } else
-            return phev_cli_bad_input(argv[i], "unknown option");
+            soc_stop = strtod(val, &end);
+            if (end == val || *end) return phev_cli_bad_input("/soc_stop", "not a number");
+        }
     }
-    if (argc % 2) return phev_cli_bad_input(argv[argc - 1], "needs a value");
+    if (rc < 0) return phev_cli_bad_input(err.field, err.message);
     if (!vehicle) return phev_cli_bad_input("/vehicle", "--vehicle PRESET|FILE.json is required");
     phev_vehicle v;
     phev_cycle c;
-    phev_error err;
     if (phev_vehicle_load(vehicle, &v, &err) || phev_cycle_builtin(cycle, &c, &err))
         return phev_cli_bad_input(err.field, err.message);
     if (soc_stop < 0.0) soc_stop = v.battery.soc_min;
     phev_range_result r;
-    int rc = phev_electric_range(&v, &c, soc_stop, &r, &err);
+    rc = phev_electric_range(&v, &c, soc_stop, &r, &err);
     phev_cycle_free(&c);
     if (rc) return phev_cli_bad_input(err.field, err.message);
     printf("{\"vehicle\": \"%s\", \"cycle\": \"%s\", \"soc_stop\": %.17g, \"range_km\": %.17g, "

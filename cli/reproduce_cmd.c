@@ -11,15 +11,35 @@
 #include "commands.h"
 #include "day_json.h"
 #include "options.h"
+#include "progress.h"
 #include "reproduce.h"
 
 #define MAX_TABLES 4
 #define MAX_WRITES 4
 #define BLOCK_MAX (256 * 1024)
 
+static const phev_opt reproduce_opts[] = {
+    {"--quick", NULL, "coarse grids, short horizons, lives projected: checks the machinery"},
+    {"--json", NULL, "the tables as one JSON object"},
+    {"--threads", "N", "optimiser threads (1 to 64; default 2; the figures do not depend on it)"},
+    {"--write", "FILE", "fill the file's <!-- reproduce:NAME --> blocks (up to 4 files)"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group reproduce_groups[] = {
+    {"options", reproduce_opts},
+    {"progress", phev_cli_quiet_opt},
+    {"help", phev_help_opts},
+    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_reproduce = {
+    "reproduce", "[paper1|paper2|paper3|sensitivities|all] [options]",
+    "The thesis's case studies with its settings, one table per paper (thesis figure, ours,\n"
+    "ratio, a reason per difference) and the sensitivities (docs/validation.md).\n",
+    "CASE", reproduce_groups};
+
 typedef struct {
     const char *which;
-    int quick, json, threads;
+    int quick, json, threads, quiet;
     int n_writes;
     const char *writes[MAX_WRITES];
 } repro_args;
@@ -171,30 +191,38 @@ static int parse_args(int argc, char **argv, repro_args *a, phev_error *err) {
     memset(a, 0, sizeof *a);
     a->which = "all";
     a->threads = 2;
-    for (int i = 0; i < argc; i++) {
-        const char *o = argv[i];
-        if (!strcmp(o, "--quick"))
+    phev_args args;
+    phev_args_init(&args, &phev_doc_reproduce, argc, argv);
+    const phev_opt *opt;
+    const char *val;
+    int rc, words = 0;
+    while ((rc = phev_args_next(&args, &opt, &val, err)) == 1) {
+        const char *o = opt ? opt->name : "";
+        if (!opt) {
+            if (words++)
+                return phev_fail(err, val,
+                                 "one case only (paper1, paper2, paper3, "
+                                 "sensitivities, all)");
+            a->which = val;
+        } else if (!strcmp(o, "--quick")) {
             a->quick = 1;
-        else if (!strcmp(o, "--json"))
+        } else if (!strcmp(o, "--json")) {
             a->json = 1;
-        else if (!strcmp(o, "--threads") && i + 1 < argc) {
+        } else if (!strcmp(o, "--quiet")) {
+            a->quiet = 1;
+        } else if (!strcmp(o, "--threads")) {
             char *end;
-            long v = strtol(argv[++i], &end, 10);
-            if (*end || v < 1 || v > 64) return phev_fail(err, "--threads", "must be 1 to 64");
+            long v = strtol(val, &end, 10);
+            if (*end || end == val || v < 1 || v > 64)
+                return phev_fail(err, "--threads", "must be 1 to 64");
             a->threads = (int)v;
-        } else if (!strcmp(o, "--write") && i + 1 < argc) {
+        } else {
             if (a->n_writes == MAX_WRITES)
                 return phev_fail(err, "--write", "at most %d files", MAX_WRITES);
-            a->writes[a->n_writes++] = argv[++i];
-        } else if (o[0] != '-' && i == 0) {
-            a->which = o;
-        } else {
-            return phev_fail(err, o,
-                             "unknown option (reproduce [paper1|paper2|paper3|"
-                             "sensitivities|all] [--quick] [--json] [--threads N] "
-                             "[--write FILE])");
+            a->writes[a->n_writes++] = val;
         }
     }
+    if (rc < 0) return -1;
     if (strcmp(a->which, "all")) {
         int known = 0;
         for (const char *const *n = phev_repro_names; *n; n++) known |= !strcmp(*n, a->which);
@@ -245,18 +273,28 @@ int phev_cmd_reproduce(int argc, char **argv) {
     repro_args a;
     phev_error err = {{0}, {0}};
     if (parse_args(argc, argv, &a, &err)) return phev_cli_bad_input(err.field, err.message);
-    phev_repro_options o = {a.quick, a.threads};
+    phev_progress progress;
+    phev_progress_begin(&progress, a.quiet, "reproduce", "days", 0);
+    phev_repro_options o = {a.quick, a.threads, &progress.tick};
     static phev_repro_table tables[MAX_TABLES];
-    int n = 0;
+    int n = 0, cases = 0;
     double wall = 0.0;
+    for (const char *const *name = phev_repro_names; *name; name++)
+        cases += !strcmp(a.which, "all") || !strcmp(a.which, *name);
     for (const char *const *name = phev_repro_names; *name; name++) {
         if (strcmp(a.which, "all") && strcmp(a.which, *name)) continue;
+        char what[48];
+        snprintf(what, sizeof what, "reproduce %s (%d of %d)", *name, n + 1, cases);
+        phev_progress_label(&progress, what);
+        phev_progress_fraction(&progress, (double)n / cases);
         if (phev_reproduce(*name, &o, &tables[n], &err)) {
+            phev_progress_end(&progress);
             fprintf(stderr, "phevlife: %s: %s\n", err.field, err.message);
             return 1;
         }
         wall += tables[n++].wall_s;
     }
+    phev_progress_end(&progress);
     block blocks[MAX_TABLES + 2];
     int n_blocks;
     emit(&a, tables, n, wall, blocks, &n_blocks);

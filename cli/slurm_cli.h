@@ -4,6 +4,7 @@
 #ifndef PHEV_CLI_SLURM_H
 #define PHEV_CLI_SLURM_H
 
+#include "args.h"
 #include "error.h"
 #include "options.h"
 #include "sweep.h"
@@ -23,10 +24,13 @@ typedef struct {
     const char *given; /* the first Slurm option given, to refuse it without --slurm */
 } phev_slurm_args;
 
+/* The Slurm options of sweep and replace-study (their --help and parsing). */
+extern const phev_opt phev_slurm_opts[];
+
 void phev_slurm_args_init(phev_slurm_args *a);
-/* 1 or 2 (the words argv[i..] it took) if argv[i] is a Slurm option, 0 if it is not, -1 with
- * err (naming the option) on a bad value. */
-int phev_slurm_args_take(int argc, char **argv, int i, phev_slurm_args *a, phev_error *err);
+/* 0 if opt (with val, NULL for a flag) is a Slurm option and was taken, 1 if it is not one, -1
+ * with err (naming the option) on a bad value. */
+int phev_slurm_args_set(phev_slurm_args *a, const char *opt, const char *val, phev_error *err);
 /* The options together: --slurm-spool required with --slurm, none of them without it. */
 int phev_slurm_args_check(const phev_slurm_args *a, phev_error *err);
 

@@ -7,6 +7,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "args.h"
 #include "commands.h"
 #include "day_json.h"
 #include "slurm.h"
@@ -45,15 +46,32 @@ static int slurm_name(const char *val, const char *opt, phev_error *err) {
     return 0;
 }
 
-int phev_slurm_args_take(int argc, char **argv, int i, phev_slurm_args *a, phev_error *err) {
-    const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-    if (!strcmp(opt, "--slurm")) return a->on = 1;
+const phev_opt phev_slurm_opts[] = {
+    {"--slurm", NULL, "compute on Slurm: one job array of `phevlife task` (docs/slurm.md)"},
+    {"--slurm-spool", "DIR", "a new directory that the compute nodes share"},
+    {"--slurm-partition", "P", "sbatch --partition"},
+    {"--slurm-account", "A", "sbatch --account"},
+    {"--slurm-max-array", "N", "at most N array tasks"},
+    {"--slurm-extra", "\"...\"", "more sbatch options, e.g. \"--qos=long\""},
+    {"--slurm-chunk", "K", "K cells or thresholds per task (default: the CPUs' rule)"},
+    {"--slurm-cpus", "N", "the CPUs to plan for (default: the partition's, from sinfo)"},
+    {"--slurm-retries", "N", "resubmissions of a failed task (0 to 10; default 2)"},
+    {"--wait", NULL, "watch the array, resubmit failures, then write the output here"},
+    {"--slurm-dry-run", NULL, "write the spool and print the sbatch command, submit nothing"},
+    {NULL, NULL, NULL},
+};
+
+int phev_slurm_args_set(phev_slurm_args *a, const char *opt, const char *val, phev_error *err) {
+    if (!strcmp(opt, "--slurm")) return a->on = 1, 0;
     if (!strcmp(opt, "--wait") || !strcmp(opt, "--slurm-dry-run")) {
         if (!a->given) a->given = opt;
-        if (opt[2] == 'w') return a->wait = 1;
-        return a->dry_run = 1;
+        if (opt[2] == 'w')
+            a->wait = 1;
+        else
+            a->dry_run = 1;
+        return 0;
     }
-    if (strncmp(opt, "--slurm-", 8)) return 0;
+    if (strncmp(opt, "--slurm-", 8)) return 1;
     if (!a->given) a->given = opt;
     long v;
     if (!strcmp(opt, "--slurm-spool")) {
@@ -81,12 +99,9 @@ int phev_slurm_args_take(int argc, char **argv, int i, phev_slurm_args *a, phev_
         if (whole(val, opt, 0, PHEV_CLI_SLURM_MAX_RETRIES, &v, err)) return -1;
         a->retries = (int)v;
     } else {
-        return phev_fail(err, opt,
-                         "unknown option (--slurm-spool, --slurm-partition, --slurm-account, "
-                         "--slurm-max-array, --slurm-extra, --slurm-chunk, --slurm-cpus, "
-                         "--slurm-retries, --slurm-dry-run)");
+        return 1;
     }
-    return 2;
+    return 0;
 }
 
 int phev_slurm_args_check(const phev_slurm_args *a, phev_error *err) {
@@ -352,7 +367,7 @@ static int compute_task(const phev_spool_job *job, phev_task_result *r, phev_err
     int horizon;
     switch (w->kind) {
     case PHEV_WORK_CELLS:
-        return phev_study_cells(&job->spec, w->first, w->stride, w->count, job->layout.jobs,
+        return phev_study_cells(&job->spec, w->first, w->stride, w->count, job->layout.jobs, NULL,
                                 r->cells, err);
     case PHEV_WORK_BOUNDS:
         return phev_study_bound(&job->spec, job->sweep.ratio_lo, job->sweep.ratio_hi, (int)w->first,
@@ -407,19 +422,34 @@ static int run_task(phev_spool_job *job, int task, double t0, phev_error *err) {
     return rc ? 1 : 0;
 }
 
+static const phev_opt task_opts[] = {
+    {"--spool", "DIR", "the spool of a sweep or study (required)"},
+    {"--index", "I", "the array task (default SLURM_ARRAY_TASK_ID)"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group task_groups[] = {
+    {"options", task_opts},
+    {"help", phev_help_opts},
+    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_task = {
+    "task", "--spool DIR [--index I]",
+    "Computes one array task of a spool from the job file and its index alone (what the Slurm\n"
+    "array runs; docs/slurm.md).\n",
+    NULL, task_groups};
+
 int phev_cmd_task(int argc, char **argv) {
     double t0 = wall_s();
     phev_error err = {{0}, {0}};
     const char *spool = NULL, *index = NULL;
-    for (int i = 0; i < argc; i++) {
-        const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(argv[i], "--spool") && strcmp(argv[i], "--index"))
-            return phev_cli_bad_input(argv[i], "unknown option (phevlife task --spool DIR "
-                                               "[--index I])");
-        if (!val) return phev_cli_bad_input(argv[i], "needs a value");
-        *(argv[i][2] == 's' ? &spool : &index) = val;
-        i++;
-    }
+    phev_args a;
+    phev_args_init(&a, &phev_doc_task, argc, argv);
+    const phev_opt *opt;
+    const char *val;
+    int got;
+    while ((got = phev_args_next(&a, &opt, &val, &err)) == 1)
+        *(opt->name[2] == 's' ? &spool : &index) = val;
+    if (got < 0) return phev_cli_bad_input(err.field, err.message);
     if (!spool) return phev_cli_bad_input("--spool", "the spool directory is required");
     int task = -1;
     if (task_index(index, &task, &err)) return phev_cli_bad_input(err.field, err.message);
@@ -452,31 +482,48 @@ static int collect_wait(phev_spool_job *job, int retries, phev_error *err) {
     return rc;
 }
 
+static const phev_opt collect_opts[] = {
+    {"--out", "F.json", "write the sweep or study as JSON, as the local command's --out"},
+    {"--csv", NULL, "print the CSV, as the local command's --csv"},
+    {"--wait", NULL, "watch the array to its end first, resubmitting failed tasks"},
+    {"--slurm-retries", "N", "resubmissions of a failed task (0 to 10; default 2)"},
+    {NULL, NULL, NULL},
+};
+static const phev_opt_group collect_groups[] = {
+    {"options", collect_opts},
+    {"help", phev_help_opts},
+    {NULL, NULL},
+};
+const phev_cmd_doc phev_doc_collect = {
+    "collect", "DIR [--out F.json] [--csv] [--wait] [--slurm-retries N]",
+    "Merges a spool's results into exactly what the local sweep or study prints and writes,\n"
+    "or exits 2 naming the tasks still missing.\n",
+    "DIR", collect_groups};
+
 int phev_cmd_collect(int argc, char **argv) {
     phev_error err = {{0}, {0}};
     const char *dir = NULL, *out = NULL;
-    int csv = 0, wait = 0;
+    int csv = 0, wait = 0, got;
     long retries = PHEV_CLI_SLURM_RETRIES;
-    for (int i = 0; i < argc; i++) {
-        const char *opt = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(opt, "--csv")) {
+    phev_args a;
+    phev_args_init(&a, &phev_doc_collect, argc, argv);
+    const phev_opt *o;
+    const char *val;
+    while ((got = phev_args_next(&a, &o, &val, &err)) == 1) {
+        if (!o) {
+            if (dir) return phev_cli_bad_input(val, "one spool directory only");
+            dir = val;
+        } else if (!strcmp(o->name, "--csv")) {
             csv = 1;
-        } else if (!strcmp(opt, "--wait")) {
+        } else if (!strcmp(o->name, "--wait")) {
             wait = 1;
-        } else if (!strcmp(opt, "--out") || !strcmp(opt, "--slurm-retries")) {
-            if (!val) return phev_cli_bad_input(opt, "needs a value");
-            if (opt[2] == 'o')
-                out = val;
-            else if (whole(val, opt, 0, PHEV_CLI_SLURM_MAX_RETRIES, &retries, &err))
-                return phev_cli_bad_input(err.field, err.message);
-            i++;
-        } else if (opt[0] == '-' || dir) {
-            return phev_cli_bad_input(opt, "unknown option (phevlife collect DIR [--out F.json] "
-                                           "[--csv] [--wait] [--slurm-retries N])");
-        } else {
-            dir = opt;
+        } else if (!strcmp(o->name, "--out")) {
+            out = val;
+        } else if (whole(val, o->name, 0, PHEV_CLI_SLURM_MAX_RETRIES, &retries, &err)) {
+            return phev_cli_bad_input(err.field, err.message);
         }
     }
+    if (got < 0) return phev_cli_bad_input(err.field, err.message);
     if (!dir) return phev_cli_bad_input("DIR", "phevlife collect DIR: the spool is required");
     phev_spool_job job;
     int rc = phev_spool_open(dir, &job, &err) ? 2 : 0;

@@ -9,13 +9,23 @@
 
 typedef struct {
     const phev_sweep_spec *spec;
-    long first, stride;
+    long first, stride, count;
     phev_sweep_cell *cells;
+    phev_progress *progress;
+    atomic_long done;
 } cell_loop;
 
+/* A day cell is a unit of the progress line; a lifetime cell's days are, counted by the tick,
+ * and the cells done give the share. */
 static int compute_cell(void *ctx, long i, phev_error *err) {
     cell_loop *l = ctx;
-    return phev_sweep_run_cell(l->spec, l->first + i * l->stride, &l->cells[i], err);
+    int rc = phev_sweep_run_cell(l->spec, l->first + i * l->stride, &l->cells[i], err);
+    if (rc || !l->progress) return rc;
+    if (l->spec->horizon == PHEV_HORIZON_DAY)
+        phev_progress_add(l->progress, 1);
+    else
+        phev_progress_fraction(l->progress, (double)(atomic_fetch_add(&l->done, 1) + 1) / l->count);
+    return 0;
 }
 
 /* A Slurm task computes its share from the frozen spec alone: the cycle's bus demand, which the
@@ -31,12 +41,18 @@ static const phev_sweep_spec *with_demand(const phev_sweep_spec *s, phev_sweep_s
 }
 
 int phev_study_cells(const phev_sweep_spec *s, long first, long stride, long count, int jobs,
-                     phev_sweep_cell *cells, phev_error *err) {
-    phev_sweep_spec copy;
+                     phev_progress *progress, phev_sweep_cell *cells, phev_error *err) {
+    phev_sweep_spec copy, ticked;
     phev_demand demand;
     const phev_sweep_spec *use = with_demand(s, &copy, &demand, err);
     if (!use) return -1;
-    cell_loop loop = {use, first, stride, cells};
+    if (progress && use->horizon == PHEV_HORIZON_LIFETIME) {
+        ticked = *use;
+        ticked.base.cancel = &progress->tick;
+        use = &ticked;
+    }
+    cell_loop loop = {use, first, stride, count, cells, progress, 0};
+    atomic_init(&loop.done, 0);
     int rc = phev_parallel_for(count, jobs, compute_cell, &loop, err);
     phev_demand_free(&demand);
     return rc;
@@ -96,8 +112,10 @@ static void print_csv_row(const phev_sweep_spec *s, const phev_sweep_cell *c) {
            c->life_days);
 }
 
+#define STUDY_JSON_FLAGS (JSON_REAL_PRECISION(17) | JSON_INDENT(1))
+
 static int write_json_file(json_t *j, const char *path, phev_error *err) {
-    int rc = json_dump_file(j, path, JSON_REAL_PRECISION(17) | JSON_INDENT(1));
+    int rc = json_dump_file(j, path, STUDY_JSON_FLAGS);
     json_decref(j);
     return rc ? phev_fail(err, "--out", "cannot write '%s'", path) : 0;
 }
@@ -135,6 +153,12 @@ int phev_sweep_write(const phev_sweep_spec *s, const phev_sweep_cell *cells,
         printf(",days,cost_total,cost_h2,cost_battery,cost_grid,cost_fc,h2_kg,grid_kwh,delta_b,"
                "life_days\n");
         for (long i = 0; i < n; i++) print_csv_row(s, &cells[i]);
+    } else if (!out) {
+        /* no file asked for: the document itself, as --out would write it */
+        json_t *doc = sweep_doc(s, cells, bounds, n_bounds);
+        json_dumpf(doc, stdout, STUDY_JSON_FLAGS);
+        putchar('\n');
+        json_decref(doc);
     } else {
         for (int b = 0; b < n_bounds; b++)
             printf("grid %.3f /kWh: ddp starts wear management at pack:H2 = %.1f:1, stops "

@@ -6,15 +6,17 @@
 #define PHEV_CLI_STUDY_H
 
 #include "error.h"
+#include "progress.h"
 #include "sweep.h"
 
 /* The bounds search of `--bounds`: log-spaced scan points and bisection tolerance. */
 #define PHEV_CLI_BOUNDS_SCAN 16
 #define PHEV_CLI_BOUNDS_TOL 1e-3
 
-/* Cells first + j * stride, j < count, into cells[j], `jobs` side by side. */
+/* Cells first + j * stride, j < count, into cells[j], `jobs` side by side; `progress` (may be
+ * NULL) counts the cells of a day sweep, the days of a lifetime sweep. */
 int phev_study_cells(const phev_sweep_spec *s, long first, long stride, long count, int jobs,
-                     phev_sweep_cell *cells, phev_error *err);
+                     phev_progress *progress, phev_sweep_cell *cells, phev_error *err);
 /* How many bounds a sweep with --bounds has: one per grid price (the grid axis, else 1). */
 int phev_study_bound_count(const phev_sweep_spec *s);
 /* The bounds at grid price g of the sweep. */

@@ -135,6 +135,7 @@ typedef struct {
     phev_dp_params dp;
     int max_days; /* 0: to the end of life */
     int quick;
+    const phev_cancel *cancel; /* asked before every day of every run */
 } study;
 
 static int study_init(study *s, const char *vehicle, const char *cycle, const char *bank,
@@ -153,6 +154,7 @@ static int study_init(study *s, const char *vehicle, const char *cycle, const ch
     s->dp = phev_dp_params_default();
     s->dp.threads = o->threads > 0 ? o->threads : 1;
     s->quick = o->quick;
+    s->cancel = o->cancel;
     if (o->quick) {
         s->dp.decision_s = STUDY_GRID_DECISION_S;
         s->dp.soc_points = STUDY_GRID_SOC;
@@ -198,6 +200,7 @@ static phev_run_spec study_spec(const study *s, phev_strategy_kind kind, const c
     r.objective = phev_objective_default();
     r.dp = s->dp;
     r.max_days = s->max_days;
+    r.cancel = s->cancel;
     return r;
 }
 

@@ -9,6 +9,7 @@
 #ifndef PHEV_REPRODUCE_H
 #define PHEV_REPRODUCE_H
 
+#include "cancel.h"
 #include "error.h"
 
 #define PHEV_REPRO_MAX_ROWS 48
@@ -16,6 +17,9 @@
 typedef struct {
     int quick;   /* coarse grids and short horizons */
     int threads; /* optimiser threads (the results do not depend on it) */
+    /* asked before every simulated day of every run (lifetime.h); NULL: never stop. The CLI
+     * counts days with it for its progress line. */
+    const phev_cancel *cancel;
 } phev_repro_options;
 
 typedef struct {

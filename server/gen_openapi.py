@@ -1,11 +1,16 @@
 #!/usr/bin/env python3
-"""Regenerates server/openapi.json, the OpenAPI 3 document of the service (run by hand only, after
-changing an endpoint in server/routes.c; the API tests check that the two list the same routes).
+"""Generates server/openapi.json, the OpenAPI 3.0.3 document of the service.
 
-Usage: PHEVLIFE_BIN=build/phevlife python3 server/gen_openapi.py
-The binary is only run to read the field names of a day object. The build never needs this
-script: the generated file is committed."""
-import json, os
+Usage: PHEVLIFE_BIN=build/phevlife python3 server/gen_openapi.py [--check]
+
+The paths and operations are generated from the server's route table (routes.c: method, path,
+who may call it, what body it takes): every route gets its operation, its security from the
+route's auth and a request body exactly when the route takes one; the prose, schemas, operationIds
+and example bodies below are keyed by (method, path), and a route without them, or them without
+a route, is an error. The binary is run to read the field names of a day object and the strategy
+parameter table. The generated file is committed (the server reads it at start-up);
+`--check` (make test) fails when it differs from what this script generates."""
+import glob, json, os, re, sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 BIN = os.environ.get("PHEVLIFE_BIN", os.path.join(HERE, "..", "build", "phevlife"))
 P = lambda name, where="query", schema=None, desc="", required=False: {
@@ -36,6 +41,7 @@ GENERIC_DOC = {
  "UriTooLong": ("414", problem("The URL is longer than 8192 bytes.")),
  "HeadersTooLarge": ("431", problem("The request's headers exceed 16384 bytes.")),
  "NotImplemented": ("501", problem("A transfer coding other than chunked.")),
+ "Unavailable": ("503", E["503"]),
 }
 GENERIC = {code: {"$ref": "#/components/responses/" + name} for name, (code, _) in GENERIC_DOC.items()}
 def errs(*codes): return {c: E[c] for c in codes}
@@ -45,20 +51,49 @@ LIMIT = P("limit", schema={"type": "integer", "minimum": 1, "maximum": 500, "def
 NEXT = P("next", desc="The `next` cursor of the previous page (also accepted as `cursor`).")
 JSON_BODY = lambda schema, desc="": {"required": True, "description": desc, "content": {"application/json": {"schema": schema}}}
 sec = [{"bearer": []}]
-paths = {}
-def op(path, method, summary, responses, params=None, body=None, auth=True, desc=None, tags=None):
-    o = {"summary": summary, "responses": {**responses, **{c: r for c, r in GENERIC.items() if c not in responses}}}
+docs = {}  # (method, path) -> the operation's prose, parameters, body and responses
+def op(path, method, summary, responses, params=None, body=None, desc=None, tags=None):
+    o = {"summary": summary, "operationId": OPERATION_IDS[(method, path)],
+         "responses": {**responses, **{c: r for c, r in GENERIC.items() if c not in responses}}}
     if desc: o["description"] = desc
     if params: o["parameters"] = params
-    if body: o["requestBody"] = body
-    o["security"] = sec if auth else []
+    if body:
+        o["requestBody"] = body
+        for ctype, example in EXAMPLES[(method, path)].items(): body["content"][ctype]["example"] = example
     if tags: o["tags"] = tags
-    paths.setdefault(path, {})[method] = o
+    docs[(method, path)] = o
 
-op("/healthz", "get", "Liveness and database health", {"200": resp("Healthy", ref("Health")), "503": resp("Degraded (the database unavailable, or it does not take writes: `store_error` says why) or stopping", ref("Health"))}, auth=False, tags=["service"])
+# names for generated clients: verb and resource
+OPERATION_IDS = {("get", "/healthz"): "getHealth", ("get", "/metrics"): "getMetrics", ("get", "/api/v1/openapi.json"): "getOpenApi",
+ ("get", "/api/v1/presets"): "getPresets", ("post", "/api/v1/teams"): "createTeam", ("get", "/api/v1/teams"): "listTeams", ("get", "/api/v1/team"): "getOwnTeam",
+ }
+for kind, one, many in [("vehicles", "Vehicle", "Vehicles"), ("prices", "Prices", "Prices"), ("cycles", "Cycle", "Cycles"), ("banks", "Bank", "Banks"),
+                        ("runs", "Run", "Runs"), ("sweeps", "Sweep", "Sweeps"), ("replace-studies", "ReplaceStudy", "ReplaceStudies")]:
+    OPERATION_IDS.update({("post", f"/api/v1/{kind}"): "create" + one, ("get", f"/api/v1/{kind}"): "list" + many,
+                          ("get", f"/api/v1/{kind}/{{id}}"): "get" + one, ("delete", f"/api/v1/{kind}/{{id}}"): "delete" + one,
+                          ("post", f"/api/v1/{kind}/{{id}}/cancel"): "cancel" + one})
+OPERATION_IDS.update({("get", "/api/v1/banks/{id}/cycles/{index}"): "getBankCycle", ("patch", "/api/v1/runs/{id}"): "updateRun",
+ ("get", "/api/v1/runs/{id}/days"): "listRunDays", ("get", "/api/v1/runs/{id}/days/{day}"): "getRunDay", ("get", "/api/v1/compare"): "compareRuns",
+ ("get", "/api/v1/sweeps/{id}/cells"): "listSweepCells", ("get", "/api/v1/sweeps/{id}/cells/{index}"): "getSweepCell", ("get", "/api/v1/sweeps/{id}/bounds"): "getSweepBounds"})
+# an example body for every operation that takes one (the API tests send each to the server)
+EXAMPLES = {
+ ("post", "/api/v1/teams"): {"application/json": {"name": "lab"}},
+ ("post", "/api/v1/vehicles"): {"application/json": {"name": "sedan-4p", "base": "sedan-lfp", "battery": {"n_parallel": 4}}},
+ ("post", "/api/v1/prices"): {"application/json": {"base": "default", "h2_per_kg": 4.5, "grid_per_kwh": 0.14}},
+ ("post", "/api/v1/cycles"): {"application/json": {"name": "ramp", "speed_kmh": [0, 8, 16, 24, 16, 8, 0]},
+                              "text/csv": "time_s,speed_kmh\n0,0\n1,8\n2,16\n3,8\n4,0\n"},
+ ("post", "/api/v1/banks"): {"application/json": {"name": "hwfet-40", "seed_cycle": "hwfet", "count": 20, "target_km": 40, "seed": 7}},
+ ("post", "/api/v1/runs"): {"application/json": {"vehicle": "sedan-lfp", "cycle": "commute", "strategy": "ddp", "max_days": 30, "shared": True, "tags": ["paper2"]}},
+ ("patch", "/api/v1/runs/{id}"): {"application/json": {"name": "ddp baseline", "shared": True, "tags": ["paper2", "baseline"]}},
+ ("post", "/api/v1/sweeps"): {"application/json": {"vehicle": "lsv-leadacid", "cycle": "udds-lsv", "strategies": ["ddp", "cdcs"],
+                                                    "axes": {"h2": {"start": 2, "stop": 10, "step": 4}, "battery": [200, 800]}, "dp": {"soc_points": 41, "u_points": 6}}},
+ ("post", "/api/v1/replace-studies"): {"application/json": {"vehicle": "sedan-lfp", "cycle": "udds", "strategy": "sr", "thresholds": [0.8, 1], "horizon_days": 60}},
+}
+
+op("/healthz", "get", "Liveness and database health", {"200": resp("Healthy", ref("Health")), "503": resp("Degraded (the database unavailable, or it does not take writes: `store_error` says why) or stopping", ref("Health"))}, tags=["service"])
 op("/metrics", "get", "Prometheus metrics (the admin token or --metrics-token)", {"200": resp("Text exposition format 0.0.4: phevlife_runs{status}, phevlife_queue_length, phevlife_days_computed_total, phevlife_http_requests_total{route,method,code}, phevlife_http_request_duration_seconds (histogram), ...", {"type": "string"}, ctype="text/plain"), **errs("401")}, tags=["service"])
-op("/api/v1/openapi.json", "get", "This document", {"200": resp("OpenAPI 3", {"type": "object"})}, auth=False, tags=["service"])
-op("/api/v1/presets", "get", "Built-in vehicles, price sets, cycles, banks, strategies and the vehicle schema", {"200": resp("Presets", ref("Presets"))}, auth=False, tags=["service"])
+op("/api/v1/openapi.json", "get", "This document", {"200": resp("OpenAPI 3", {"type": "object"})}, tags=["service"])
+op("/api/v1/presets", "get", "Built-in vehicles, price sets, cycles, banks, strategies and the vehicle schema", {"200": resp("Presets", ref("Presets"))}, tags=["service"])
 op("/api/v1/teams", "post", "Create a team (admin token); its token is returned once", {"201": resp("Created", ref("TeamCreated"), LOC), **errs("400", "401", "409", "413", "415", "422")}, body=JSON_BODY({"type": "object", "required": ["name"], "additionalProperties": False, "properties": {"name": {"type": "string", "minLength": 1, "maxLength": 63, "pattern": "^[A-Za-z0-9._-]+$"}}}), tags=["teams"])
 op("/api/v1/teams", "get", "List teams (admin token)", {"200": resp("Page", ref("TeamPage")), **errs("400", "401")}, params=[LIMIT, NEXT], tags=["teams"])
 op("/api/v1/team", "get", "The caller's team", {"200": resp("Team", ref("Team")), **errs("401", "403")}, tags=["teams"])
@@ -157,7 +192,7 @@ schemas = {
  "CyclePage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("CycleInfo")}, "next": {"type": "string", "nullable": True}}},
  "BankRequest": {"type": "object", "required": ["seed_cycle"], "additionalProperties": False, "properties": {
     "name": {"type": "string", "maxLength": 63}, "seed_cycle": {"description": "A built-in name, an upload id, or {name, speed_kmh}.", "oneOf": [string, ref("CycleUpload")]},
-    "count": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 1000}, "target_km": {"type": "number", "exclusiveMinimum": 0, "maximum": 1000, "default": 161},
+    "count": {"type": "integer", "minimum": 1, "maximum": 10000, "default": 1000}, "target_km": {"type": "number", "minimum": 0, "exclusiveMinimum": True, "maximum": 1000, "default": 161},
     "seed": {"type": "integer", "minimum": 0, "maximum": 9007199254740991, "default": 1}, "speed_bin_kmh": {"type": "number", "minimum": 0.01, "maximum": 100, "default": 2}, "accel_bin_ms2": {"type": "number", "minimum": 0.001, "maximum": 10, "default": 0.25},
     "max_attempts": {"type": "integer", "minimum": 1, "maximum": 1000, "default": 50},
     "tolerances": {"type": "object", "additionalProperties": False, "properties": {k: {"type": "number", "minimum": 0} for k in ["mean_speed_rel", "max_speed_rel", "rms_accel_rel", "idle_fraction_abs", "pke_rel", "freq_distance_max"]}}}},
@@ -191,8 +226,8 @@ schemas = {
  "Day": {"type": "object", "description": "One day as `phevlife run` prints it (reals with 17 significant digits).", "properties": {**{f: typ(f) for f in day_fields}, "profile": {"type": "object", "properties": {"step_s": integer, "t_s": {"type": "array", "items": num}, "u": {"type": "array", "items": num}, "soc": {"type": "array", "items": num}, "p_batt_w": {"type": "array", "items": num}, "p_fc_w": {"type": "array", "items": num}}}}},
  "DaysPage": {"type": "object", "properties": {"run": string, "status": string, "days_done": integer, "from": integer, "to": integer, "count": integer, "days": {"type": "array", "items": ref("Day")}}},
  "Ratios": {"type": "object", "properties": {k: nnum for k in ["h2", "battery", "grid", "fc", "total"]}},
- "Compare": {"type": "object", "properties": {"baseline": string, "runs": {"type": "array", "items": {"allOf": [ref("Run"), {"type": "object", "properties": {"relative_total": ref("Ratios"), "relative_same_day": {"allOf": [ref("Ratios")], "nullable": True}}}]}}}},
- "Values": {"description": "A list of numbers, or a range (stop included).", "oneOf": [{"type": "array", "minItems": 1, "maxItems": 1000, "items": {"type": "number"}}, {"type": "object", "required": ["start", "stop", "step"], "additionalProperties": False, "properties": {"start": {"type": "number"}, "stop": {"type": "number"}, "step": {"type": "number", "exclusiveMinimum": 0}}}]},
+ "Compare": {"type": "object", "properties": {"baseline": string, "runs": {"type": "array", "items": {"allOf": [ref("Run"), {"type": "object", "properties": {"relative_total": ref("Ratios"), "relative_same_day": ref("RatiosOrNull")}}]}}}},
+ "Values": {"description": "A list of numbers, or a range (stop included).", "oneOf": [{"type": "array", "minItems": 1, "maxItems": 1000, "items": {"type": "number"}}, {"type": "object", "required": ["start", "stop", "step"], "additionalProperties": False, "properties": {"start": {"type": "number"}, "stop": {"type": "number"}, "step": {"type": "number", "minimum": 0, "exclusiveMinimum": True}}}]},
  "SweepRequest": {"type": "object", "required": ["vehicle", "strategies", "axes"], "description": "A run body (RunRequest) without `strategy`, plus the members below.", "properties": {
     "name": {"type": "string", "maxLength": 128}, "vehicle": {"oneOf": [string, ref("Vehicle")]}, "prices": {"oneOf": [string, ref("Prices")]}, "cycle": {"oneOf": [string, ref("CycleUpload")]}, "bank": string,
     "strategy_params": {"type": "object"}, "dp": {"type": "object"}, "objective": {"type": "string", "enum": ["linear", "quadratic"]}, "max_days": {"type": "integer", "minimum": 0, "maximum": 20000},
@@ -205,7 +240,7 @@ schemas = {
     "objective": string, "max_days": integer, "replace_at": num}},
  "SweepPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Sweep")}, "next": {"type": "string", "nullable": True}}},
  "ReplaceStudyPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("ReplaceStudy")}, "next": {"type": "string", "nullable": True}}},
- "SweepCellDay": {"type": "object", "properties": {"sweep": string, "index": integer, "cell": {"allOf": [ref("SweepCell")], "nullable": True}, "day": ref("Day")}},
+ "SweepCellDay": {"type": "object", "properties": {"sweep": string, "index": integer, "cell": ref("SweepCellOrNull"), "day": ref("Day")}},
  "Sweep": {"type": "object", "properties": {"id": string, "name": string, "base": ref("StudyBase"), "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"]}, "cancel_requested": boolean,
     "cells_done": integer, "cells_total": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "workers": {"type": "integer", "description": "Workers computing its cells now (idle workers join a running sweep)."}, "horizon": {"type": "string", "enum": ["day", "lifetime"]},
     "strategies": {"type": "array", "items": ref("Strategy")}, "axes": {"type": "array", "items": {"type": "object", "properties": {"name": string, "values": {"type": "array", "items": num}}}},
@@ -223,12 +258,46 @@ schemas = {
     "rows_done": integer, "rows_total": integer, "progress": num, "workers": integer, "thresholds": {"type": "array", "items": num}, "horizon_days": integer, "error": {"type": "string", "nullable": True}, "compute_s": num,
     "created_at": string, "started_at": {"type": "string", "nullable": True}, "finished_at": {"type": "string", "nullable": True}, "rows": {"type": "array", "items": ref("ReplaceRow")}}},
 }
+for name in ["SweepCell", "Ratios"]:
+    schemas[name + "OrNull"] = {**schemas[name], "nullable": True, "description": "Null, or: " + schemas[name].get("description", name)}
+
+# the route table: {"METHOD", V1 "/path", PHEV_AUTH_..., PHEV_BODY_..., handler}
+ROUTES_C = sorted(glob.glob(os.path.join(HERE, "**", "routes.c"), recursive=True))
+if len(ROUTES_C) != 1: sys.exit("gen_openapi: expected one routes.c under server/, found %s" % ROUTES_C)
+routes = [(m.group(1).lower(), ("/api/v1" if m.group(2) else "") + m.group(3), m.group(4), m.group(5)) for m in re.finditer(
+    r'\{"(GET|POST|PATCH|DELETE)",\s*(V1\s*)?"([^"]+)",\s*PHEV_AUTH_(\w+),\s*PHEV_BODY_(\w+)', open(ROUTES_C[0]).read())]
+if len(routes) < 30: sys.exit("gen_openapi: read only %d routes from %s" % (len(routes), ROUTES_C[0]))
+BODY_TYPES = {"NONE": [], "JSON": ["application/json"], "JSON_OR_CSV": ["application/json", "text/csv"]}
+paths, problems = {}, []
+for method, path, auth, body in routes:
+    o = docs.pop((method, path), None)
+    if o is None: problems.append("route %s %s has no documentation here" % (method.upper(), path)); continue
+    documented = sorted(o.get("requestBody", {}).get("content", {}))
+    if documented != sorted(BODY_TYPES[body]):
+        problems.append("%s %s takes %s bodies, documented %s" % (method.upper(), path, BODY_TYPES[body] or "no", documented))
+    o["security"] = [] if auth == "NONE" else sec
+    if body != "NONE":  # what any body may get, before its handler reads it
+        for code in ["413", "415"]: o["responses"].setdefault(code, E[code])
+        o["responses"] = dict(sorted(o["responses"].items()))
+    paths.setdefault(path, {})[method] = o
+problems += ["%s %s is documented but not a route" % (m.upper(), p) for m, p in docs]
+if problems: sys.exit("gen_openapi:\n  " + "\n  ".join(problems))
+
 doc = {"openapi": "3.0.3",
  "info": {"title": "phevlife service", "version": "1.0.0", "description": "Lifetime energy management of fuel-cell plug-in hybrids, as a service (issue 5). JSON in and out; errors are RFC 7807 problem documents. Authentication: `Authorization: Bearer TOKEN` (team tokens; the admin token only for /teams and /metrics, which also takes --metrics-token). Ids are random (128 bits), never sequential. Resources of other teams answer 404, except shared runs, which every team may read."},
  "servers": [{"url": "/"}],
- "tags": [{"name": n} for n in ["service", "teams", "library", "banks", "runs", "sweeps"]],
+ "tags": [{"name": n, "description": d} for n, d in [("service", "Health, metrics, this document and the built-in presets."), ("teams", "Teams and their tokens (the admin token)."),
+          ("library", "The team's vehicles, price sets and drive cycles."), ("banks", "Markov drive-cycle banks, generated on a worker."),
+          ("runs", "Lifetime runs, their days and their comparison (thesis tables 6 and 7)."), ("sweeps", "Price and size sweeps, ratio bounds and preemptive-replacement studies.")]],
  "paths": paths,
  "components": {"securitySchemes": {"bearer": {"type": "http", "scheme": "bearer"}}, "schemas": schemas,
                 "responses": {name: r for name, (_, r) in GENERIC_DOC.items()}}}
-open(os.path.join(HERE, "openapi.json"), "w").write(json.dumps(doc, indent=1) + "\n")
-print("%d paths, %d operations" % (len(paths), sum(len(v) for v in paths.values())))
+text = json.dumps(doc, indent=1) + "\n"
+target = os.path.join(HERE, "openapi.json")
+if sys.argv[1:] == ["--check"]:
+    if open(target).read() != text:
+        sys.exit("gen_openapi: server/openapi.json is not what server/gen_openapi.py generates: run it and commit the file")
+    print("openapi: server/openapi.json is generated from the route table (%d operations)" % sum(len(v) for v in paths.values()))
+else:
+    open(target, "w").write(text)
+    print("%d paths, %d operations" % (len(paths), sum(len(v) for v in paths.values())))

@@ -902,7 +902,19 @@ int phev_http_start(phev_server *srv, struct MHD_Daemon **out) {
         (size_t)MHD_POOL_BYTES, MHD_OPTION_NOTIFY_CONNECTION, on_connection, NULL,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, srv, MHD_OPTION_END);
     if (!d) {
-        fprintf(stderr, "phevlife serve: cannot listen on %s:%d\n", srv->cfg.bind, srv->cfg.port);
+        /* the commonest cause, said plainly: another server holds the port */
+        int fd = socket(AF_INET, SOCK_STREAM, 0);
+        int in_use =
+            fd >= 0 && bind(fd, (struct sockaddr *)&addr, sizeof addr) && errno == EADDRINUSE;
+        if (fd >= 0) close(fd);
+        if (in_use)
+            fprintf(stderr,
+                    "phevlife serve: --port: %s:%d is already in use (another server?); choose "
+                    "another with --port N (make run PORT=N)\n",
+                    srv->cfg.bind, srv->cfg.port);
+        else
+            fprintf(stderr, "phevlife serve: cannot listen on %s:%d\n", srv->cfg.bind,
+                    srv->cfg.port);
         return -1;
     }
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);

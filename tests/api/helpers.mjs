@@ -7,9 +7,12 @@ import { tmpdir } from 'node:os';
 import { join, resolve, dirname } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import assert from 'node:assert/strict';
+import { OpenApi } from './openapi.mjs';
 
 export const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const BIN = resolve(ROOT, process.env.PHEVLIFE_BIN || 'build/phevlife');
+// every JSON answer of Server.call is checked against the document (tests/api/openapi.mjs)
+export const openapi = new OpenApi(ROOT);
 
 // Temporary directories live until the test file's process exits (servers may still be
 // writing to them when a test fails), then go.
@@ -118,6 +121,10 @@ export class Server {
     const text = await res.text();
     let json;
     try { json = text ? JSON.parse(text) : undefined; } catch { json = undefined; }
+    const contentType = res.headers.get('content-type');
+    const problems = openapi.check(method, new URL(this.url + path).pathname, res.status, contentType,
+      /json/.test(contentType || '') ? json : undefined);
+    assert.deepEqual(problems, [], `the answer disagrees with server/openapi.json:\n${text.slice(0, 2000)}`);
     return { status: res.status, headers: res.headers, text, json };
   }
 

@@ -37,6 +37,27 @@ PY
     then ok "$name"; else fail "$name" "$TMP/py"; fi
 }
 
+# on_tty.py OUT CMD...: CMD with standard error on a pseudo-terminal (what it draws there is
+# printed) and standard output into OUT
+cat >"$TMP/on_tty.py" <<'PY'
+import os, pty, subprocess, sys
+out, args = sys.argv[1], sys.argv[2:]
+master, slave = pty.openpty()
+with open(out, "wb") as stdout:
+    p = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=stdout, stderr=slave)
+os.close(slave)
+seen = b""
+while True:
+    try:
+        chunk = os.read(master, 65536)
+    except OSError:
+        break
+    if not chunk: break
+    seen += chunk
+sys.stdout.buffer.write(seen)
+sys.exit(p.wait())
+PY
+
 # --- run: the day contract
 "$BIN" run --vehicle sedan-lfp --cycle commute --strategy cdcs --days 3 >"$TMP/run.jsonl" 2>"$TMP/err" \
     && ok "run exits 0" || fail "run exits 0" "$TMP/err"
@@ -201,7 +222,9 @@ more prose
 <!-- reproduce:headline -->
 <!-- /reproduce:headline -->
 MD
-"$BIN" reproduce --quick --json --write "$TMP/val.md" >"$TMP/rq.json" 2>"$TMP/err" && ok "reproduce --quick exits 0" || fail "reproduce --quick" "$TMP/err"
+python3 "$TMP/on_tty.py" "$TMP/rq.json" "$BIN" reproduce --quick --json --write "$TMP/val.md" >"$TMP/err" && ok "reproduce --quick exits 0" || fail "reproduce --quick" "$TMP/err"
+grep -q "reproduce paper1 (1 of 4): [0-9]* days, [0-9.]* days/s" "$TMP/err" && grep -q "reproduce sensitivities (4 of 4): [0-9]* days, .* left" "$TMP/err" \
+    && ok "reproduce: the case running, days done and time left on a terminal" || fail "reproduce progress" "$TMP/err"
 json_check "reproduce: four tables, every row with a figure, a number of ours and a reason" "$TMP/rq.json" \
     '[t["name"] for t in lines[0]["tables"]] == ["paper1", "paper2", "paper3", "sensitivities"] and all(r["figure"] and r["reason"] and (r["ours"] is None or abs(r["ours"]) >= 0) and (r["ratio"] is None or r["thesis"] is not None) for t in lines[0]["tables"] for r in t["rows"]) and all(len(t["rows"]) >= 10 and t["setup"] and t["wall_s"] > 0 for t in lines[0]["tables"])'
 json_check "reproduce: the thesis's lives head papers 1-3" "$TMP/rq.json" \
@@ -290,6 +313,157 @@ expect_error "a spool path with %" "--slurm-spool" $SW --slurm --slurm-spool "$T
 expect_error "task without an index" "--index" task --spool "$TMP/spool1"
 expect_error "task index outside the spool" "--index" task --spool "$TMP/spool1" --index 99
 expect_error "collect of no spool" "job.json" collect "$TMP/none"
+
+# --- --help: every command prints its synopsis and options (exit 0), and its parser reads each
+# option the help lists: a flag alone is taken as one, an option that takes a value asks for it
+"$BIN" --help >"$TMP/help" 2>"$TMP/err" && grep -q "^usage: phevlife COMMAND" "$TMP/help" \
+    && ok "phevlife --help exits 0 with the command list" || fail "phevlife --help" "$TMP/err"
+help_bad=""
+for cmd in $(sed -n 's/^  \([a-z-]*\) .*/\1/p' "$TMP/help"); do
+    "$BIN" $cmd --help >"$TMP/h_$cmd" 2>"$TMP/err" || help_bad="$help_bad $cmd(exit)"
+    grep -q "^usage: phevlife $cmd" "$TMP/h_$cmd" || help_bad="$help_bad $cmd(usage)"
+    "$BIN" $cmd -h >"$TMP/h2_$cmd" 2>/dev/null && cmp -s "$TMP/h_$cmd" "$TMP/h2_$cmd" || help_bad="$help_bad $cmd(-h)"
+    [ "$cmd" = serve ] && continue
+    grep -q -- "--help" "$TMP/h_$cmd" || help_bad="$help_bad $cmd(no --help line)"
+    # "  --opt VALUE  help" (a value) or "  --opt  help" (a flag); long heads stand alone
+    sed -n 's/^  \(--[a-z0-9-]*\)\( [^ ]*\)\{0,1\}\( .*\)\{0,1\}$/\1\2/p' "$TMP/h_$cmd" | grep -v -- "^--help" >"$TMP/opts_$cmd"
+    [ -s "$TMP/opts_$cmd" ] || help_bad="$help_bad $cmd(no options)"
+    # a flag is read as one when parsing goes on to the unknown option after it (nothing runs)
+    while read -r opt value; do
+        if [ -n "$value" ]; then
+            "$BIN" $cmd "$opt" >"$TMP/o" 2>"$TMP/e"
+            grep -q -- "^phevlife: $opt: needs a value" "$TMP/e" || help_bad="$help_bad $cmd:$opt(value)"
+        else
+            "$BIN" $cmd "$opt" --no-such-option >"$TMP/o" 2>"$TMP/e"
+            grep -q -- "^phevlife: --no-such-option: unknown option" "$TMP/e" || help_bad="$help_bad $cmd:$opt(flag)"
+        fi
+    done <"$TMP/opts_$cmd"
+done
+[ -z "$help_bad" ] && [ "$(grep -c . "$TMP/opts_run")" -ge 14 ] && [ "$(grep -c . "$TMP/opts_sweep")" -ge 30 ] \
+    && ok "CMD --help for every command; each option listed is parsed as listed (flag or value)" \
+    || { echo "$help_bad" >"$TMP/hb"; fail "CMD --help" "$TMP/hb"; }
+"$BIN" sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies cdcs --h2 2 --slurm-extra --help --help >"$TMP/o" 2>&1
+grep -q "^usage: phevlife sweep" "$TMP/o" && ok "--help is found after an option's value that reads --help" || fail "--help after a value" "$TMP/o"
+expect_error "a word where no argument belongs" "stray" run stray --vehicle sedan-lfp --cycle udds --strategy sr
+
+# --- --strategy is required where one strategy runs
+expect_error "run without --strategy" "^phevlife: --strategy: required" run --vehicle sedan-lfp --cycle udds --days 1
+expect_error "replace-study without --strategy" "^phevlife: --strategy: required" replace-study --vehicle sedan-lfp --cycle udds --horizon-days 5
+
+# --- CSV: the same values as the JSON, bit for bit
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy sr --days 3 --csv >"$TMP/run.csv" 2>"$TMP/err" || fail "run --csv" "$TMP/err"
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy sr --days 3 >"$TMP/runj.jsonl" 2>/dev/null
+if python3 - "$TMP/run.csv" "$TMP/runj.jsonl" <<'PY'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+days = [json.loads(l) for l in open(sys.argv[2])][:-1]
+assert len(rows) == 3 and list(rows[0].keys()) == list(days[0].keys())
+for r, d in zip(rows, days):
+    for k, v in d.items():
+        if k == "compute_ms": continue
+        want = "" if v is None else json.dumps(v) if isinstance(v, bool) else str(v) if isinstance(v, str) else v
+        got = r[k] if isinstance(v, (str, bool)) or v is None else json.loads(r[k])
+        assert got == want and type(got) == type(want), (k, r[k], v)
+PY
+then ok "run --csv: the header is the day fields, every value the JSON's"; else fail "run --csv" "$TMP/run.csv"; fi
+"$BIN" run --vehicle sedan-lfp --cycle udds --strategy schedule --schedule 0,0.15,0.15,0,0,0,0.1 --days 1 --profile --csv >"$TMP/prof.csv" 2>"$TMP/err" || fail "run --profile --csv" "$TMP/err"
+if python3 - "$TMP/prof.csv" "$TMP/p.jsonl" <<'PY'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+prof = json.loads(open(sys.argv[2]).readline())["profile"]
+cols = [k for k, v in prof.items() if isinstance(v, list)]
+assert list(rows[0].keys()) == cols and len(rows) == len(prof["u"])
+assert all(float(r[c]) == prof[c][i] for i, r in enumerate(rows) for c in cols)
+PY
+then ok "run --profile --csv: the profile's columns, one row per interval"; else fail "run --profile --csv" "$TMP/prof.csv"; fi
+"$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,unmanaged --days 30 --csv >"$TMP/cmp.csv" 2>"$TMP/err" || fail "compare --csv" "$TMP/err"
+if python3 - "$TMP/cmp.csv" "$TMP/cmp.json" <<'PY'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+strategies = json.load(open(sys.argv[2]))["strategies"]
+assert [r["strategy"] for r in rows] == ["sr", "unmanaged"]
+for r, s in zip(rows, strategies):
+    for k in ["days", "cost_total", "delta_b", "infeasible_days"]:
+        assert json.loads(r[k]) == s[k], k
+    for k, v in s["relative_total"].items():
+        assert (r["relative_total." + k] == "") if v is None else json.loads(r["relative_total." + k]) == v
+    assert r["followed_trace"] == json.dumps(s["followed_trace"])
+PY
+then ok "compare --csv: a row per strategy, the --json values, ratios flattened as relative_total.h2"; else fail "compare --csv" "$TMP/cmp.csv"; fi
+SWS="sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies cdcs --h2 2,6 --battery 200,800"
+"$BIN" $SWS --out "$TMP/swo.json" >"$TMP/swo.txt" 2>"$TMP/err" || fail "sweep --out" "$TMP/err"
+"$BIN" $SWS >"$TMP/sws.json" 2>"$TMP/err" || fail "sweep to stdout" "$TMP/err"
+printf '\n' >>"$TMP/swo.json"
+cmp -s "$TMP/swo.json" "$TMP/sws.json" && grep -q "^4 cells computed" "$TMP/swo.txt" \
+    && ok "sweep without --out or --csv prints the document --out writes" || fail "sweep to stdout" "$TMP/sws.json"
+
+# --- presets --show: the shortest decimal that reads back to the same double; the 17-digit
+# reference is the vehicle and prices a spool freezes (job.json, written by jansson at 17 digits)
+for v in sedan-lfp lsv-leadacid; do
+    "$BIN" presets --show $v >"$TMP/show_$v.json" 2>"$TMP/err" || fail "presets --show $v" "$TMP/err"
+    "$BIN" sweep --vehicle $v --cycle udds --strategies sr --h2 2 --slurm --slurm-spool "$TMP/ref_$v" --slurm-dry-run >/dev/null 2>"$TMP/err" || fail "reference spool $v" "$TMP/err"
+done
+"$BIN" presets --show default >"$TMP/show_default.json" 2>/dev/null
+"$BIN" presets --show paper1 >"$TMP/show_paper1.json" 2>/dev/null
+if python3 - "$TMP" <<'PY'
+import json, re, sys
+tmp = sys.argv[1]
+def digits(tok):  # significant digits of a decimal
+    m = tok.lower().lstrip("-").split("e")[0].replace(".", "").lstrip("0").rstrip("0")
+    return max(len(m), 1)
+def walk(a, b, path=""):
+    if isinstance(a, dict):
+        assert list(a) == list(b), path
+        for k in a: walk(a[k], b[k], path + "/" + k)
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)): walk(x, y, "%s/%d" % (path, i))
+    else:
+        assert a == b and type(a) == type(b), (path, a, b)
+checked = 0
+for name, ref in [("sedan-lfp", ("ref_sedan-lfp", "vehicle")), ("lsv-leadacid", ("ref_lsv-leadacid", "vehicle")),
+                  ("paper1", ("ref_lsv-leadacid", "prices")), ("default", ("ref_sedan-lfp", "prices"))]:
+    text = open("%s/show_%s.json" % (tmp, name)).read()
+    walk(json.loads(text), json.load(open("%s/%s/job.json" % (tmp, ref[0])))["snapshot"][ref[1]])
+    for tok in re.findall(r'(?<=[:\[,\s])-?\d+\.\d+(?:[eE][-+]?\d+)?|-?\d+[eE][-+]?\d+', re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)):
+        assert digits(tok) <= digits(repr(float(tok))), tok  # no longer than the shortest
+        checked += 1
+assert checked > 100 and '0.287,' in open(tmp + "/show_sedan-lfp.json").read()
+PY
+then ok "presets --show: every number the shortest that reads back to the 17-digit double (0.287)"; else fail "presets --show shortest"; fi
+"$BIN" run --vehicle "$TMP/show_lsv-leadacid.json" --prices "$TMP/show_paper1.json" --cycle udds-lsv --strategy ddp --dp soc_points=41,u_points=6 --days 2 >"$TMP/l1.jsonl" 2>"$TMP/err" || fail "run from the shown files" "$TMP/err"
+"$BIN" run --vehicle lsv-leadacid --cycle udds-lsv --strategy ddp --dp soc_points=41,u_points=6 --days 2 >"$TMP/l2.jsonl" 2>/dev/null
+sed 's/"compute_ms":[^,}]*//' "$TMP/l1.jsonl" >"$TMP/l1s"; sed 's/"compute_ms":[^,}]*//' "$TMP/l2.jsonl" >"$TMP/l2s"
+cmp -s "$TMP/l1s" "$TMP/l2s" && ok "a vehicle and price file made by presets --show give byte-identical days" || fail "presets --show files run" "$TMP/l1s"
+
+# --- the progress line: on standard error when it is a terminal (a pty here), rewritten in
+# place; none with --quiet, none when standard error is a file
+RUNP="run --vehicle sedan-lfp --cycle udds --strategy cdcs --days 40"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" $RUNP >"$TMP/pty_err" || fail "run on a pty" "$TMP/pty_err"
+"$BIN" $RUNP >"$TMP/plain_out" 2>"$TMP/plain_err"
+sed 's/"compute_ms":[^,}]*//' "$TMP/pty_out" >"$TMP/a1"; sed 's/"compute_ms":[^,}]*//' "$TMP/plain_out" >"$TMP/a2"
+if python3 - "$TMP/pty_err" <<'PY'
+import re, sys
+t = open(sys.argv[1], "rb").read().decode()
+lines = re.findall(r"\r(run cdcs: (\d+)/40 days, [0-9.]+ days/s, \d+:\d\d left)\x1b\[K", t)
+assert lines and int(lines[0][1]) >= 1, t
+assert t.endswith("\r\x1b[K"), repr(t[-40:])  # erased at the end
+PY
+then ok "run: a progress line on a terminal (days done, rate, time left), erased at the end"; else fail "progress on a pty" "$TMP/pty_err"; fi
+cmp -s "$TMP/a1" "$TMP/a2" && [ ! -s "$TMP/plain_err" ] \
+    && ok "no progress when standard error is a file; standard output the same either way" || fail "progress off a tty" "$TMP/plain_err"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" $RUNP --quiet >"$TMP/pty_err" || fail "run --quiet on a pty" "$TMP/pty_err"
+[ ! -s "$TMP/pty_err" ] && ok "--quiet: no progress line on a terminal" || fail "--quiet" "$TMP/pty_err"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" $SWS --jobs 2 >"$TMP/pty_err" || fail "sweep on a pty" "$TMP/pty_err"
+grep -q "sweep: [0-9]/4 cells, [0-9.]* cells/s" "$TMP/pty_err" && cmp -s "$TMP/pty_out" "$TMP/sws.json" \
+    && ok "sweep: cells done on a terminal; the same document on standard output" || fail "sweep progress" "$TMP/pty_err"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" compare --vehicle sedan-lfp --cycle udds --strategies sr,cdcs --days 20 >"$TMP/pty_err" || fail "compare on a pty" "$TMP/pty_err"
+grep -q "compare: cdcs (2 of 2): [0-9]* days, " "$TMP/pty_err" && ok "compare: the strategy running and days done on a terminal" || fail "compare progress" "$TMP/pty_err"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" replace-study --vehicle sedan-lfp --cycle udds --strategy sr --thresholds 0.8,1 --horizon-days 30 >"$TMP/pty_err" || fail "replace-study on a pty" "$TMP/pty_err"
+grep -q "replace-study: [0-9]*/60 days" "$TMP/pty_err" && ok "replace-study: days of the thresholds' horizon on a terminal" || fail "replace-study progress" "$TMP/pty_err"
+python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" bank --seed-cycle udds --count 5 --target-km 25 --seed 7 --out "$TMP/pb.json" >"$TMP/pty_err" || fail "bank on a pty" "$TMP/pty_err"
+grep -q "bank: [0-9]*/5 attempts" "$TMP/pty_err" && cmp -s "$TMP/pb.json" "$TMP/b.json" \
+    && ok "bank: attempts on a terminal; the same bank file" || fail "bank progress" "$TMP/pty_err"
 
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
