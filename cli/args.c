@@ -39,6 +39,8 @@ int phev_args_next(phev_args *a, const phev_opt **opt, const char **val, phev_er
     const phev_opt *o = find(a->doc, is_help(word) ? "--help" : word);
     if (!o)
         return phev_fail(err, word, "unknown option (phevlife %s --help lists them)", a->doc->name);
+    if (o == phev_help_opts) /* main() answers it before any command parses */
+        return phev_fail(err, word, "phevlife %s --help prints the help", a->doc->name);
     *opt = o;
     if (!o->value) return 1;
     if (a->i >= a->argc) return phev_fail(err, word, "needs a value (%s %s)", o->name, o->value);

@@ -24,31 +24,28 @@ static int reads_files(const char *a) {
 static void run_options(int argc, char **argv, int compare) {
     phev_cli_options o;
     phev_error err;
-    phev_cli_parse(argc, argv, compare, &o, &err);
+    phev_cli_parse(compare ? &phev_doc_compare : &phev_doc_run, argc, argv, compare, &o, &err);
     phev_cli_options_free(&o);
 }
 
 static void sweep_options(int argc, char **argv) {
     sweep_args a;
+    phev_cli_options o;
     phev_error err;
-    if (!parse_sweep_args(argc, argv, &a, &err)) run_options(a.n_rest, a.rest, 0);
+    parse_sweep_args(argc, argv, &a, &o, &err);
+    phev_cli_options_free(&o);
     free_args(&a);
 }
 
 static void study_options(int argc, char **argv) {
+    replace_args r = {.jobs = 1};
+    phev_slurm_args_init(&r.slurm);
+    phev_cli_options o;
+    phev_cli_init(&o, 0);
     phev_error err;
-    for (int i = 0; i + 1 < argc; i++) {
-        double *thr = NULL;
-        int n = 0, horizon, jobs, bad;
-        if (!strcmp(argv[i], "--thresholds") &&
-            !parse_values(argv[i + 1], "/thresholds", &thr, &n, &err))
-            phev_replace_check(thr, n, &bad, &err);
-        else if (!strcmp(argv[i], "--horizon-days"))
-            parse_horizon_days(argv[i + 1], &horizon, &err);
-        else if (!strcmp(argv[i], "--jobs"))
-            parse_jobs(argv[i + 1], &jobs, &err);
-        free(thr);
-    }
+    parse_replace_args(argc, argv, &r, &o, &err);
+    phev_cli_options_free(&o);
+    free(r.thr);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "command.h"
+#include "commands.h"
 #include "exact_json.h"
 #include "options.h"
 #include "slurm.h"
@@ -177,7 +178,7 @@ static void task_lists_read_as_ranges(void **state) {
 static json_t *sweep_doc(phev_cli_options *o, long chunk, double *h2) {
     char *argv[] = {"--vehicle", "lsv-leadacid", "--cycle", "nycc", "--strategies", "cdcs,sr"};
     phev_error err;
-    assert_int_equal(phev_cli_parse(6, argv, 1, o, &err), 0);
+    assert_int_equal(phev_cli_parse(&phev_doc_compare, 6, argv, 1, o, &err), 0);
     phev_sweep_params p;
     memset(&p, 0, sizeof p);
     p.n_axes = 1;
@@ -234,7 +235,7 @@ static void a_spool_written_computed_and_merged(void **state) {
         assert_int_equal(phev_task_result_init(&job, t, &r, &err), 0);
         assert_int_equal(r.work.stride, 2);
         assert_int_equal(phev_study_cells(&job.spec, r.work.first, r.work.stride, r.work.count, 1,
-                                          r.cells, &err),
+                                          NULL, r.cells, &err),
                          0);
         assert_int_equal(phev_spool_write_result(&job, &r, &err), 0);
         phev_task_result_free(&r);
