@@ -465,6 +465,19 @@ python3 "$TMP/on_tty.py" "$TMP/pty_out" "$BIN" bank --seed-cycle udds --count 5 
 grep -q "bank: [0-9]*/5 attempts" "$TMP/pty_err" && cmp -s "$TMP/pb.json" "$TMP/b.json" \
     && ok "bank: attempts on a terminal; the same bank file" || fail "bank progress" "$TMP/pty_err"
 
+# --- serve on a port another program holds: said so, with the way out
+python3 -c '
+import socket, sys, time
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen()
+open(sys.argv[1], "w").write(str(s.getsockname()[1])); time.sleep(20)' "$TMP/port" &
+holder=$!
+for i in 1 2 3 4 5 6 7 8 9 10; do [ -s "$TMP/port" ] && break; sleep 0.5; done
+"$BIN" serve --port "$(cat "$TMP/port")" --db "$TMP/serve.db" >"$TMP/o" 2>"$TMP/e"
+rc=$?
+kill $holder 2>/dev/null; wait $holder 2>/dev/null
+[ $rc -ne 0 ] && grep -q "^phevlife serve: --port: 127.0.0.1:$(cat "$TMP/port") is already in use .*--port N (make run PORT=N)" "$TMP/e" \
+    && ok "serve on a port in use says so and suggests --port / make run PORT=" || fail "serve on a taken port" "$TMP/e"
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr
