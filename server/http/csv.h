@@ -12,6 +12,7 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "csv_text.h"
 #include "http.h"
 
 #define PHEV_CSV_TYPE "text/csv; charset=utf-8"
@@ -19,36 +20,6 @@
 /* Which form the client asked for: ?format= (json or csv) wins over Accept (text/csv preferred
  * to application/json). 0 with *csv set, or -1 after a 400 naming `format`. */
 int phev_csv_wanted(const phev_request *rq, phev_response *rs, int *csv);
-
-typedef struct {
-    char *buf;
-    size_t len, cap;
-    int failed; /* out of memory: the text is incomplete */
-} phev_csv_text;
-
-void phev_csv_free(phev_csv_text *t);
-/* The header row of `n` column names. */
-void phev_csv_header(phev_csv_text *t, const char *const *cols, int n);
-/* One row: for each column, the member of `o` it names (`a.b`: member b of member a), empty
- * when absent or null. */
-void phev_csv_row(phev_csv_text *t, const json_t *o, const char *const *cols, int n);
-
-/* The same from the JSON text of an object whose members are not nested objects (a stored day):
- * its values' text is copied as it is, so that the CSV holds exactly the JSON's digits (a nested
- * member, which has no column, or text this cannot scan, goes through jansson). -1 when the
- * text is not JSON. */
-int phev_csv_row_text(phev_csv_text *t, const char *text, size_t len, const char *const *cols,
-                      int n);
-
-/* The column names of a list of objects: every leaf member, nested objects flattened as
- * `parent.member`, in the order first seen (`first`, which may be NULL, is seen first). Free
- * with phev_csv_columns_free. */
-typedef struct {
-    char **name;
-    int n, cap;
-} phev_csv_columns;
-int phev_csv_columns_of(const json_t *first, const json_t *rows, phev_csv_columns *c);
-void phev_csv_columns_free(phev_csv_columns *c);
 
 /* 200 with the CSV text (taken) as the attachment `filename`. */
 void phev_reply_csv(phev_response *rs, phev_csv_text *t, const char *filename);
