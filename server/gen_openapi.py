@@ -264,14 +264,34 @@ for name in ["SweepCell", "Ratios"]:
 # the route table: {"METHOD", V1 "/path", PHEV_AUTH_..., PHEV_BODY_..., handler}
 ROUTES_C = sorted(glob.glob(os.path.join(HERE, "**", "routes.c"), recursive=True))
 if len(ROUTES_C) != 1: sys.exit("gen_openapi: expected one routes.c under server/, found %s" % ROUTES_C)
-routes = [(m.group(1).lower(), ("/api/v1" if m.group(2) else "") + m.group(3), m.group(4), m.group(5)) for m in re.finditer(
-    r'\{"(GET|POST|PATCH|DELETE)",\s*(V1\s*)?"([^"]+)",\s*PHEV_AUTH_(\w+),\s*PHEV_BODY_(\w+)', open(ROUTES_C[0]).read())]
+ROUTES_TEXT = open(ROUTES_C[0]).read()
+# the query parameters each route takes: string literals and the macros routes.c defines for them
+QUERY_MACROS = dict(re.findall(r'#define (\w+) "([^"]*)"', ROUTES_TEXT))
+def query_names(text): return " ".join(QUERY_MACROS.get(t, t.strip('"')) for t in re.findall(r'"[^"]*"|\w+', text)).split()
+routes = [(m.group(1).lower(), ("/api/v1" if m.group(2) else "") + m.group(3), m.group(4), m.group(5), query_names(m.group(6))) for m in re.finditer(
+    r'\{"(GET|POST|PATCH|DELETE)",\s*(V1\s*)?"([^"]+)",\s*PHEV_AUTH_(\w+),\s*PHEV_BODY_(\w+),\s*\w+,\s*((?:\w+|"[^"]*"|\s)*)\}', ROUTES_TEXT)]
 if len(routes) < 30: sys.exit("gen_openapi: read only %d routes from %s" % (len(routes), ROUTES_C[0]))
 BODY_TYPES = {"NONE": [], "JSON": ["application/json"], "JSON_OR_CSV": ["application/json", "text/csv"]}
 paths, problems = {}, []
-for method, path, auth, body in routes:
+# Query parameters the route table declares that an operation's prose need not repeat: the
+# `cursor` alias of every list, and `format`, which also gives the operation its CSV answer.
+CURSOR = P("cursor", desc="The same as `next`.")
+FORMAT = P("format", schema={"type": "string", "enum": ["json", "csv"], "default": "json"},
+           desc="`csv` answers text/csv (also chosen by `Accept: text/csv`): a header of the JSON's field names, members of nested objects as `parent.member`, numbers as the JSON writes them; columns and units in docs/json-formats.md.")
+CSV_ANSWER = {"text/csv": {"schema": {"type": "string", "description": "RFC 4180 CSV (CRLF line ends), sent as an attachment (Content-Disposition)."}}}
+for method, path, auth, body, query in routes:
     o = docs.pop((method, path), None)
     if o is None: problems.append("route %s %s has no documentation here" % (method.upper(), path)); continue
+    documented = [p["name"] for p in o.get("parameters", []) if p["in"] == "query"]
+    for extra in [CURSOR, FORMAT]:
+        if extra["name"] in query and extra["name"] not in documented:
+            o.setdefault("parameters", []).append(extra)
+            documented.append(extra["name"])
+    if "format" in query:
+        o["responses"]["200"].setdefault("content", {}).update(CSV_ANSWER)
+        o["responses"].setdefault("400", E["400"])
+    if sorted(documented) != sorted(query):
+        problems.append("%s %s takes the query parameters %s, documented %s" % (method.upper(), path, sorted(query), sorted(documented)))
     documented = sorted(o.get("requestBody", {}).get("content", {}))
     if documented != sorted(BODY_TYPES[body]):
         problems.append("%s %s takes %s bodies, documented %s" % (method.upper(), path, BODY_TYPES[body] or "no", documented))
