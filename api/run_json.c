@@ -135,13 +135,7 @@ static int read_dp(const json_t *j, phev_run_params *p, phev_error *err) {
 static int read_objective(const json_t *j, phev_objective *o, phev_error *err) {
     char name[16];
     if (phev_jread_string(j, "/objective", 1, sizeof name - 1, name, err)) return -1;
-    if (!strcmp(name, "linear"))
-        o->kind = PHEV_OBJECTIVE_LINEAR;
-    else if (!strcmp(name, "quadratic"))
-        o->kind = PHEV_OBJECTIVE_QUADRATIC;
-    else
-        return phev_fail(err, "/objective", "must be \"linear\" or \"quadratic\"");
-    return 0;
+    return phev_objective_parse(name, &o->kind, err);
 }
 
 static int read_schedule(const json_t *j, phev_run_params *p, phev_error *err) {
@@ -225,9 +219,7 @@ json_t *phev_run_params_to_json(const phev_run_params *p) {
     json_object_set_new(dp, "soft_weight", phev_json_number(p->objective.soft_weight));
     json_object_set_new(dp, "soft_width", phev_json_number(p->objective.soft_width));
     json_object_set_new(o, "dp", dp);
-    json_object_set_new(
-        o, "objective",
-        json_string(p->objective.kind == PHEV_OBJECTIVE_QUADRATIC ? "quadratic" : "linear"));
+    json_object_set_new(o, "objective", json_string(phev_objective_name(p->objective.kind)));
     json_object_set_new(o, "max_days", json_integer(p->max_days));
     json_object_set_new(o, "replace_at", phev_json_number(p->replace_at));
     for (int i = 0; i < p->n_profile_days; i++)

@@ -137,12 +137,7 @@ int phev_sweep_params_from_json(const json_t *body, phev_sweep_params *p, phev_e
     if (h) {
         char name[16];
         if (phev_jread_string(h, "/horizon", 1, 15, name, err)) return -1;
-        if (!strcmp(name, "day"))
-            p->horizon = PHEV_HORIZON_DAY;
-        else if (!strcmp(name, "lifetime"))
-            p->horizon = PHEV_HORIZON_LIFETIME;
-        else
-            return phev_fail(err, "/horizon", "must be day or lifetime");
+        if (phev_horizon_parse(name, &p->horizon, err)) return -1;
     }
     return 0;
 }
@@ -160,8 +155,7 @@ json_t *phev_sweep_params_to_json(const phev_sweep_params *p) {
         json_object_set_new(axes, phev_axis_name(p->kind[a]), numbers(p->values[a], p->n[a]));
     json_object_set_new(o, "strategies", phev_sweep_strategies_to_json(p));
     json_object_set_new(o, "axes", axes);
-    json_object_set_new(o, "horizon",
-                        json_string(p->horizon == PHEV_HORIZON_DAY ? "day" : "lifetime"));
+    json_object_set_new(o, "horizon", json_string(phev_horizon_name(p->horizon)));
     if (p->bounds) {
         json_t *b = json_object();
         json_object_set_new(b, "ratio_lo", json_real(p->ratio_lo));

@@ -258,12 +258,7 @@ static int parse_option(phev_cli_options *o, const char *opt, const char *val, i
         if (parse_int(val, &o->dp.threads))
             return phev_fail(err, "/dp/threads", "'%s' is not an integer", val);
     } else if (!strcmp(opt, "--objective")) {
-        if (!strcmp(val, "linear"))
-            o->objective.kind = PHEV_OBJECTIVE_LINEAR;
-        else if (!strcmp(val, "quadratic"))
-            o->objective.kind = PHEV_OBJECTIVE_QUADRATIC;
-        else
-            return phev_fail(err, "/objective", "must be linear or quadratic");
+        return phev_objective_parse(val, &o->objective.kind, err);
     } else {
         return phev_fail(err, opt, "unknown option");
     }

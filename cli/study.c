@@ -117,8 +117,7 @@ static json_t *sweep_doc(const phev_sweep_spec *s, const phev_sweep_cell *cells,
     for (long i = 0; i < n; i++) json_array_append_new(cj, phev_sweep_cell_to_json(s, &cells[i]));
     for (int b = 0; b < n_bounds; b++)
         json_array_append_new(bj, phev_ratio_bounds_to_json(&bounds[b]));
-    json_object_set_new(doc, "horizon",
-                        json_string(s->horizon == PHEV_HORIZON_DAY ? "day" : "lifetime"));
+    json_object_set_new(doc, "horizon", json_string(phev_horizon_name(s->horizon)));
     json_object_set_new(doc, "axes", axes);
     json_object_set_new(doc, "cells", cj);
     json_object_set_new(doc, "bounds", bj);

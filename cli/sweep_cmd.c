@@ -150,12 +150,7 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, phev_error *er
             ax->values = a->values[n_ax];
             a->spec.n_axes++;
         } else if (!strcmp(opt, "--horizon")) {
-            if (!strcmp(val, "day"))
-                a->spec.horizon = PHEV_HORIZON_DAY;
-            else if (!strcmp(val, "lifetime"))
-                a->spec.horizon = PHEV_HORIZON_LIFETIME;
-            else
-                return phev_fail(err, "/horizon", "must be day or lifetime");
+            if (phev_horizon_parse(val, &a->spec.horizon, err)) return -1;
         } else if (!strcmp(opt, "--out")) {
             a->out = val;
         } else {

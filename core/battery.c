@@ -96,13 +96,6 @@ void phev_pack_day_build(const phev_battery *b, double delta_b, phev_pack_day *o
         out->inv_rate[k] = 1.0 / phev_table_eval(rc, (k / out->rate_scale) / b->n_parallel);
 }
 
-double phev_pack_voltage(const phev_pack_day *p, double soc, double current_a) {
-    double f;
-    const phev_lut_row *r = phev_pack_row(p, soc, &f);
-    double res = current_a >= 0.0 ? PHEV_LERP(r, r_dis, f) : PHEV_LERP(r, r_chg, f);
-    return PHEV_LERP(r, em, f) - current_a * res;
-}
-
 double phev_pack_calendar_rate(const phev_pack_day *p, double soc) {
     double f;
     const phev_lut_row *r = phev_pack_row(p, soc, &f);

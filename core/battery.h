@@ -153,8 +153,6 @@ static inline double phev_pack_step(const phev_pack_day *p, double soc, double p
     return phev_pack_step_at(p, r, f, soc, p_w, wear_cyc, wear_cal, current_a);
 }
 
-/* Terminal voltage at a SOC and current. */
-double phev_pack_voltage(const phev_pack_day *p, double soc, double current_a);
 /* Calendar wear per second at a SOC (interpolated from the day's table). */
 double phev_pack_calendar_rate(const phev_pack_day *p, double soc);
 

@@ -69,14 +69,6 @@ int phev_cycle_from_kmh(const double *kmh, int n, const char *name, const char *
     return 0;
 }
 
-int phev_cycle_copy(const phev_cycle *src, phev_cycle *out, phev_error *err) {
-    if (alloc_cycle(out, src->n, src->name, "/cycle", err)) return -1;
-    memcpy(out->speed_ms, src->speed_ms, (size_t)src->n * sizeof *src->speed_ms);
-    out->n_pauses = src->n_pauses;
-    memcpy(out->pauses, src->pauses, sizeof src->pauses);
-    return 0;
-}
-
 /* Appends `n` samples of `kmh` (scaled by `scale`), merging the shared standstill at the joint,
  * after an optional compressed pause at the joint. */
 typedef struct {

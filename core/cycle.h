@@ -37,7 +37,6 @@ int phev_cycle_from_csv(const char *text, const char *name, phev_cycle *out, phe
 /* From speeds in km/h at 1 Hz; `field` names the input in errors. */
 int phev_cycle_from_kmh(const double *kmh, int n, const char *name, const char *field,
                         phev_cycle *out, phev_error *err);
-int phev_cycle_copy(const phev_cycle *src, phev_cycle *out, phev_error *err);
 void phev_cycle_free(phev_cycle *c);
 
 double phev_cycle_distance_m(const phev_cycle *c);

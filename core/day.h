@@ -17,8 +17,6 @@
 
 #define PHEV_DAY_S 86400
 
-typedef enum { PHEV_OBJECTIVE_LINEAR, PHEV_OBJECTIVE_QUADRATIC } phev_objective_kind;
-
 /* What the optimiser minimises (the reported costs are always plain money). */
 typedef struct {
     phev_objective_kind kind;

@@ -657,11 +657,6 @@ int phev_dp_solved(const phev_dp *dp) {
     return dp->solved;
 }
 
-const double *phev_dp_schedule(const phev_dp *dp, int *n) {
-    *n = dp->n_stages;
-    return dp->schedule;
-}
-
 double phev_dp_state_seconds(const phev_dp *dp) {
     return dp->state_seconds;
 }

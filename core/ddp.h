@@ -55,16 +55,13 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
 void phev_dp_destroy(phev_dp *dp);
 
 /* Solves the day from `carry` and drives it; out->dp_gap holds the grid estimate's relative
- * difference from the forward result. The chosen commands stay readable via phev_dp_schedule. */
+ * difference from the forward result. */
 int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
                 phev_profile *profile, phev_error *err);
 
 /* 1 if the last day computed a backward solution, 0 if it reused one (reuse_tol > 0). */
 int phev_dp_solved(const phev_dp *dp);
-
-/* The commands of the last solved day, one per decision interval. */
-const double *phev_dp_schedule(const phev_dp *dp, int *n);
 
 /* The day's stepping problem for the kernel (ddp_kernel.h), `tables` built from `pack`: the
  * optimiser's hot loop, exposed for the benchmark and the tests. */

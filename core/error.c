@@ -5,12 +5,17 @@
 #include <stdio.h>
 #include <string.h>
 
-int phev_fail(phev_error *err, const char *field, const char *fmt, ...) {
+int phev_vfail(phev_error *err, const char *field, const char *fmt, va_list ap) {
     if (!err) return -1;
     snprintf(err->field, sizeof err->field, "%s", field ? field : "");
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    return -1;
+}
+
+int phev_fail(phev_error *err, const char *field, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    phev_vfail(err, field, fmt, ap);
     va_end(ap);
     return -1;
 }

@@ -4,6 +4,8 @@
 #ifndef PHEV_ERROR_H
 #define PHEV_ERROR_H
 
+#include <stdarg.h>
+
 typedef struct {
     char field[128];
     char message[384];
@@ -12,6 +14,9 @@ typedef struct {
 /* Always returns -1 so that callers can write `return phev_fail(err, "/x", "...")`. */
 int phev_fail(phev_error *err, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+/* The same with the arguments as a va_list, for wrappers that add their own. */
+int phev_vfail(phev_error *err, const char *field, const char *fmt, va_list ap)
+    __attribute__((format(printf, 3, 0)));
 
 /* A named value and its allowed closed interval, for validating parameter structs. */
 typedef struct {

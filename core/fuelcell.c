@@ -34,10 +34,6 @@ double phev_fc_voltage_loss(const phev_fuelcell *fc, double delta_fc) {
     return fmin(fmax(delta_fc, 0.0), 1.0) * fc->eol_voltage_loss;
 }
 
-double phev_fc_output_w(const phev_fuelcell *fc, double u) {
-    return u * fc->power_max_w;
-}
-
 double phev_fc_bus_w(const phev_fuelcell *fc, double u) {
     return u * fc->power_max_w * phev_table_eval(&fc->converter_efficiency, u);
 }

@@ -27,8 +27,7 @@ int phev_fuelcell_check(const phev_fuelcell *fc, phev_error *err);
 
 /* L_v = delta_fc * (1 - EoL_fc): relative cell-voltage loss, lowering efficiency. */
 double phev_fc_voltage_loss(const phev_fuelcell *fc, double delta_fc);
-double phev_fc_output_w(const phev_fuelcell *fc, double u); /* P_fc = u * P_fc_max */
-double phev_fc_bus_w(const phev_fuelcell *fc, double u);    /* P_fc * eta_conv(u) */
+double phev_fc_bus_w(const phev_fuelcell *fc, double u); /* P_fc * eta_conv(u) */
 /* Hydrogen mass flow in kg/s: P_fc / (eta_fc(u) (1 - L_v)) / HHV. */
 double phev_fc_h2_kg_s(const phev_fuelcell *fc, double u, double delta_fc);
 /* The command whose bus power is p_bus_w (to 1e-15 of P_fc_max, never below it), clipped to

@@ -90,6 +90,39 @@ const char *phev_strategy_name(phev_strategy_kind kind) {
     return names[kind];
 }
 
+static const char *const objective_names[] = {"linear", "quadratic"};
+static const char *const horizon_names[] = {"day", "lifetime"};
+
+/* The index of `name` in names[0..n-1], or -1 with "must be A or B" at `field`. */
+static int lookup(const char *const *names_, int n, const char *name, const char *field,
+                  phev_error *err) {
+    for (int i = 0; i < n; i++)
+        if (!strcmp(name, names_[i])) return i;
+    return phev_fail(err, field, "must be %s or %s", names_[0], names_[1]);
+}
+
+int phev_objective_parse(const char *name, phev_objective_kind *out, phev_error *err) {
+    int i = lookup(objective_names, 2, name, "/objective", err);
+    if (i < 0) return -1;
+    *out = (phev_objective_kind)i;
+    return 0;
+}
+
+const char *phev_objective_name(phev_objective_kind kind) {
+    return objective_names[kind];
+}
+
+int phev_horizon_parse(const char *name, phev_horizon *out, phev_error *err) {
+    int i = lookup(horizon_names, 2, name, "/horizon", err);
+    if (i < 0) return -1;
+    *out = (phev_horizon)i;
+    return 0;
+}
+
+const char *phev_horizon_name(phev_horizon h) {
+    return horizon_names[h];
+}
+
 int phev_strategy_check(const phev_strategy *s, phev_error *err) {
     if (!(s->soc_cs >= 0.0 && s->soc_cs <= 1.0))
         return phev_fail(err, "/strategy_params/soc_cs", "must be in [0, 1]");

@@ -44,6 +44,18 @@ int phev_strategy_parse(const char *name, phev_strategy_kind *out, phev_error *e
 const char *phev_strategy_name(phev_strategy_kind kind);
 int phev_strategy_check(const phev_strategy *s, phev_error *err);
 
+/* What the optimiser minimises (day.h's phev_objective) and how far a sweep cell runs (sweep.h):
+ * named here beside the strategies so that the CLI and the API read the same names. */
+typedef enum { PHEV_OBJECTIVE_LINEAR, PHEV_OBJECTIVE_QUADRATIC } phev_objective_kind;
+typedef enum { PHEV_HORIZON_DAY, PHEV_HORIZON_LIFETIME } phev_horizon;
+
+/* "linear", "quadratic"; errors at /objective. */
+int phev_objective_parse(const char *name, phev_objective_kind *out, phev_error *err);
+const char *phev_objective_name(phev_objective_kind kind);
+/* "day", "lifetime"; errors at /horizon. */
+int phev_horizon_parse(const char *name, phev_horizon *out, phev_error *err);
+const char *phev_horizon_name(phev_horizon h);
+
 /* The rule-based strategies' parameters by the name the CLI and the API use: one table for
  * both readers and for the documentation. Terminated by an entry whose name is NULL. */
 typedef struct {

@@ -66,7 +66,7 @@ int phev_sweep_check(const phev_sweep_spec *s, phev_error *err) {
     for (int a = 0; a < s->n_axes; a++) cells *= s->axes[a].n;
     if (cells > cap)
         return phev_fail(err, "/axes", "%.0f cells exceed the %s-horizon limit of %ld", cells,
-                         s->horizon == PHEV_HORIZON_DAY ? "day" : "lifetime", cap);
+                         phev_horizon_name(s->horizon), cap);
     return 0;
 }
 

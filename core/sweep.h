@@ -32,8 +32,6 @@ typedef struct {
     const double *values; /* not owned */
 } phev_axis;
 
-typedef enum { PHEV_HORIZON_DAY, PHEV_HORIZON_LIFETIME } phev_horizon;
-
 typedef struct {
     phev_run_spec base; /* its strategy kind is replaced by each of `strategies` */
     int n_axes;

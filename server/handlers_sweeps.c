@@ -61,8 +61,7 @@ static json_t *study_json(const study_type *t, const store_study_row *r, phev_qu
         phev_sweep_params sp;
         phev_error err;
         if (!phev_sweep_params_from_json(spec, &sp, &err)) {
-            json_object_set_new(o, "horizon",
-                                json_string(sp.horizon == PHEV_HORIZON_DAY ? "day" : "lifetime"));
+            json_object_set_new(o, "horizon", json_string(phev_horizon_name(sp.horizon)));
             json_object_set_new(o, "strategies", phev_sweep_strategies_to_json(&sp));
             json_object_set_new(o, "axes", phev_sweep_axes_to_json(&sp));
             json_object_set_new(o, "bounds_requested", json_boolean(sp.bounds));

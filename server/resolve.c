@@ -1,5 +1,6 @@
 #include "resolve.h"
 
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -19,10 +20,15 @@ int phev_resolve_id(phev_store *s, phev_id_kind kind, const char *text, int64_t 
     return s ? store_id_lookup(s, kind, text, id) : STORE_ERROR;
 }
 
-static int fail(int *status, int code, phev_error *err, const char *ptr, const char *fmt,
-                const char *arg) {
+/* phev_fail with the HTTP status the error maps to. */
+__attribute__((format(printf, 5, 6))) static int fail(int *status, int code, phev_error *err,
+                                                      const char *ptr, const char *fmt, ...) {
     *status = code;
-    return phev_fail(err, ptr, fmt, arg);
+    va_list ap;
+    va_start(ap, fmt);
+    phev_vfail(err, ptr, fmt, ap);
+    va_end(ap);
+    return -1;
 }
 
 /* Errors inside an inline object are named below the reference: "/vehicle" + "/battery/...". */
@@ -92,10 +98,10 @@ int phev_resolve_vehicle(phev_store *s, int64_t team, const json_t *ref, const c
         snprintf(out->label, sizeof out->label, "inline");
     } else {
         return fail(status, 422, err, ptr,
-                    "must be a preset name, a vehicle id or a vehicle object%s", "");
+                    "must be a preset name, a vehicle id or a vehicle object");
     }
     out->json = phev_vehicle_to_json(&v);
-    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the vehicle%s", "");
+    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the vehicle");
 }
 
 int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
@@ -118,11 +124,10 @@ int phev_resolve_prices(phev_store *s, int64_t team, const json_t *ref, const ch
         if (phev_prices_from_json(ref, &p, err)) return prefix_pointer(err, ptr), -1;
         snprintf(out->label, sizeof out->label, "inline");
     } else {
-        return fail(status, 422, err, ptr, "must be a preset name, a price-set id or an object%s",
-                    "");
+        return fail(status, 422, err, ptr, "must be a preset name, a price-set id or an object");
     }
     out->json = phev_prices_to_json(&p);
-    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the prices%s", "");
+    return out->json ? 0 : fail(status, 500, err, ptr, "cannot encode the prices");
 }
 
 int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const char *ptr,
@@ -145,7 +150,7 @@ int phev_resolve_cycle(phev_store *s, int64_t team, const json_t *ref, const cha
     }
     if (!json_is_object(ref) || json_object_get(ref, "builtin") || json_object_get(ref, "csv"))
         return fail(status, 422, err, ptr,
-                    "must be a built-in name, an uploaded cycle id or {name, speed_kmh}%s", "");
+                    "must be a built-in name, an uploaded cycle id or {name, speed_kmh}");
     if (phev_cycle_from_json(ref, ptr, &c, err)) return -1;
     phev_cycle_free(&c);
     out->json = json_deep_copy(ref);
@@ -175,7 +180,7 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
     memset(out, 0, sizeof *out);
     *status = 422;
     if (!json_is_string(ref))
-        return fail(status, 422, err, ptr, "must be a preset name or a bank id%s", "");
+        return fail(status, 422, err, ptr, "must be a preset name or a bank id");
     const char *text = text_of(ref);
     snprintf(out->label, sizeof out->label, "%s", text);
     if (!phev_id_looks_like(text, PHEV_ID_BANK)) {
@@ -198,7 +203,8 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
         if (rc == STORE_OK) rc = store_bank_get(s, team, id, 1, on_bank, &b);
         if (rc == STORE_NOT_FOUND)
             return fail(status, 422, err, ptr, "your team has no bank '%s'", text);
-        if (rc != STORE_OK) return fail(status, 503, err, ptr, "%s", "");
+        if (rc != STORE_OK)
+            return fail(status, 503, err, ptr, "%s", ""); /* the store's own message is given */
         if (!b.body) {
             *status = 409;
             return phev_fail(err, ptr, "bank '%s' is %s, not done", text, b.status);
@@ -206,7 +212,7 @@ int phev_resolve_bank(phev_store *s, int64_t team, const json_t *ref, const char
         out->json = b.body;
         out->id = id;
     }
-    if (!out->json) return fail(status, 500, err, ptr, "cannot encode the bank%s", "");
+    if (!out->json) return fail(status, 500, err, ptr, "cannot encode the bank");
     json_object_del(out->json, "stats"); /* regenerated from the definition when used */
     return 0;
 }

@@ -8,9 +8,9 @@
 #include <sys/resource.h>
 #include <time.h>
 
+#include "../unit/day_setup.h"
 #include "bank.h"
 #include "day_json.h"
-#include "ddp.h"
 #include "lifetime.h"
 
 #if defined(__GNUC__) && defined(__x86_64__)
@@ -65,33 +65,17 @@ static void die(const phev_error *err) {
     exit(1);
 }
 
-typedef struct {
-    phev_vehicle vehicle;
-    phev_prices prices;
-    phev_cycle cycle;
-    phev_demand demand;
-    phev_day_env env;
-    phev_pack_day pack;
-    phev_objective obj;
-} setup;
+typedef fixture setup;
 
 static setup *setup_new(const char *vehicle, const char *cycle) {
     setup *s = calloc(1, sizeof *s);
     phev_error err;
-    if (phev_vehicle_preset(vehicle, &s->vehicle, &err) ||
-        phev_cycle_builtin(cycle, &s->cycle, &err) ||
-        phev_demand_build(&s->vehicle.drivetrain, &s->cycle, &s->demand, &err))
-        die(&err);
-    s->prices = phev_prices_default();
-    phev_day_env_init(&s->env, &s->vehicle, &s->prices, &s->cycle, &s->demand, &err);
-    phev_pack_day_build(&s->vehicle.battery, 0.3, &s->pack);
-    s->obj = phev_objective_default();
+    if (fixture_open(s, vehicle, cycle, 0, 0.3, &err)) die(&err);
     return s;
 }
 
 static void setup_free(setup *s) {
-    phev_demand_free(&s->demand);
-    phev_cycle_free(&s->cycle);
+    fixture_release(s);
     free(s);
 }
 

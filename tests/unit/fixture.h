@@ -11,33 +11,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "day.h"
-#include "ddp.h"
+#include "day_setup.h"
 #include "lifetime.h"
-
-typedef struct {
-    phev_vehicle vehicle;
-    phev_prices prices;
-    phev_cycle cycle;
-    phev_demand demand;
-    phev_day_env env;
-    phev_pack_day pack;
-    phev_objective obj;
-} fixture;
 
 /* Builds the fixture for a preset and a cycle; `cut` > 0 keeps only the first `cut` samples. */
 static inline fixture *fixture_new(const char *vehicle, const char *cycle, int cut) {
     fixture *f = calloc(1, sizeof *f);
     phev_error err;
-    assert_int_equal(phev_vehicle_preset(vehicle, &f->vehicle, &err), 0);
-    f->prices = phev_prices_default();
-    assert_int_equal(phev_cycle_builtin(cycle, &f->cycle, &err), 0);
-    if (cut > 0 && cut < f->cycle.n) f->cycle.n = cut;
-    assert_int_equal(phev_demand_build(&f->vehicle.drivetrain, &f->cycle, &f->demand, &err), 0);
-    assert_int_equal(
-        phev_day_env_init(&f->env, &f->vehicle, &f->prices, &f->cycle, &f->demand, &err), 0);
-    phev_pack_day_build(&f->vehicle.battery, 0.0, &f->pack);
-    f->obj = phev_objective_default();
+    assert_int_equal(fixture_open(f, vehicle, cycle, cut, 0.0, &err), 0);
     return f;
 }
 
@@ -50,8 +31,7 @@ static inline void fixture_refresh(fixture *f, double delta_b) {
 }
 
 static inline void fixture_free(fixture *f) {
-    phev_demand_free(&f->demand);
-    phev_cycle_free(&f->cycle);
+    fixture_release(f);
     free(f);
 }
 
