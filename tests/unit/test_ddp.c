@@ -242,7 +242,7 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
 static void cross_day_reuse_is_close_and_resumes_exactly(void **state) {
     (void)state;
     fixture *f = fixture_new("sedan-lfp", "udds", 0);
-    f->vehicle.battery.wear.float_life_years = 0.5; /* fast wear: anchors change within days */
+    f->vehicle.battery.wear.float_life_years = 0.25; /* fast wear: anchors change within days */
     phev_run_spec spec = fixture_spec(f, PHEV_STRATEGY_DDP);
     spec.dp.soc_points = 41; /* 0.95 is a grid point */
     spec.dp.u_points = 5;
