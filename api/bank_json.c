@@ -1,8 +1,7 @@
 #include "bank_json.h"
-#include "day_json.h"
+#include "json_write.h"
 #include "json_read.h"
 
-#include <limits.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdlib.h>
@@ -142,51 +141,28 @@ json_t *phev_bank_to_json(const phev_bank *b) {
 /* ------------------------------------------------------------------------------------------ */
 /* Reading                                                                                    */
 
-static int in_list(const char *key, const char *const *list) {
-    for (; *list; list++)
-        if (!strcmp(key, *list)) return 1;
-    return 0;
-}
-
 static int in_fields(const char *key, const double_field *fields, size_t n) {
     for (size_t i = 0; i < n; i++)
         if (!strcmp(key, fields[i].name)) return 1;
     return 0;
 }
 
-/* Fails on the first key of obj that is neither in `list` nor in `fields` (either may be NULL).
- * Keys with an embedded NUL are refused: they would otherwise pass for their prefix. */
+typedef struct {
+    const char *const *list;
+    const double_field *fields;
+    size_t n_fields;
+} known_keys;
+
+static int is_known(const char *key, const void *ctx) {
+    const known_keys *k = ctx;
+    return phev_key_in_list(key, k->list) || (k->fields && in_fields(key, k->fields, k->n_fields));
+}
+
+/* Fails on the first key of obj that is neither in `list` nor in `fields` (either may be NULL). */
 static int reject_unknown(const json_t *obj, const char *base, const char *const *list,
                           const double_field *fields, size_t n_fields, phev_error *err) {
-    json_t *o = (json_t *)obj; /* jansson's iterators take no const; they do not modify */
-    for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
-        const char *key = json_object_iter_key(it);
-        int known = (list && in_list(key, list)) || (fields && in_fields(key, fields, n_fields));
-        if (json_object_iter_key_len(it) != strlen(key) || !known) {
-            char ptr[POINTER_MAX];
-            phev_pointer_join(ptr, base, key);
-            return phev_fail(err, ptr, "unknown field '%s'", key);
-        }
-    }
-    return 0;
-}
-
-static int need_object(const json_t *j, const char *ptr, phev_error *err) {
-    return json_is_object(j) ? 0 : phev_fail(err, ptr, "must be an object");
-}
-
-static int read_number(const json_t *j, const char *ptr, double *out, phev_error *err) {
-    if (!json_is_number(j)) return phev_fail(err, ptr, "must be a number");
-    *out = json_number_value(j);
-    return 0;
-}
-
-static int read_int(const json_t *j, const char *ptr, int *out, phev_error *err) {
-    if (!json_is_integer(j)) return phev_fail(err, ptr, "must be an integer");
-    json_int_t v = json_integer_value(j);
-    if (v < INT_MIN || v > INT_MAX) return phev_fail(err, ptr, "integer out of range");
-    *out = (int)v;
-    return 0;
+    known_keys k = {list, fields, n_fields};
+    return phev_jread_keys(obj, base, is_known, &k, err);
 }
 
 /* key of obj: NULL when absent, else the value; `required` turns absence into an error. */
@@ -194,13 +170,11 @@ static int member(const json_t *obj, const char *key, int required, const json_t
                   phev_error *err) {
     *out = json_object_get(obj, key);
     if (*out || !required) return 0;
-    char ptr[POINTER_MAX];
-    phev_pointer_join(ptr, "", key);
-    return phev_fail(err, ptr, "missing field '%s'", key);
+    return phev_jread_missing("", key, err);
 }
 
 static int read_tolerances(const json_t *j, phev_bank_tolerances *tol, phev_error *err) {
-    if (need_object(j, "/tolerances", err) ||
+    if (phev_jread_object(j, "/tolerances", err) ||
         reject_unknown(j, "/tolerances", NULL, tol_fields, N_TOLS, err))
         return -1;
     for (size_t i = 0; i < N_TOLS; i++) {
@@ -209,7 +183,7 @@ static int read_tolerances(const json_t *j, phev_bank_tolerances *tol, phev_erro
         char ptr[POINTER_MAX];
         phev_pointer_join(ptr, "/tolerances", tol_fields[i].name);
         double x = 0.0;
-        if (read_number(v, ptr, &x, err)) return -1;
+        if (phev_jread_real(v, ptr, &x, err)) return -1;
         set_double(tol, &tol_fields[i], x);
     }
     return 0;
@@ -233,7 +207,7 @@ static int read_seed_cycle(const json_t *root, phev_cycle *out, phev_error *err)
     for (size_t k = 0; k < n; k++) {
         char ptr[POINTER_MAX];
         phev_pointer_index(ptr, "/seed_speed_kmh", k);
-        if (read_number(json_array_get(speeds, k), ptr, &kmh[k], err)) {
+        if (phev_jread_real(json_array_get(speeds, k), ptr, &kmh[k], err)) {
             free(kmh);
             return -1;
         }
@@ -256,7 +230,7 @@ static int read_attempts(const json_t *root, int count, int **out, phev_error *e
     for (int i = 0; i < count; i++) {
         char ptr[POINTER_MAX];
         phev_pointer_index(ptr, "/attempts", (size_t)i);
-        if (read_int(json_array_get(arr, (size_t)i), ptr, &(*out)[i], err)) {
+        if (phev_jread_int32(json_array_get(arr, (size_t)i), ptr, &(*out)[i], err)) {
             free(*out);
             *out = NULL;
             return -1;
@@ -276,8 +250,8 @@ static int read_params(const json_t *root, phev_bank_params *p, phev_error *err)
         return -1;
     if (!json_is_string(format) || strcmp(json_string_value(format), PHEV_BANK_JSON_FORMAT))
         return phev_fail(err, "/format", "must be \"%s\"", PHEV_BANK_JSON_FORMAT);
-    if (read_int(count, "/count", &p->count, err) ||
-        read_number(target, "/target_km", &p->target_km, err))
+    if (phev_jread_int32(count, "/count", &p->count, err) ||
+        phev_jread_real(target, "/target_km", &p->target_km, err))
         return -1;
     if (p->count < 1 || p->count > PHEV_BANK_MAX_COUNT) /* before "attempts" is sized by it */
         return phev_fail(err, "/count", "a bank holds 1 to %d cycles, got %d", PHEV_BANK_MAX_COUNT,
@@ -285,9 +259,9 @@ static int read_params(const json_t *root, phev_bank_params *p, phev_error *err)
     if (!json_is_integer(seed) || json_integer_value(seed) < 0)
         return phev_fail(err, "/seed", "must be an integer >= 0");
     p->seed = (uint64_t)json_integer_value(seed);
-    if ((vbin && read_number(vbin, "/speed_bin_kmh", &p->speed_bin_kmh, err)) ||
-        (abin && read_number(abin, "/accel_bin_ms2", &p->accel_bin_ms2, err)) ||
-        (attempts && read_int(attempts, "/max_attempts", &p->max_attempts, err)) ||
+    if ((vbin && phev_jread_real(vbin, "/speed_bin_kmh", &p->speed_bin_kmh, err)) ||
+        (abin && phev_jread_real(abin, "/accel_bin_ms2", &p->accel_bin_ms2, err)) ||
+        (attempts && phev_jread_int32(attempts, "/max_attempts", &p->max_attempts, err)) ||
         (tol && read_tolerances(tol, &p->tol, err)))
         return -1;
     return 0;
@@ -295,7 +269,7 @@ static int read_params(const json_t *root, phev_bank_params *p, phev_error *err)
 
 static int same_number(const json_t *j, double expected, const char *ptr, phev_error *err) {
     double stored = 0.0;
-    if (read_number(j, ptr, &stored, err)) return -1;
+    if (phev_jread_real(j, ptr, &stored, err)) return -1;
     if (stored == expected) return 0;
     return phev_fail(err, ptr,
                      "stored %.17g, regenerated %.17g: the file was edited or written by a "
@@ -305,7 +279,7 @@ static int same_number(const json_t *j, double expected, const char *ptr, phev_e
 
 static int check_figures(const json_t *j, const char *base, const phev_cycle_stats *s,
                          phev_error *err) {
-    if (need_object(j, base, err) || reject_unknown(j, base, NULL, stat_fields, N_STATS, err))
+    if (phev_jread_object(j, base, err) || reject_unknown(j, base, NULL, stat_fields, N_STATS, err))
         return -1;
     for (size_t f = 0; f < N_STATS; f++) {
         const json_t *v = json_object_get(j, stat_fields[f].name);
@@ -318,7 +292,7 @@ static int check_figures(const json_t *j, const char *base, const phev_cycle_sta
 
 static int check_columns(const json_t *j, const phev_bank *b, phev_error *err) {
     const char *base = "/stats/cycles";
-    if (need_object(j, base, err) || reject_unknown(j, base, NULL, stat_fields, N_STATS, err))
+    if (phev_jread_object(j, base, err) || reject_unknown(j, base, NULL, stat_fields, N_STATS, err))
         return -1;
     for (size_t f = 0; f < N_STATS; f++) {
         const json_t *col = json_object_get(j, stat_fields[f].name);
@@ -340,7 +314,8 @@ static int check_columns(const json_t *j, const phev_bank *b, phev_error *err) {
 
 /* Stored statistics, where given, must be the regenerated ones to the bit. */
 static int check_stats(const json_t *st, const phev_bank *b, phev_error *err) {
-    if (need_object(st, "/stats", err) || reject_unknown(st, "/stats", stats_keys, NULL, 0, err))
+    if (phev_jread_object(st, "/stats", err) ||
+        reject_unknown(st, "/stats", stats_keys, NULL, 0, err))
         return -1;
     const json_t *rej = json_object_get(st, "rejections"), *seed = json_object_get(st, "seed"),
                  *mean = json_object_get(st, "mean"), *cols = json_object_get(st, "cycles");
@@ -391,7 +366,7 @@ done:
 int phev_bank_save_json(const phev_bank *b, const char *path, phev_error *err) {
     json_t *j = phev_bank_to_json(b);
     if (!j) return phev_fail(err, "", "out of memory");
-    int rc = json_dump_file(j, path, PHEV_BANK_JSON_FLAGS);
+    int rc = json_dump_file(j, path, PHEV_JSON_FLAGS);
     json_decref(j);
     return rc ? phev_fail(err, "", "cannot write the bank to '%s'", path) : 0;
 }

@@ -28,9 +28,9 @@
 
 #include "bank.h"
 #include "error.h"
+#include "json_write.h" /* PHEV_JSON_FLAGS, as bank files are written */
 
 #define PHEV_BANK_JSON_FORMAT "phevlife-bank-1"
-#define PHEV_BANK_JSON_FLAGS (JSON_REAL_PRECISION(17) | JSON_COMPACT)
 
 /* NULL only when out of memory. */
 json_t *phev_bank_to_json(const phev_bank *b);

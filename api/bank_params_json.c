@@ -3,7 +3,7 @@
 #include <stddef.h>
 #include <string.h>
 
-#include "day_json.h"
+#include "json_write.h"
 #include "json_read.h"
 
 static const char *const own_keys[] = {
@@ -29,25 +29,8 @@ static double *tol_at(phev_bank_tolerances *t, const tol_field *f) {
     return (double *)((char *)t + f->offset);
 }
 
-static int known_key(const char *key, const char *const *extra) {
-    for (const char *const *k = own_keys; *k; k++)
-        if (!strcmp(*k, key)) return 1;
-    for (const char *const *k = extra; k && *k; k++)
-        if (!strcmp(*k, key)) return 1;
-    return 0;
-}
-
 static int check_keys(const json_t *obj, const char *const *extra, phev_error *err) {
-    json_t *o = (json_t *)obj; /* jansson's iterators take no const; they do not modify */
-    for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
-        const char *key = json_object_iter_key(it);
-        if (json_object_iter_key_len(it) != strlen(key) || !known_key(key, extra)) {
-            char ptr[PHEV_POINTER_MAX];
-            phev_pointer_join(ptr, "", key);
-            return phev_fail(err, ptr, "unknown field '%s'", key);
-        }
-    }
-    return 0;
+    return phev_jread_known_keys2(obj, "", own_keys, extra, err);
 }
 
 static int read_tolerances(const json_t *j, phev_bank_tolerances *t, phev_error *err) {

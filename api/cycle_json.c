@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "day_json.h"
+#include "json_write.h"
 #include "json_read.h"
 
 /* m/s back to km/h by dividing by the factor the engine multiplied with (cycle.c), which returns

@@ -1,14 +1,10 @@
 #include "day_json.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <string.h>
 
-json_t *phev_json_number(double v) {
-    return isfinite(v) ? json_real(v) : json_null();
-}
-
-static void set_num(json_t *o, const char *key, double v) {
-    json_object_set_new(o, key, phev_json_number(v));
-}
+#include "fields.h"
 
 static json_t *array_of(const double *v, int n) {
     json_t *a = json_array();
@@ -27,46 +23,32 @@ static json_t *profile_to_json(const phev_profile *p) {
     return o;
 }
 
+static json_t *field_to_json(const void *record, const phev_field *f) {
+    const char *at = (const char *)record + f->offset;
+    switch (f->kind) {
+    case PHEV_FIELD_REAL:
+        return phev_json_number(phev_field_get(record, f));
+    case PHEV_FIELD_INT:
+    case PHEV_FIELD_LONG:
+        return json_integer((json_int_t)phev_field_get(record, f));
+    case PHEV_FIELD_BOOL:
+        return json_boolean(phev_field_get(record, f) != 0.0);
+    case PHEV_FIELD_TEXT:
+        return json_string(at);
+    case PHEV_FIELD_NAME:
+        return phev_json_string_or_null(*(const char *const *)at);
+    }
+    return json_null();
+}
+
+static void fields_to_json(json_t *o, const void *record, const phev_field *fields) {
+    for (const phev_field *f = fields; f->name; f++)
+        json_object_set_new(o, f->name, field_to_json(record, f));
+}
+
 json_t *phev_day_to_json(const phev_day_result *d, const phev_profile *profile) {
     json_t *o = json_object();
-    json_object_set_new(o, "day", json_integer(d->day));
-    json_object_set_new(o, "cycle", json_string(d->cycle));
-    set_num(o, "distance_km", d->distance_km);
-    set_num(o, "h2_kg", d->h2_kg);
-    set_num(o, "grid_kwh", d->grid_kwh);
-    set_num(o, "cost_h2", d->cost_h2);
-    set_num(o, "cost_battery", d->cost_battery);
-    set_num(o, "cost_grid", d->cost_grid);
-    set_num(o, "cost_fc", d->cost_fc);
-    set_num(o, "cost_replacement", d->replacement_cost);
-    json_object_set_new(o, "replaced", json_boolean(d->replaced));
-    set_num(o, "cost_total", d->cost_total);
-    set_num(o, "delta_b", d->delta_b);
-    set_num(o, "delta_fc", d->delta_fc);
-    set_num(o, "d_delta_b_cyc", d->d_delta_b_cyc);
-    set_num(o, "d_delta_b_cal", d->d_delta_b_cal);
-    set_num(o, "capacity_ah", d->capacity_ah);
-    set_num(o, "soc_start", d->soc_start);
-    set_num(o, "soc_end_drive", d->soc_end_drive);
-    set_num(o, "soc_min", d->soc_min);
-    set_num(o, "soc_next", d->soc_next);
-    set_num(o, "phi_dod_mean", d->phi_dod_mean);
-    set_num(o, "fc_hours", d->fc_hours);
-    json_object_set_new(o, "fc_starts", json_integer(d->fc_starts));
-    json_object_set_new(o, "infeasible_s", json_integer(d->infeasible_s));
-    set_num(o, "shortfall_kwh", d->shortfall_kwh);
-    json_object_set_new(o, "curtailed_s", json_integer(d->curtailed_s));
-    json_object_set_new(o, "soc_floor_hit", json_boolean(d->soc_floor_hit));
-    set_num(o, "wheel_kwh", d->wheel_kwh);
-    set_num(o, "battery_out_kwh", d->battery_out_kwh);
-    set_num(o, "battery_in_kwh", d->battery_in_kwh);
-    set_num(o, "fc_bus_kwh", d->fc_bus_kwh);
-    set_num(o, "stored_kwh", d->stored_kwh);
-    set_num(o, "charge_s", d->charge_s);
-    json_object_set_new(o, "charge_complete", json_boolean(d->charge_complete));
-    set_num(o, "objective", d->objective);
-    set_num(o, "dp_gap", d->dp_gap);
-    set_num(o, "compute_ms", d->compute_ms);
+    fields_to_json(o, d, phev_day_fields());
     if (profile) json_object_set_new(o, "profile", profile_to_json(profile));
     return o;
 }
@@ -74,24 +56,40 @@ json_t *phev_day_to_json(const phev_day_result *d, const phev_profile *profile) 
 json_t *phev_summary_to_json(const phev_summary *s, const char *strategy) {
     json_t *o = json_object();
     json_object_set_new(o, "strategy", json_string(strategy));
-    json_object_set_new(o, "days", json_integer(s->days));
-    json_object_set_new(o, "eol_reason", s->eol_reason ? json_string(s->eol_reason) : json_null());
-    set_num(o, "distance_km", s->distance_km);
-    set_num(o, "h2_kg", s->h2_kg);
-    set_num(o, "grid_kwh", s->grid_kwh);
-    set_num(o, "cost_h2", s->cost_h2);
-    set_num(o, "cost_battery", s->cost_battery);
-    set_num(o, "cost_grid", s->cost_grid);
-    set_num(o, "cost_fc", s->cost_fc);
-    set_num(o, "cost_replacement", s->cost_replacement);
-    set_num(o, "cost_total", s->cost_total);
-    set_num(o, "fc_hours", s->fc_hours);
-    json_object_set_new(o, "fc_starts", json_integer(s->fc_starts));
-    json_object_set_new(o, "infeasible_s", json_integer(s->infeasible_s));
-    json_object_set_new(o, "infeasible_days", json_integer(s->infeasible_days));
-    json_object_set_new(o, "replacements", json_integer(s->replacements));
-    set_num(o, "delta_b", s->delta_b);
-    set_num(o, "delta_fc", s->delta_fc);
-    set_num(o, "compute_ms", s->compute_ms);
+    fields_to_json(o, s, phev_summary_fields());
+    return o;
+}
+
+static void fields_from_json(const json_t *j, void *record, const phev_field *fields) {
+    for (const phev_field *f = fields; f->name; f++) {
+        const json_t *v = json_object_get(j, f->name);
+        char *at = (char *)record + f->offset;
+        if (phev_field_is_number(f))
+            phev_field_set(record, f,
+                           json_is_null(v)   ? NAN
+                           : json_is_true(v) ? 1.0
+                                             : json_number_value(v));
+        else if (f->kind == PHEV_FIELD_TEXT && json_is_string(v))
+            snprintf(at, PHEV_CYCLE_NAME_MAX, "%s", json_string_value(v));
+        else if (f->kind == PHEV_FIELD_NAME)
+            *(const char **)at =
+                json_is_string(v) ? phev_run_end_reason_named(json_string_value(v)) : NULL;
+    }
+}
+
+void phev_day_from_json(const json_t *j, phev_day_result *out) {
+    memset(out, 0, sizeof *out);
+    fields_from_json(j, out, phev_day_fields());
+}
+
+void phev_summary_from_json(const json_t *j, phev_summary *out) {
+    memset(out, 0, sizeof *out);
+    fields_from_json(j, out, phev_summary_fields());
+}
+
+json_t *phev_compare_ratios_to_json(const double r[PHEV_COMPARE_COSTS]) {
+    json_t *o = json_object();
+    for (int i = 0; i < PHEV_COMPARE_COSTS; i++)
+        json_object_set_new(o, phev_compare_cost_keys[i], phev_json_number(r[i]));
     return o;
 }

@@ -1,18 +1,11 @@
 #include "json_read.h"
 
+#include <float.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-json_t *phev_json_parsed(const char *text) {
-    json_t *j = text ? json_loads(text, 0, NULL) : NULL;
-    return j ? j : json_null();
-}
-
-json_t *phev_json_string_or_null(const char *s) {
-    return s ? json_string(s) : json_null();
-}
 
 void phev_pointer_join(char out[PHEV_POINTER_MAX], const char *base, const char *key) {
     size_t n = (size_t)snprintf(out, PHEV_POINTER_MAX, "%s/", base);
@@ -54,24 +47,50 @@ const char *phev_json_type_name(const json_t *j) {
     return "an unknown JSON value";
 }
 
-static int in_list(const char *key, const char *const *list) {
-    for (; *list; list++)
+int phev_key_in_list(const char *key, const char *const *list) {
+    for (; list && *list; list++)
         if (!strcmp(key, *list)) return 1;
     return 0;
 }
 
-int phev_jread_known_keys(const json_t *obj, const char *base, const char *const *allowed,
-                          phev_error *err) {
+int phev_jread_keys(const json_t *obj, const char *base, phev_key_accept_fn accept, const void *ctx,
+                    phev_error *err) {
     json_t *o = (json_t *)obj; /* jansson's iterators take no const; they do not modify */
     for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
         const char *key = json_object_iter_key(it);
-        if (json_object_iter_key_len(it) != strlen(key) || !in_list(key, allowed)) {
+        if (json_object_iter_key_len(it) != strlen(key) || !accept(key, ctx)) {
             char ptr[PHEV_POINTER_MAX];
             phev_pointer_join(ptr, base, key);
             return phev_fail(err, ptr, "unknown field '%s'", key);
         }
     }
     return 0;
+}
+
+typedef struct {
+    const char *const *a, *const *b;
+} two_lists;
+
+static int in_two_lists(const char *key, const void *ctx) {
+    const two_lists *l = ctx;
+    return phev_key_in_list(key, l->a) || phev_key_in_list(key, l->b);
+}
+
+int phev_jread_known_keys(const json_t *obj, const char *base, const char *const *allowed,
+                          phev_error *err) {
+    return phev_jread_known_keys2(obj, base, allowed, NULL, err);
+}
+
+int phev_jread_known_keys2(const json_t *obj, const char *base, const char *const *allowed,
+                           const char *const *more, phev_error *err) {
+    two_lists l = {allowed, more};
+    return phev_jread_keys(obj, base, in_two_lists, &l, err);
+}
+
+int phev_jread_missing(const char *base, const char *key, phev_error *err) {
+    char ptr[PHEV_POINTER_MAX];
+    phev_pointer_join(ptr, base, key);
+    return phev_fail(err, ptr, "missing field '%s'", key);
 }
 
 int phev_jread_object(const json_t *j, const char *ptr, phev_error *err) {
@@ -87,6 +106,17 @@ int phev_jread_number(const json_t *j, const char *ptr, double min, double max, 
     if (!isfinite(v) || v < min || v > max)
         return phev_fail(err, ptr, "must be in [%g, %g], got %g", min, max, v);
     *out = v;
+    return 0;
+}
+
+int phev_jread_real(const json_t *j, const char *ptr, double *out, phev_error *err) {
+    return phev_jread_number(j, ptr, -DBL_MAX, DBL_MAX, out, err);
+}
+
+int phev_jread_int32(const json_t *j, const char *ptr, int *out, phev_error *err) {
+    long long v;
+    if (phev_jread_int(j, ptr, INT_MIN, INT_MAX, &v, err)) return -1;
+    *out = (int)v;
     return 0;
 }
 
@@ -123,10 +153,11 @@ int phev_jread_string(const json_t *j, const char *ptr, size_t min_len, size_t m
         return phev_fail(err, ptr, "must be a string, got %s", phev_json_type_name(j));
     const char *s = json_string_value(j);
     size_t n = json_string_length(j);
-    if (strlen(s) != n) return phev_fail(err, ptr, "must not contain NUL characters");
+    if (strlen(s) != n) return phev_fail(err, ptr, "must not contain a NUL character");
     if (n < min_len || n > max_len)
-        return phev_fail(err, ptr, "must be %zu to %zu characters long, got %zu", min_len, max_len,
-                         n);
+        return min_len ? phev_fail(err, ptr, "must be %zu to %zu characters long, got %zu", min_len,
+                                   max_len, n)
+                       : phev_fail(err, ptr, "must be at most %zu characters, got %zu", max_len, n);
     memcpy(buf, s, n + 1);
     return 0;
 }

@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "cycle_json.h"
-#include "day_json.h"
+#include "json_write.h"
 #include "json_read.h"
 #include "vehicle_json.h"
 
@@ -117,11 +117,12 @@ static int read_real_member(const json_t *obj, const char *key, const char *base
 
 static int read_dp(const json_t *j, phev_run_params *p, phev_error *err) {
     if (phev_jread_object(j, "/dp", err) || phev_jread_known_keys(j, "/dp", dp_keys, err) ||
-        read_int_member(j, "decision_s", "/dp", 1, PHEV_DP_MAX_DECISION_S, &p->dp.decision_s,
-                        err) ||
-        read_int_member(j, "soc_points", "/dp", 3, PHEV_DP_MAX_SOC_POINTS, &p->dp.soc_points,
-                        err) ||
-        read_int_member(j, "u_points", "/dp", 2, PHEV_DP_MAX_U_POINTS, &p->dp.u_points, err) ||
+        read_int_member(j, "decision_s", "/dp", PHEV_DP_MIN_DECISION_S, PHEV_DP_MAX_DECISION_S,
+                        &p->dp.decision_s, err) ||
+        read_int_member(j, "soc_points", "/dp", PHEV_DP_MIN_SOC_POINTS, PHEV_DP_MAX_SOC_POINTS,
+                        &p->dp.soc_points, err) ||
+        read_int_member(j, "u_points", "/dp", PHEV_DP_MIN_U_POINTS, PHEV_DP_MAX_U_POINTS,
+                        &p->dp.u_points, err) ||
         read_int_member(j, "threads", "/dp", 1, PHEV_DP_MAX_THREADS, &p->dp.threads, err) ||
         read_real_member(j, "soc_grid_min", "/dp", 0.0, 1.0, 1, 0, &p->dp.soc_grid_min, err) ||
         read_real_member(j, "soc_grid_max", "/dp", 0.0, 1.0, 1, 0, &p->dp.soc_grid_max, err) ||
@@ -239,20 +240,7 @@ static const char *const snapshot_extra_keys[] = {"format", "vehicle", "prices",
                                                   "cycle",  "bank",    NULL};
 
 static int snapshot_keys(const json_t *snap, phev_error *err) {
-    json_t *o = (json_t *)snap;
-    for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
-        const char *key = json_object_iter_key(it);
-        int known = 0;
-        for (const char *const *k = snapshot_extra_keys; *k && !known; k++)
-            known = !strcmp(*k, key);
-        for (const char *const *k = param_keys; *k && !known; k++) known = !strcmp(*k, key);
-        if (!known) {
-            char ptr[PHEV_POINTER_MAX];
-            phev_pointer_join(ptr, "", key);
-            return phev_fail(err, ptr, "unknown field '%s'", key);
-        }
-    }
-    return 0;
+    return phev_jread_known_keys2(snap, "", snapshot_extra_keys, param_keys, err);
 }
 
 int phev_run_inputs_from_json(const json_t *snap, phev_run_inputs *in, phev_error *err) {
@@ -322,4 +310,22 @@ void phev_run_inputs_free(phev_run_inputs *in) {
     if (in->has_cycle) phev_cycle_free(&in->cycle);
     in->has_cycle = 0;
     phev_run_params_free(&in->params);
+}
+
+static json_t *dp_int(const char *name, int min, int max, int def) {
+    return json_pack("{s:s, s:i, s:i, s:i}", "name", name, "min", min, "max", max, "default", def);
+}
+
+json_t *phev_dp_schema_json(void) {
+    phev_dp_params d = phev_dp_params_default();
+    json_t *params = json_array();
+    json_array_append_new(
+        params, dp_int("decision_s", PHEV_DP_MIN_DECISION_S, PHEV_DP_MAX_DECISION_S, d.decision_s));
+    json_array_append_new(
+        params, dp_int("soc_points", PHEV_DP_MIN_SOC_POINTS, PHEV_DP_MAX_SOC_POINTS, d.soc_points));
+    json_array_append_new(
+        params, dp_int("u_points", PHEV_DP_MIN_U_POINTS, PHEV_DP_MAX_U_POINTS, d.u_points));
+    json_array_append_new(params, dp_int("threads", 1, PHEV_DP_MAX_THREADS, d.threads));
+    return json_pack("{s:o, s:i, s:f}", "params", params, "max_cells", PHEV_DP_MAX_CELLS,
+                     "max_state_seconds", PHEV_DP_MAX_STATE_SECONDS);
 }

@@ -53,6 +53,11 @@ json_t *phev_run_params_to_json(const phev_run_params *p);
 void phev_run_params_free(phev_run_params *p);
 /* The member names read by phev_run_params_from_json, NULL-terminated. */
 const char *const *phev_run_params_keys(void);
+
+/* The optimiser's grid settings with their limits and defaults (core/ddp.h), for clients:
+ * {"params": [{"name", "min", "max", "default"}, ...] (decision_s, soc_points, u_points,
+ * threads: the "dp" members a run body takes), "max_cells", "max_state_seconds"}. */
+json_t *phev_dp_schema_json(void);
 /* Whether the per-stage profile of `day` is kept (the last day is the caller's to add). */
 int phev_run_params_keeps_profile(const phev_run_params *p, int day);
 

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "day_json.h"
+#include "json_write.h"
 #include "json_read.h"
 #include "strategy.h"
 

@@ -3,101 +3,15 @@
 #include "wear_curves.h"
 
 #include <errno.h>
-#include <limits.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* JSON pointers are at most as long as phev_error.field; longer ones are cut there. */
+/* JSON pointers are at most as long as phev_error.field; longer ones are cut there. Values are
+ * read with json_read.h, so every codec words its errors alike. */
 #define POINTER_MAX PHEV_POINTER_MAX
-
-/* ------------------------------------------------------------------------------------------ */
-
-static const char *type_name(const json_t *j) {
-    switch (json_typeof(j)) {
-    case JSON_OBJECT:
-        return "an object";
-    case JSON_ARRAY:
-        return "an array";
-    case JSON_STRING:
-        return "a string";
-    case JSON_INTEGER:
-        return "an integer";
-    case JSON_REAL:
-        return "a real number";
-    case JSON_TRUE:
-    case JSON_FALSE:
-        return "a boolean";
-    case JSON_NULL:
-        return "null";
-    }
-    return "an unknown JSON value";
-}
-
-static int fail_unknown(phev_error *err, const char *base, const char *key) {
-    char ptr[POINTER_MAX];
-    phev_pointer_join(ptr, base, key);
-    return phev_fail(err, ptr, "unknown field '%s'", key);
-}
-
-static int fail_missing(phev_error *err, const char *base, const char *key) {
-    char ptr[POINTER_MAX];
-    phev_pointer_join(ptr, base, key);
-    return phev_fail(err, ptr, "missing field '%s'", key);
-}
-
-/* Calls accept(key) for every key of an object and fails on the first it refuses. Keys with an
- * embedded NUL are refused too: they could otherwise pass for their prefix. */
-static int reject_unknown_keys(const json_t *obj, const char *base,
-                               bool (*accept)(const char *key, const void *ctx), const void *ctx,
-                               phev_error *err) {
-    json_t *o = (json_t *)obj; /* jansson's iterators take no const, but do not modify */
-    for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
-        const char *key = json_object_iter_key(it);
-        if (json_object_iter_key_len(it) != strlen(key) || !accept(key, ctx))
-            return fail_unknown(err, base, key);
-    }
-    return 0;
-}
-
-/* The longest string that fits buf with its NUL, or an error naming ptr. */
-static int read_string(const json_t *j, const char *ptr, char *buf, size_t size, phev_error *err) {
-    if (!json_is_string(j)) return phev_fail(err, ptr, "must be a string, got %s", type_name(j));
-    size_t len = json_string_length(j);
-    const char *s = json_string_value(j);
-    if (strlen(s) != len) return phev_fail(err, ptr, "must not contain a NUL character");
-    if (len >= size)
-        return phev_fail(err, ptr, "must be at most %zu characters, got %zu", size - 1, len);
-    memcpy(buf, s, len + 1);
-    return 0;
-}
-
-static int read_number(const json_t *j, const char *ptr, double *out, phev_error *err) {
-    if (!json_is_number(j)) return phev_fail(err, ptr, "must be a number, got %s", type_name(j));
-    *out = json_number_value(j);
-    return 0;
-}
-
-/* Whole-valued reals (4.0, as Python writes them) count as integers; 4.5 does not. */
-static int read_int(const json_t *j, const char *ptr, int *out, phev_error *err) {
-    if (json_is_integer(j)) {
-        json_int_t n = json_integer_value(j);
-        if (n < INT_MIN || n > INT_MAX)
-            return phev_fail(err, ptr, "integer %" JSON_INTEGER_FORMAT " is out of range", n);
-        *out = (int)n;
-        return 0;
-    }
-    if (json_is_real(j)) {
-        double d = json_real_value(j);
-        if (d != floor(d) || d < INT_MIN || d > INT_MAX)
-            return phev_fail(err, ptr, "must be an integer, got %.17g", d);
-        *out = (int)d;
-        return 0;
-    }
-    return phev_fail(err, ptr, "must be an integer, got %s", type_name(j));
-}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Encoding                                                                                   */
@@ -198,7 +112,7 @@ fail:
 /* ------------------------------------------------------------------------------------------ */
 /* Decoding tables and maps                                                                   */
 
-static bool is_axis_key(const char *key, const void *ctx) {
+static int is_axis_key(const char *key, const void *ctx) {
     for (const char *const *k = ctx; *k; k++)
         if (!strcmp(key, *k)) return true;
     return false;
@@ -209,11 +123,11 @@ static int table_members(const json_t *j, const char *ptr, const char *const *ke
                          const json_t **found, phev_error *err) {
     if (!json_is_object(j))
         return phev_fail(err, ptr, "must be an object with arrays %s, got %s",
-                         keys[2] ? "x, y and z" : "x and y", type_name(j));
-    if (reject_unknown_keys(j, ptr, is_axis_key, keys, err)) return -1;
+                         keys[2] ? "x, y and z" : "x and y", phev_json_type_name(j));
+    if (phev_jread_keys(j, ptr, is_axis_key, keys, err)) return -1;
     for (int i = 0; keys[i]; i++) {
         found[i] = json_object_get(j, keys[i]);
-        if (!found[i]) return fail_missing(err, ptr, keys[i]);
+        if (!found[i]) return phev_jread_missing(ptr, keys[i], err);
     }
     return 0;
 }
@@ -222,7 +136,7 @@ static int table_members(const json_t *j, const char *ptr, const char *const *ke
 static int read_reals(const json_t *a, const char *ptr, int max, double *out, int *n,
                       phev_error *err) {
     if (!json_is_array(a))
-        return phev_fail(err, ptr, "must be an array of numbers, got %s", type_name(a));
+        return phev_fail(err, ptr, "must be an array of numbers, got %s", phev_json_type_name(a));
     size_t size = json_array_size(a);
     if (size == 0) return phev_fail(err, ptr, "must not be empty");
     if (size > (size_t)max)
@@ -230,7 +144,7 @@ static int read_reals(const json_t *a, const char *ptr, int max, double *out, in
     for (size_t i = 0; i < size; i++) {
         char elem[POINTER_MAX];
         phev_pointer_index(elem, ptr, i);
-        if (read_number(json_array_get(a, i), elem, &out[i], err)) return -1;
+        if (phev_jread_real(json_array_get(a, i), elem, &out[i], err)) return -1;
     }
     *n = (int)size;
     return 0;
@@ -258,7 +172,7 @@ static int read_table(const json_t *j, const char *ptr, phev_table *out, phev_er
 /* z must hold one row per x, each with one value per y. */
 static int read_map_rows(const json_t *z, const char *ptr, phev_map *m, phev_error *err) {
     if (!json_is_array(z))
-        return phev_fail(err, ptr, "must be an array of rows, got %s", type_name(z));
+        return phev_fail(err, ptr, "must be an array of rows, got %s", phev_json_type_name(z));
     if (json_array_size(z) != (size_t)m->nx)
         return phev_fail(err, ptr, "must have %d rows (one per x), got %zu", m->nx,
                          json_array_size(z));
@@ -299,7 +213,7 @@ static int read_map(const json_t *j, const char *ptr, phev_map *out, phev_error 
 static int read_choice(const json_t *j, const char *ptr, const phev_param *p, int *out,
                        phev_error *err) {
     char name[64], known[256] = "";
-    if (read_string(j, ptr, name, sizeof name, err)) return -1;
+    if (phev_jread_string(j, ptr, 0, sizeof name - 1, name, err)) return -1;
     size_t used = 0;
     for (int i = 0; p->choices[i]; i++) {
         if (!strcmp(name, p->choices[i])) {
@@ -323,7 +237,7 @@ static bool has_named_curves(const char *field) {
 static int read_named_table(const json_t *j, const char *ptr, const phev_param *p, phev_table *out,
                             phev_error *err) {
     char name[64];
-    if (read_string(j, ptr, name, sizeof name, err)) return -1;
+    if (phev_jread_string(j, ptr, 0, sizeof name - 1, name, err)) return -1;
     return phev_wear_curve(p->name, name, ptr, out, err);
 }
 
@@ -333,9 +247,9 @@ static int read_param(const json_t *j, const phev_param *p, phev_vehicle *v, phe
     void *at = param_out(v, p);
     switch (p->kind) {
     case PHEV_PARAM_NUMBER:
-        return read_number(j, ptr, at, err);
+        return phev_jread_real(j, ptr, at, err);
     case PHEV_PARAM_INT:
-        return read_int(j, ptr, at, err);
+        return phev_jread_int32(j, ptr, at, err);
     case PHEV_PARAM_TABLE:
         return json_is_string(j) && has_named_curves(p->name) ? read_named_table(j, ptr, p, at, err)
                                                               : read_table(j, ptr, at, err);
@@ -347,7 +261,7 @@ static int read_param(const json_t *j, const phev_param *p, phev_vehicle *v, phe
     return phev_fail(err, ptr, "parameter of an unknown kind");
 }
 
-static bool is_param_of_group(const char *key, const void *group) {
+static int is_param_of_group(const char *key, const void *group) {
     for (const phev_param *p = phev_vehicle_params(); p->name; p++)
         if (!strcmp(p->group, group) && !strcmp(p->name, key)) return true;
     return false;
@@ -359,7 +273,7 @@ static bool is_group(const char *key) {
     return false;
 }
 
-static bool is_vehicle_key(const char *key, const void *ctx) {
+static int is_vehicle_key(const char *key, const void *ctx) {
     (void)ctx;
     return !strcmp(key, "name") || !strcmp(key, "base") || is_group(key);
 }
@@ -368,18 +282,19 @@ static bool is_vehicle_key(const char *key, const void *ctx) {
 static int read_group(const json_t *root, const char *group, bool have_base, phev_vehicle *v,
                       phev_error *err) {
     const json_t *g = json_object_get(root, group);
-    if (!g) return have_base ? 0 : fail_missing(err, "", group);
+    if (!g) return have_base ? 0 : phev_jread_missing("", group, err);
     char ptr[POINTER_MAX];
     phev_pointer_join(ptr, "", group);
-    if (!json_is_object(g)) return phev_fail(err, ptr, "must be an object, got %s", type_name(g));
-    if (reject_unknown_keys(g, ptr, is_param_of_group, group, err)) return -1;
+    if (!json_is_object(g))
+        return phev_fail(err, ptr, "must be an object, got %s", phev_json_type_name(g));
+    if (phev_jread_keys(g, ptr, is_param_of_group, group, err)) return -1;
     for (const phev_param *p = phev_vehicle_params(); p->name; p++) {
         if (strcmp(p->group, group)) continue;
         const json_t *value = json_object_get(g, p->name);
         if (!value) {
             /* an enum left out takes its first value (files written before it existed) */
             if (have_base || p->kind == PHEV_PARAM_ENUM) continue;
-            return fail_missing(err, ptr, p->name);
+            return phev_jread_missing(ptr, p->name, err);
         }
         if (read_param(value, p, v, err)) return -1;
     }
@@ -407,7 +322,7 @@ static void list_vehicle_presets(char *buf, size_t size) {
 
 static int start_from_base(const json_t *base, phev_vehicle *v, phev_error *err) {
     char name[64];
-    if (read_string(base, "/base", name, sizeof name, err)) return -1;
+    if (phev_jread_string(base, "/base", 0, sizeof name - 1, name, err)) return -1;
     if (phev_vehicle_preset(name, v, NULL)) {
         char names[256];
         list_vehicle_presets(names, sizeof names);
@@ -419,14 +334,14 @@ static int start_from_base(const json_t *base, phev_vehicle *v, phev_error *err)
 int phev_vehicle_from_json(const json_t *j, phev_vehicle *out, phev_error *err) {
     if (!json_is_object(j))
         return phev_fail(err, "/vehicle", "a vehicle must be a JSON object, got %s",
-                         j ? type_name(j) : "nothing");
-    if (reject_unknown_keys(j, "", is_vehicle_key, NULL, err)) return -1;
+                         j ? phev_json_type_name(j) : "nothing");
+    if (phev_jread_keys(j, "", is_vehicle_key, NULL, err)) return -1;
     phev_vehicle v;
     memset(&v, 0, sizeof v);
     const json_t *base = json_object_get(j, "base");
     if (base && start_from_base(base, &v, err)) return -1;
     const json_t *name = json_object_get(j, "name");
-    if (name && read_string(name, "/name", v.name, sizeof v.name, err)) return -1;
+    if (name && phev_jread_string(name, "/name", 0, sizeof v.name - 1, v.name, err)) return -1;
     if (read_groups(j, base != NULL, &v, err) || phev_vehicle_check(&v, err)) return -1;
     memcpy(out, &v, sizeof v); /* bytewise, padding included, so that copies memcmp equal */
     return 0;
@@ -484,7 +399,7 @@ json_t *phev_prices_to_json(const phev_prices *p) {
     return o;
 }
 
-static bool is_price_key(const char *key, const void *ctx) {
+static int is_price_key(const char *key, const void *ctx) {
     (void)ctx;
     if (!strcmp(key, "base") || !strcmp(key, "currency")) return true;
     for (size_t i = 0; i < N_PRICE_FIELDS; i++)
@@ -503,22 +418,21 @@ static int set_currency(const char *code, const char *ptr, phev_prices *p, phev_
 }
 
 static int read_currency(const json_t *j, const char *ptr, phev_prices *p, phev_error *err) {
-    if (!json_is_string(j)) return phev_fail(err, ptr, "must be a string, got %s", type_name(j));
-    if (strlen(json_string_value(j)) != json_string_length(j))
-        return phev_fail(err, ptr, "must not contain a NUL character");
-    return set_currency(json_string_value(j), ptr, p, err);
+    char code[sizeof p->currency];
+    if (phev_jread_string(j, ptr, 1, sizeof code - 1, code, err)) return -1;
+    return set_currency(code, ptr, p, err);
 }
 
 int phev_prices_from_json(const json_t *j, phev_prices *out, phev_error *err) {
     if (!json_is_object(j))
         return phev_fail(err, "/prices", "prices must be a JSON object, got %s",
-                         j ? type_name(j) : "nothing");
-    if (reject_unknown_keys(j, "", is_price_key, NULL, err)) return -1;
+                         j ? phev_json_type_name(j) : "nothing");
+    if (phev_jread_keys(j, "", is_price_key, NULL, err)) return -1;
     phev_prices p = phev_prices_default();
     const json_t *base = json_object_get(j, "base");
     if (base) {
         char name[16];
-        if (read_string(base, "/base", name, sizeof name, err)) return -1;
+        if (phev_jread_string(base, "/base", 0, sizeof name - 1, name, err)) return -1;
         if (prices_preset(name, &p))
             return phev_fail(err, "/base", "unknown prices '%s' (known: default, paper1)", name);
     }
@@ -526,7 +440,7 @@ int phev_prices_from_json(const json_t *j, phev_prices *out, phev_error *err) {
         const json_t *value = json_object_get(j, price_fields[i].field);
         char ptr[POINTER_MAX];
         phev_pointer_join(ptr, "", price_fields[i].field);
-        if (value && read_number(value, ptr, price_at(&p, &price_fields[i]), err)) return -1;
+        if (value && phev_jread_real(value, ptr, price_at(&p, &price_fields[i]), err)) return -1;
     }
     const json_t *currency = json_object_get(j, "currency");
     if (currency && read_currency(currency, "/currency", &p, err)) return -1;
@@ -667,11 +581,6 @@ int phev_prices_load(const char *name_or_path_or_spec, phev_prices *out, phev_er
 
 /* ------------------------------------------------------------------------------------------ */
 /* Dumping and the schema                                                                     */
-
-char *phev_json_dump(const json_t *j, int indent) {
-    size_t layout = indent > 0 ? JSON_INDENT(indent > 31 ? 31 : indent) : JSON_COMPACT;
-    return json_dumps(j, JSON_REAL_PRECISION(17) | JSON_ENCODE_ANY | layout);
-}
 
 static const char *kind_name(phev_param_kind kind) {
     switch (kind) {

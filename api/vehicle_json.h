@@ -7,6 +7,7 @@
 #include <jansson.h>
 
 #include "error.h"
+#include "json_write.h" /* phev_json_dump, for the files these codecs write */
 #include "prices.h"
 #include "vehicle.h"
 
@@ -37,11 +38,6 @@ int phev_vehicle_load(const char *name_or_path, phev_vehicle *out, phev_error *e
 /* "default" or "paper1", a JSON file (ends in ".json" or contains a '/'), or a key=value spec
  * (phev_prices_from_spec, so a spec overrides *out as given: initialise it first). */
 int phev_prices_load(const char *name_or_path_or_spec, phev_prices *out, phev_error *err);
-
-/* Serialises with 17 significant digits, so that every double reads back bit-exact: compact on
- * one line when indent is 0, else pretty-printed with that many spaces (for files). Returns a
- * malloc'd string to free(), or NULL if out of memory. */
-char *phev_json_dump(const json_t *j, int indent);
 
 /* The parameter schema for documentation: an array of {"path", "group", "name", "kind", "unit",
  * "doc"} with kind "number", "integer", "table" or "map" (and "max_points" for the last two). */

@@ -9,7 +9,7 @@
 #include "compare.h"
 #include "lifetime.h"
 
-#define PHEV_CLI_MAX_STRATEGIES PHEV_COMPARE_MAX_RUNS
+#define PHEV_CLI_MAX_STRATEGIES PHEV_COMPARE_MAX_SPECS
 
 typedef struct {
     phev_vehicle vehicle;

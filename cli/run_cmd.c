@@ -57,13 +57,6 @@ int phev_cmd_run(int argc, char **argv) {
     return rc ? report(&err, rc) : 0;
 }
 
-static json_t *ratios_json(const double *r) {
-    json_t *o = json_object();
-    for (int i = 0; i < PHEV_COMPARE_COSTS; i++)
-        json_object_set_new(o, phev_compare_cost_keys[i], phev_json_number(r[i]));
-    return o;
-}
-
 static void fmt_ratio(char *buf, size_t n, double r) {
     if (isnan(r))
         snprintf(buf, n, "%8s", "-");
@@ -126,9 +119,10 @@ static void print_compare_json(const phev_cli_options *o, const phev_compare_row
         const phev_compare_row *r = &rows[s];
         json_t *j = phev_summary_to_json(&r->summary, phev_strategy_name(o->strategies[s]));
         json_object_set_new(j, "followed_trace", json_boolean(r->followed_trace));
-        json_object_set_new(j, "relative_total", ratios_json(r->relative_total));
+        json_object_set_new(j, "relative_total", phev_compare_ratios_to_json(r->relative_total));
         json_object_set_new(j, "relative_same_day",
-                            r->has_same_day ? ratios_json(r->relative_same_day) : json_null());
+                            r->has_same_day ? phev_compare_ratios_to_json(r->relative_same_day)
+                                            : json_null());
         json_array_append_new(arr, j);
     }
     json_t *wrap = json_object();

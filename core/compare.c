@@ -84,10 +84,10 @@ static void on_run_day(void *ctx, const phev_day_result *d, const phev_profile *
 
 int phev_compare_runs(const phev_run_spec *specs, int n, phev_compare_day_fn on_day, void *ctx,
                       phev_compare_row *rows, phev_error *err) {
-    if (n < 1 || n > PHEV_COMPARE_MAX_RUNS)
-        return phev_fail(err, "/strategies", "compare needs 1 to %d runs", PHEV_COMPARE_MAX_RUNS);
+    if (n < 1 || n > PHEV_COMPARE_MAX_SPECS)
+        return phev_fail(err, "/strategies", "compare needs 1 to %d runs", PHEV_COMPARE_MAX_SPECS);
     phev_cost_history base = {0, 0, NULL, {0}};
-    phev_summary sums[PHEV_COMPARE_MAX_RUNS];
+    phev_summary sums[PHEV_COMPARE_MAX_SPECS];
     int rc = 0;
     for (int i = 0; i < n && !rc; i++) {
         run_ctx c = {i == 0 ? &base : NULL, 0, on_day, ctx, i};

@@ -8,8 +8,8 @@
 #include "error.h"
 #include "lifetime.h"
 
-#define PHEV_COMPARE_COSTS 5 /* h2, battery (pack replacements included), grid, fc, total */
-#define PHEV_COMPARE_MAX_RUNS 8
+#define PHEV_COMPARE_COSTS 5     /* h2, battery (pack replacements included), grid, fc, total */
+#define PHEV_COMPARE_MAX_SPECS 8 /* runs phev_compare_runs computes in one call */
 
 extern const char *const phev_compare_cost_keys[PHEV_COMPARE_COSTS];
 

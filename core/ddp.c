@@ -71,15 +71,15 @@ static int n_stages_for(int n_steps, int decision_s) {
 }
 
 int phev_dp_check(const phev_dp_params *p, int n_steps, phev_error *err) {
-    if (p->decision_s < 1 || p->decision_s > PHEV_DP_MAX_DECISION_S)
-        return phev_fail(err, "/dp/decision_s", "must be 1 to %d s, got %d", PHEV_DP_MAX_DECISION_S,
-                         p->decision_s);
-    if (p->soc_points < 3 || p->soc_points > PHEV_DP_MAX_SOC_POINTS)
-        return phev_fail(err, "/dp/soc_points", "must be 3 to %d, got %d", PHEV_DP_MAX_SOC_POINTS,
-                         p->soc_points);
-    if (p->u_points < 2 || p->u_points > PHEV_DP_MAX_U_POINTS)
-        return phev_fail(err, "/dp/u_points", "must be 2 to %d, got %d", PHEV_DP_MAX_U_POINTS,
-                         p->u_points);
+    if (p->decision_s < PHEV_DP_MIN_DECISION_S || p->decision_s > PHEV_DP_MAX_DECISION_S)
+        return phev_fail(err, "/dp/decision_s", "must be %d to %d s, got %d",
+                         PHEV_DP_MIN_DECISION_S, PHEV_DP_MAX_DECISION_S, p->decision_s);
+    if (p->soc_points < PHEV_DP_MIN_SOC_POINTS || p->soc_points > PHEV_DP_MAX_SOC_POINTS)
+        return phev_fail(err, "/dp/soc_points", "must be %d to %d, got %d", PHEV_DP_MIN_SOC_POINTS,
+                         PHEV_DP_MAX_SOC_POINTS, p->soc_points);
+    if (p->u_points < PHEV_DP_MIN_U_POINTS || p->u_points > PHEV_DP_MAX_U_POINTS)
+        return phev_fail(err, "/dp/u_points", "must be %d to %d, got %d", PHEV_DP_MIN_U_POINTS,
+                         PHEV_DP_MAX_U_POINTS, p->u_points);
     if (!(p->reuse_tol >= 0.0 && p->reuse_tol <= PHEV_DP_MAX_REUSE_TOL))
         return phev_fail(err, "/dp/reuse_tol", "must be 0 (solve every day) to %g, got %g",
                          PHEV_DP_MAX_REUSE_TOL, p->reuse_tol);

@@ -19,9 +19,13 @@
 #include "ddp_kernel.h"
 #include "error.h"
 
+/* The grid's limits (served to clients by GET /presets as `dp_schema`, api/run_json.h). */
+#define PHEV_DP_MIN_SOC_POINTS 3
 #define PHEV_DP_MAX_SOC_POINTS 1001
+#define PHEV_DP_MIN_U_POINTS 2
 #define PHEV_DP_MAX_U_POINTS 51
 #define PHEV_DP_MAX_THREADS 64
+#define PHEV_DP_MIN_DECISION_S 1
 #define PHEV_DP_MAX_DECISION_S 3600
 #define PHEV_DP_MAX_REUSE_TOL 0.1
 /* stages x levels x grid points held in memory at once (3 doubles each) */

@@ -129,12 +129,20 @@ static int day_cycle(phev_run *r, int day, const phev_cycle **cycle, phev_error 
     return 0;
 }
 
+static const char *const end_reasons[] = {"battery", "fuelcell", "max_days"};
+
 const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d,
                                 int day_count) {
-    if (d->delta_b >= 1.0 && spec->replace_at == 0.0) return "battery";
-    if (d->delta_fc >= 1.0) return "fuelcell";
+    if (d->delta_b >= 1.0 && spec->replace_at == 0.0) return end_reasons[0];
+    if (d->delta_fc >= 1.0) return end_reasons[1];
     int cap = spec->max_days > 0 ? spec->max_days : PHEV_MAX_DAYS;
-    if (day_count >= cap) return "max_days";
+    if (day_count >= cap) return end_reasons[2];
+    return NULL;
+}
+
+const char *phev_run_end_reason_named(const char *name) {
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(name, end_reasons[i])) return end_reasons[i];
     return NULL;
 }
 
@@ -200,6 +208,51 @@ void phev_summary_add(phev_summary *s, const phev_day_result *d) {
     s->compute_ms += d->compute_ms;
 }
 
+/* The next day, its profile filled when wanted, and always on the last day. */
+static int next_day(phev_run *r, phev_profile *profile, const phev_run_hooks *h, phev_day_result *d,
+                    int *filled, phev_error *err) {
+    phev_run_carry before = r->carry;
+    int want = profile && (!h->wants_profile || h->wants_profile(h->ctx, before.day + 1));
+    int rc = phev_run_next(r, d, want ? profile : NULL, err);
+    *filled = want;
+    if (rc == 1 && profile && !want && d->day > 0) {
+        phev_day_result again;
+        phev_run_restore(r, &before);
+        if (phev_run_next(r, &again, profile, err) < 0) return -1;
+        *filled = 1;
+    }
+    return rc;
+}
+
+int phev_run_continue(phev_run *run, phev_profile *profile, const phev_run_hooks *hooks,
+                      phev_summary *sum, phev_error *err) {
+    static const phev_run_hooks none = {NULL, NULL, NULL};
+    const phev_run_hooks *h = hooks ? hooks : &none;
+    for (;;) {
+        if (phev_cancel_requested(run->spec.cancel))
+            return phev_fail(err, PHEV_CANCELLED_FIELD, "stopped after day %d", sum->days);
+        phev_day_result d;
+        int filled, rc = next_day(run, profile, h, &d, &filled, err);
+        if (rc < 0) return -1;
+        phev_summary_add(sum, &d);
+        if (rc == 1) sum->eol_reason = phev_run_end_reason(&run->spec, &d, d.day);
+        int stop = h->on_day ? h->on_day(h->ctx, &d, filled ? profile : NULL) : 0;
+        if (stop) return stop;
+        if (rc == 1) return 0;
+    }
+}
+
+typedef struct {
+    phev_day_fn on_day;
+    void *ctx;
+} to_end_ctx;
+
+static int to_end_day(void *ctx, const phev_day_result *d, const phev_profile *p) {
+    const to_end_ctx *c = ctx;
+    if (c->on_day) c->on_day(c->ctx, d, p);
+    return 0;
+}
+
 int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_day, void *ctx,
                     phev_summary *sum, phev_error *err) {
     phev_run *run;
@@ -214,19 +267,9 @@ int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_
         }
         pp = &prof;
     }
-    int rc;
-    phev_day_result d;
-    do {
-        if (phev_cancel_requested(spec->cancel)) {
-            rc = phev_fail(err, PHEV_CANCELLED_FIELD, "stopped after day %d", sum->days);
-            break;
-        }
-        rc = phev_run_next(run, &d, pp, err);
-        if (rc < 0) break;
-        phev_summary_add(sum, &d);
-        if (on_day) on_day(ctx, &d, pp);
-        if (rc == 1) sum->eol_reason = phev_run_end_reason(spec, &d, d.day);
-    } while (rc == 0);
+    to_end_ctx c = {on_day, ctx};
+    phev_run_hooks hooks = {NULL, to_end_day, &c};
+    int rc = phev_run_continue(run, pp, &hooks, sum, err);
     if (pp) phev_profile_free(pp);
     phev_run_destroy(run);
     return rc < 0 ? -2 : 0;

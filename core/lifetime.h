@@ -82,6 +82,25 @@ void phev_summary_add(phev_summary *s, const phev_day_result *d);
 /* Called after each day of phev_run_to_end with its profile (NULL unless asked for). */
 typedef void (*phev_day_fn)(void *ctx, const phev_day_result *d, const phev_profile *p);
 
+/* What a caller of phev_run_continue hooks into its days. */
+typedef struct {
+    /* Whether day `day` fills the profile; NULL: every day does. The last day always does (it is
+     * known to be the last only once computed, so it is then computed again from the carry
+     * before it, with its profile: the engine is deterministic, the day is the same). */
+    int (*wants_profile)(void *ctx, int day);
+    /* After each day, with eol_reason of *sum already set on the last one and `p` the profile if
+     * this day filled it, else NULL. Nonzero stops the run after this day. May be NULL. */
+    int (*on_day)(void *ctx, const phev_day_result *d, const phev_profile *p);
+    void *ctx;
+} phev_run_hooks;
+
+/* The one loop of days: continues `run` from its carry to its end, adding each day into *sum
+ * (which holds the sums of the days before) and handing it to the hooks; `profile` may be NULL.
+ * Asks the spec's cancel before each day. Returns 0 when the run ended, the on_day hook's value
+ * when it stopped the run, -1 on error (err set; a cancel is PHEV_CANCELLED_FIELD). */
+int phev_run_continue(phev_run *run, phev_profile *profile, const phev_run_hooks *hooks,
+                      phev_summary *sum, phev_error *err);
+
 /* Runs a spec to its end, summing its days into *sum (eol_reason set) and handing each to
  * on_day (may be NULL). Returns 0; -1 if the spec is refused (bad input, err names the field);
  * -2 if a day fails. */
@@ -89,5 +108,7 @@ int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_
                     phev_summary *sum, phev_error *err);
 /* The end-of-life reason after a day, or NULL if the run goes on. */
 const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d, int day_count);
+/* The engine's own end-of-life reason spelled `name` (for summaries read back), or NULL. */
+const char *phev_run_end_reason_named(const char *name);
 
 #endif

@@ -223,8 +223,8 @@ typedef struct {
 typedef struct {
     day_record *days;
     int n, cap;
-    phev_day_result first[PHEV_COMPARE_MAX_RUNS];
-    long starts[PHEV_COMPARE_MAX_RUNS];
+    phev_day_result first[PHEV_COMPARE_MAX_SPECS];
+    long starts[PHEV_COMPARE_MAX_SPECS];
     int failed;
 } day_log;
 

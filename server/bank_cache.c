@@ -109,7 +109,7 @@ static int build_preset(const void *arg, phev_bank *out, phev_error *err) {
 
 /* The cache key of a definition: the SHA-256 of its compact text; -1 when out of memory. */
 static int definition_key(const json_t *definition, char key[80]) {
-    char *text = json_dumps(definition, PHEV_BANK_JSON_FLAGS | JSON_SORT_KEYS);
+    char *text = json_dumps(definition, PHEV_JSON_FLAGS | JSON_SORT_KEYS);
     if (!text) return -1;
     snprintf(key, 80, "def:");
     phev_sha256_hex(text, strlen(text), key + 4);

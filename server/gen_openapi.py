@@ -3,8 +3,8 @@
 changing an endpoint in server/routes.c; the API tests check that the two list the same routes).
 
 Usage: PHEVLIFE_BIN=build/phevlife python3 server/gen_openapi.py
-The binary is only run to read the field names of a day object. The build never needs this
-script: the generated file is committed."""
+The binary is only run to read the fields of a day and of a summary object (and the strategy
+parameters). The build never needs this script: the generated file is committed."""
 import json, os
 HERE = os.path.dirname(os.path.abspath(__file__))
 BIN = os.environ.get("PHEVLIFE_BIN", os.path.join(HERE, "..", "build", "phevlife"))
@@ -125,9 +125,12 @@ op("/api/v1/replace-studies/{id}/cancel", "post", "Cancel a queued or running re
 
 # the day object's fields, read from the engine itself (`phevlife run` prints them)
 import subprocess
-_day = json.loads(subprocess.run([BIN, "run", "--vehicle", "sedan-lfp", "--cycle", "udds", "--strategy", "cdcs", "--days", "1"],
-                                 capture_output=True, text=True, check=True).stdout.splitlines()[0])
+_lines = subprocess.run([BIN, "run", "--vehicle", "sedan-lfp", "--cycle", "udds", "--strategy", "cdcs", "--days", "1"],
+                        capture_output=True, text=True, check=True).stdout.splitlines()
+_day = json.loads(_lines[0])
 day_fields = list(_day.keys())
+# and the summary's, from the same field table (core/fields.c), printed on the last line
+_summary = json.loads(_lines[-1])["summary"]
 # the strategy parameters and settings, from the table the CLI and the API share
 _sp = json.loads(subprocess.run([BIN, "presets", "--strategy-params"], capture_output=True, text=True, check=True).stdout)
 strategy_params = {"setting": {"type": "string", "enum": [x["name"] for x in _sp["settings"]],
@@ -135,8 +138,8 @@ strategy_params = {"setting": {"type": "string", "enum": [x["name"] for x in _sp
 for x in _sp["params"]:
     strategy_params[x["name"]] = ({"type": "boolean", "description": x["doc"]} if x["type"] == "flag" else
                                   {"type": "number", "minimum": x["min"], "maximum": x["max"], "default": x["default"], "description": x["doc"]})
-def typ(f):
-    v = _day[f]
+def typ(f, sample=None):
+    v = (_day if sample is None else sample)[f]
     if isinstance(v, bool): return boolean
     if isinstance(v, int): return integer
     if isinstance(v, str): return string
@@ -144,13 +147,14 @@ def typ(f):
 schemas = {
  "Problem": {"type": "object", "description": "RFC 7807 problem details.", "required": ["type", "title", "status", "detail"], "properties": {"type": string, "title": string, "status": integer, "detail": string, "pointer": {"type": "string", "description": "JSON pointer (RFC 6901) of the offending body member, for 422."}, "parameter": {"type": "string", "description": "The offending query parameter, for 400."}}},
  "Health": {"type": "object", "properties": {"status": {"type": "string", "enum": ["ok", "degraded", "stopping"]}, "database": boolean, "writable": {"type": "boolean", "description": "Whether the store takes writes (probed while it did not)."}, "store_error": {"type": "string", "nullable": True, "description": "Why writes fail: the database's message (a full disk, a read-only file) or a deleted write-ahead log."}, "workers": integer}},
- "Presets": {"type": "object", "properties": {"vehicles": {"type": "array", "items": {"type": "object"}}, "prices": {"type": "array", "items": {"type": "object"}}, "cycles": {"type": "array", "items": ref("CycleInfo")}, "banks": {"type": "array", "items": {"type": "object"}}, "strategies": {"type": "array", "items": ref("Strategy")}, "vehicle_schema": {"type": "array", "items": {"type": "object"}}}},
+ "Presets": {"type": "object", "properties": {"vehicles": {"type": "array", "items": {"type": "object", "properties": {"name": string, "description": string, "prices": string, "vehicle": ref("Vehicle"), "pack_kwh": {"type": "number", "description": "Nominal pack energy (kWh) as the engine prices its wear with."}}}}, "prices": {"type": "array", "items": {"type": "object"}}, "cycles": {"type": "array", "items": ref("CycleInfo")}, "banks": {"type": "array", "items": {"type": "object"}}, "strategies": {"type": "array", "items": ref("Strategy")}, "vehicle_schema": {"type": "array", "items": {"type": "object"}},
+    "dp_schema": {"type": "object", "description": "The optimiser's grid settings a run body's `dp` takes, with the engine's limits and defaults.", "properties": {"params": {"type": "array", "items": {"type": "object", "properties": {"name": string, "min": num, "max": num, "default": num}}}, "max_cells": integer, "max_state_seconds": num}}}},
  "Team": {"type": "object", "properties": {"id": string, "name": string, "created_at": {"type": "string", "format": "date-time"}}},
  "TeamCreated": {"type": "object", "properties": {"id": string, "name": string, "token": {"type": "string", "description": "Shown once; only its SHA-256 is stored."}}},
  "TeamPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Team")}, "next": {"type": "string", "nullable": True}}},
  "Vehicle": {"type": "object", "description": "A complete vehicle, or a partial one with `base` (docs/json-formats.md). Groups: drivetrain, battery, fuelcell, charger.", "properties": {"name": {"type": "string", "maxLength": 63}, "base": {"type": "string", "enum": ["sedan-lfp", "lsv-leadacid"]}, "drivetrain": {"type": "object"}, "battery": {"type": "object"}, "fuelcell": {"type": "object"}, "charger": {"type": "object"}}},
  "Prices": {"type": "object", "additionalProperties": False, "properties": {"base": {"type": "string", "enum": ["default", "paper1"]}, "h2_per_kg": {"type": "number", "minimum": 0, "maximum": 1e6}, "battery_per_kwh": {"type": "number", "minimum": 0, "maximum": 1e6}, "grid_per_kwh": {"type": "number", "minimum": 0, "maximum": 1e6}, "fc_per_kw": {"type": "number", "minimum": 0, "maximum": 1e6}, "currency": {"type": "string", "minLength": 1, "maxLength": 7}}},
- "LibraryItem": {"type": "object", "properties": {"id": string, "name": string, "created_at": string, "vehicle": ref("Vehicle"), "prices": ref("Prices")}},
+ "LibraryItem": {"type": "object", "properties": {"id": string, "name": string, "created_at": string, "vehicle": ref("Vehicle"), "prices": ref("Prices"), "pack_kwh": {"type": "number", "description": "Vehicles: nominal pack energy (kWh) as the engine prices its wear with."}}},
  "LibraryPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("LibraryItem")}, "next": {"type": "string", "nullable": True}}},
  "CycleUpload": {"type": "object", "required": ["name", "speed_kmh"], "additionalProperties": False, "properties": {"name": {"type": "string", "minLength": 1, "maxLength": 63}, "speed_kmh": {"type": "array", "minItems": 2, "maxItems": 86401, "items": {"type": "number", "minimum": 0, "maximum": 250}, "description": "One speed per second from t = 0."}}},
  "CycleInfo": {"type": "object", "properties": {"id": string, "builtin": boolean, "name": string, "samples": integer, "driving_s": integer, "parked_s": num, "n_pauses": integer, "distance_km": num, "max_speed_kmh": num, "mean_speed_kmh": num, "description": string, "pauses": {"type": "array", "items": {"type": "object", "properties": {"at": integer, "duration_s": num}}}, "speed_kmh": {"type": "array", "items": num}}},
@@ -182,7 +186,7 @@ schemas = {
     "replace_at": {"type": "number", "minimum": 0, "maximum": 1, "default": 0},
     "profile_days": {"type": "array", "maxItems": 100, "items": {"type": "integer", "minimum": 1, "maximum": 20000}},
     "shared": {"type": "boolean", "default": False}, "share_snapshot": {"type": "boolean", "default": False, "description": "With `shared`: other teams may read the frozen inputs too (`?snapshot=true`)."}, "tags": ref("Tags")}},
- "Summary": {"type": "object", "nullable": True, "description": "The summary `phevlife run` prints.", "properties": {"strategy": string, "days": integer, "eol_reason": {"type": "string", "nullable": True}, **{k: nnum for k in ["distance_km", "h2_kg", "grid_kwh", "cost_h2", "cost_battery", "cost_grid", "cost_fc", "cost_replacement", "cost_total", "fc_hours", "delta_b", "delta_fc", "compute_ms"]}, "fc_starts": integer, "infeasible_s": integer, "infeasible_days": integer, "replacements": integer}},
+ "Summary": {"type": "object", "nullable": True, "description": "The summary `phevlife run` prints.", "properties": {**{f: typ(f, _summary) for f in _summary}, "eol_reason": {"type": "string", "nullable": True}}},
  "Run": {"type": "object", "properties": {"id": string, "name": string, "team": string, "team_name": string, "mine": boolean, "shared": boolean, "share_snapshot": boolean, "tags": ref("Tags"),
     "status": {"type": "string", "enum": ["queued", "running", "stalled", "done", "failed", "cancelled"], "description": "`stalled`: running, but its worker's writes fail (a full disk, a read-only database) and are retried with backoff; `error` says why, `eta_s` is null."}, "cancel_requested": boolean, "strategy": ref("Strategy"), "inputs": {"type": "object"},
     "max_days": integer, "days_done": integer, "progress": {"type": "number", "minimum": 0, "maximum": 1}, "eta_s": nnum, "eol_reason": {"type": "string", "nullable": True, "enum": ["battery", "fuelcell", "max_days", None]},

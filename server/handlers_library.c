@@ -76,10 +76,13 @@ static void on_get(void *ctx, const store_object_row *r) {
     get_ctx *g = ctx;
     g->out = item_json(g->k, r);
     if (!r->body) return;
-    if (g->k->kind == STORE_CYCLES)
-        add_cycle_body(g->out, r->body, g->samples);
-    else
-        json_object_set_new(g->out, g->k->member, json_loads(r->body, 0, NULL));
+    if (g->k->kind == STORE_CYCLES) return add_cycle_body(g->out, r->body, g->samples);
+    json_t *body = json_loads(r->body, 0, NULL);
+    phev_vehicle v;
+    if (g->k->kind == STORE_VEHICLES && !json_object_get(g->out, "pack_kwh") &&
+        !phev_vehicle_from_json(body, &v, NULL)) /* stored before its info carried it */
+        json_object_set_new(g->out, "pack_kwh", json_real(phev_battery_energy_kwh(&v.battery)));
+    json_object_set_new(g->out, g->k->member, body);
 }
 
 /* Replies with item `id_text` of the team (status 200, or 201 right after creating it). */
@@ -163,7 +166,8 @@ static void delete_item(phev_request *rq, phev_response *rs, const kind_info *k)
 /* ------------------------------------------------------------------------------------------ */
 /* Vehicles                                                                                   */
 
-static json_t *vehicle_info(const json_t *v) {
+/* The listed figures of a vehicle, its nominal pack energy the engine's (core/battery.h). */
+static json_t *vehicle_info(const json_t *v, const phev_vehicle *veh) {
     json_t *o = json_object();
     const json_t *b = json_object_get(v, "battery"), *fc = json_object_get(v, "fuelcell");
     const json_t *dt = json_object_get(v, "drivetrain");
@@ -172,6 +176,7 @@ static json_t *vehicle_info(const json_t *v) {
     json_object_set(o, "n_parallel", json_object_get(b, "n_parallel"));
     json_object_set(o, "cell_capacity_ah", json_object_get(b, "cell_capacity_ah"));
     json_object_set(o, "fc_power_max_w", json_object_get(fc, "power_max_w"));
+    json_object_set_new(o, "pack_kwh", json_real(phev_battery_energy_kwh(&veh->battery)));
     return o;
 }
 
@@ -185,7 +190,7 @@ void phev_h_vehicle_create(phev_request *rq, phev_response *rs) {
     if (rc) return phev_reply_invalid(rs, &err);
     json_t *full = phev_vehicle_to_json(&v);
     if (!full) return phev_reply_problem(rs, 500, NULL, "cannot encode the vehicle");
-    create(rq, rs, &VEHICLES, v.name[0] ? v.name : "vehicle", full, vehicle_info(full));
+    create(rq, rs, &VEHICLES, v.name[0] ? v.name : "vehicle", full, vehicle_info(full, &v));
 }
 
 void phev_h_vehicle_list(phev_request *rq, phev_response *rs) {

@@ -498,27 +498,6 @@ void phev_h_run_day(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* Compare (thesis tables 6 and 7, as `phevlife compare --json`)                              */
 
-#define N_COSTS 5
-static const char *const cost_keys[N_COSTS] = {"h2", "battery", "grid", "fc", "total"};
-
-/* A run's money by component, the battery including replacements (as the CLI's totals_of). */
-static void costs_of(const json_t *o, double c[N_COSTS]) {
-    c[0] = json_number_value(json_object_get(o, "cost_h2"));
-    c[1] = json_number_value(json_object_get(o, "cost_battery")) +
-           json_number_value(json_object_get(o, "cost_replacement"));
-    c[2] = json_number_value(json_object_get(o, "cost_grid"));
-    c[3] = json_number_value(json_object_get(o, "cost_fc"));
-    c[4] = json_number_value(json_object_get(o, "cost_total"));
-}
-
-static json_t *ratios(const double *num, const double *den) {
-    json_t *o = json_object();
-    for (int i = 0; i < N_COSTS; i++)
-        json_object_set_new(o, cost_keys[i],
-                            phev_json_number(den[i] != 0.0 ? num[i] / den[i] : NAN));
-    return o;
-}
-
 typedef struct {
     int64_t viewer;
     json_t *run;
@@ -531,26 +510,22 @@ static void on_compare_run(void *ctx, const store_run_row *r) {
     c->done = !strcmp(r->status, "done");
 }
 
-/* The baseline's cumulative costs after each day, summed in day order as the CLI does. */
+/* The baseline's cumulative costs after each stored day, summed in day order as the CLI does. */
 typedef struct {
-    double (*cum)[N_COSTS];
-    int n, cap;
-    double acc[N_COSTS];
+    phev_cost_history h;
+    int failed;
 } history;
 
 static void on_history_day(void *ctx, int day, const char *body, size_t len, const char *p) {
     (void)day, (void)p;
     history *h = ctx;
-    json_t *d = json_loadb(body, len, 0, NULL);
-    double c[N_COSTS];
-    costs_of(d, c);
-    json_decref(d);
-    if (h->n == h->cap) return;
-    for (int i = 0; i < N_COSTS; i++) {
-        h->acc[i] += c[i];
-        h->cum[h->n][i] = h->acc[i];
-    }
-    h->n++;
+    json_t *j = json_loadb(body, len, 0, NULL);
+    phev_day_result d;
+    phev_day_from_json(j, &d);
+    json_decref(j);
+    double money[PHEV_COMPARE_COSTS];
+    phev_compare_costs_of_day(&d, money);
+    if (phev_cost_history_add(&h->h, money)) h->failed = 1;
 }
 
 /* ids in ?runs=, at most PHEV_COMPARE_MAX_RUNS; -1 after a 400. */
@@ -607,20 +582,22 @@ static int load_rows(phev_request *rq, phev_response *rs, phev_store *s, int64_t
     return 0;
 }
 
-/* Table 6 (each run's totals over the baseline's) and table 7 (each run's totals over the
- * baseline's cumulative costs on the run's last day; null if the baseline ended before). */
+/* Table 6 and table 7 (core/compare.h) from the stored summaries and the baseline's days. */
 static json_t *compare_json(compare_row *rows, int n, int b, const history *h, const char *base) {
-    double t0[N_COSTS];
-    costs_of(json_object_get(rows[b].run, "summary"), t0);
+    phev_summary sum;
+    double t0[PHEV_COMPARE_COSTS];
+    phev_summary_from_json(json_object_get(rows[b].run, "summary"), &sum);
+    phev_compare_costs_of_summary(&sum, t0);
     json_t *arr = json_array();
     for (int k = 0; k < n; k++) {
         json_t *o = rows[k].run;
-        double t[N_COSTS];
-        costs_of(json_object_get(o, "summary"), t);
-        int d = (int)json_integer_value(json_object_get(o, "days_done"));
-        json_object_set_new(o, "relative_total", ratios(t, t0));
+        phev_compare_row row;
+        phev_summary_from_json(json_object_get(o, "summary"), &sum);
+        phev_compare_row_build(&sum, t0, &h->h, &row);
+        json_object_set_new(o, "relative_total", phev_compare_ratios_to_json(row.relative_total));
         json_object_set_new(o, "relative_same_day",
-                            d >= 1 && d <= h->n ? ratios(t, h->cum[d - 1]) : json_null());
+                            row.has_same_day ? phev_compare_ratios_to_json(row.relative_same_day)
+                                             : json_null());
         json_array_append(arr, o);
     }
     json_t *out = json_object();
@@ -638,15 +615,13 @@ void phev_h_compare(phev_request *rq, phev_response *rs) {
     if (!s) return phev_reply_store_error(rs);
     compare_row rows[PHEV_COMPARE_MAX_RUNS];
     memset(rows, 0, sizeof rows);
-    history h = {NULL, 0, 0, {0}};
+    history h = {{0, 0, NULL, {0}}, 0};
     if (!load_rows(rq, rs, s, ids, names, n, rows, &max_days)) {
-        h.cap = max_days;
-        h.cum = calloc((size_t)(max_days > 0 ? max_days : 1), sizeof *h.cum);
-        if (!h.cum || store_days(s, ids[b], 1, max_days, 0, on_history_day, &h) != STORE_OK)
+        if (store_days(s, ids[b], 1, max_days, 0, on_history_day, &h) != STORE_OK || h.failed)
             phev_reply_store_error(rs);
         else
             phev_reply_json(rs, 200, compare_json(rows, n, b, &h, names[b]));
     }
     for (int k = 0; k < n; k++) json_decref(rows[k].run);
-    free(h.cum);
+    phev_cost_history_free(&h.h);
 }

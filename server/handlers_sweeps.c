@@ -7,6 +7,7 @@
 
 #include "ids.h"
 #include "json_read.h"
+#include "json_write.h"
 #include "listing.h"
 #include "handlers_runs.h"
 #include "queue.h"

@@ -12,6 +12,7 @@
 #include "bank_json.h"
 #include "cycle_json.h"
 #include "metrics.h"
+#include "run_json.h"
 #include "store.h"
 #include "strategy.h"
 #include "vehicle_json.h"
@@ -75,6 +76,7 @@ static json_t *vehicle_presets(void) {
         json_object_set_new(o, "description", json_string(phev_vehicle_preset_description(*n)));
         json_object_set_new(o, "prices", json_string(phev_vehicle_preset_prices(*n)));
         json_object_set_new(o, "vehicle", phev_vehicle_to_json(&v));
+        json_object_set_new(o, "pack_kwh", json_real(phev_battery_energy_kwh(&v.battery)));
         json_array_append_new(a, o);
     }
     return a;
@@ -147,6 +149,7 @@ void phev_h_presets(phev_request *rq, phev_response *rs) {
     json_object_set_new(o, "banks", bank_presets());
     json_object_set_new(o, "strategies", strategy_names());
     json_object_set_new(o, "vehicle_schema", phev_vehicle_schema_json());
+    json_object_set_new(o, "dp_schema", phev_dp_schema_json());
     phev_reply_json(rs, 200, o);
     phev_add_header(rs, "Cache-Control", "public, max-age=300");
 }

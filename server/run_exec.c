@@ -155,7 +155,7 @@ static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char
                   const char *error, const phev_exec_control *ctl) {
     phev_run_carry carry = phev_run_get_carry(x->run);
     unsigned char state[PHEV_SUMMARY_STATE_BYTES];
-    phev_summary_pack(&x->sum, state);
+    size_t state_len = phev_summary_pack(&x->sum, state);
     char *summary = dump(phev_summary_to_json(&x->sum, x->strategy));
     store_batch sb = {
         .run_id = id,
@@ -167,7 +167,7 @@ static int commit(phev_store *s, int64_t id, exec_state *x, batch *b, const char
         .replacements = carry.replacements,
         .carry = {carry.state.soc, carry.state.delta_b, carry.state.delta_fc},
         .summary_state = state,
-        .summary_state_len = sizeof state,
+        .summary_state_len = state_len,
         .summary_json = summary,
         .compute_s = b->compute_s,
         .status = status,
@@ -202,48 +202,53 @@ static phev_exec_outcome outcome_of(int rc, phev_exec_outcome ok) {
     return rc == STORE_OK ? ok : rc == STORE_NOT_FOUND ? PHEV_EXEC_GONE : PHEV_EXEC_STORE_ERROR;
 }
 
-/* The next day, and whether its profile is kept. Profiles are filled only for the days known in
- * advance to be kept (filling one costs a few percent of a cheap day); the last day is known only
- * once computed, so it is computed again from the carry before it, with its profile: the engine
- * is deterministic, the result is the same. */
-static int next_day(exec_state *x, phev_day_result *d, int *keep, phev_error *err) {
-    phev_run_carry before = phev_run_get_carry(x->run);
-    int want = phev_run_params_keeps_profile(&x->in.params, before.day + 1);
-    int rc = phev_run_next(x->run, d, want ? &x->profile : NULL, err);
-    *keep = want;
-    if (rc == 1 && !want) {
-        phev_day_result again;
-        phev_run_restore(x->run, &before);
-        if (phev_run_next(x->run, &again, &x->profile, err) < 0) return -1;
-        *keep = 1;
-    }
-    return rc;
+/* The run's loop as the service drives it: days until the end, a cancel or a stop, each batch
+ * committed as it fills. */
+typedef struct {
+    phev_store *s;
+    const store_claim *c;
+    exec_state *x;
+    batch *b;
+    const phev_exec_control *ctl;
+    phev_exec_outcome outcome;
+    int out_of_memory;
+} exec_loop;
+
+/* Profiles are filled only for the days known in advance to be kept (filling one costs a few
+ * percent of a cheap day); core fills the last day's too. */
+static int keeps_profile(void *ctx, int day) {
+    const exec_loop *l = ctx;
+    return phev_run_params_keeps_profile(&l->x->in.params, day);
 }
 
-/* Days until the end, a cancel or a stop; each batch committed as it fills. */
+static int stop_with(exec_loop *l, const char *status, phev_exec_outcome outcome) {
+    l->outcome = outcome_of(commit(l->s, l->c->id, l->x, l->b, status, NULL, l->ctl), outcome);
+    return 1;
+}
+
+static int on_exec_day(void *ctx, const phev_day_result *d, const phev_profile *p) {
+    exec_loop *l = ctx;
+    if (add_day(l->b, d, p, p != NULL)) return l->out_of_memory = 1;
+    if (l->x->sum.eol_reason) return stop_with(l, "done", PHEV_EXEC_DONE);
+    if (atomic_load(l->ctl->cancel)) return stop_with(l, "cancelled", PHEV_EXEC_CANCELLED);
+    if (atomic_load(l->ctl->stop)) return stop_with(l, "queued", PHEV_EXEC_REQUEUED);
+    if (l->b->n == PHEV_EXEC_BATCH_DAYS || now_s() - l->b->started >= PHEV_EXEC_BATCH_S) {
+        int crc = commit(l->s, l->c->id, l->x, l->b, NULL, NULL, l->ctl);
+        if (crc != STORE_OK) return l->outcome = outcome_of(crc, PHEV_EXEC_DONE), 1;
+    }
+    return 0;
+}
+
 static phev_exec_outcome compute(phev_store *s, const store_claim *c, exec_state *x, batch *b,
                                  const phev_exec_control *ctl) {
     phev_error err = {{0}, {0}};
-    for (;;) {
-        phev_day_result d;
-        int keep, rc = next_day(x, &d, &keep, &err);
-        if (rc < 0) return outcome_of(record_failure(s, c, x, b, &err, ctl), PHEV_EXEC_FAILED);
-        phev_summary_add(&x->sum, &d);
-        if (rc == 1) x->sum.eol_reason = phev_run_end_reason(&x->spec, &d, d.day);
-        if (add_day(b, &d, &x->profile, keep)) {
-            phev_fail(&err, "/", "out of memory");
-            return outcome_of(record_failure(s, c, x, b, &err, ctl), PHEV_EXEC_FAILED);
-        }
-        if (rc == 1) return outcome_of(commit(s, c->id, x, b, "done", NULL, ctl), PHEV_EXEC_DONE);
-        if (atomic_load(ctl->cancel))
-            return outcome_of(commit(s, c->id, x, b, "cancelled", NULL, ctl), PHEV_EXEC_CANCELLED);
-        if (atomic_load(ctl->stop))
-            return outcome_of(commit(s, c->id, x, b, "queued", NULL, ctl), PHEV_EXEC_REQUEUED);
-        if (b->n == PHEV_EXEC_BATCH_DAYS || now_s() - b->started >= PHEV_EXEC_BATCH_S) {
-            int crc = commit(s, c->id, x, b, NULL, NULL, ctl);
-            if (crc != STORE_OK) return outcome_of(crc, PHEV_EXEC_DONE);
-        }
-    }
+    exec_loop l = {s, c, x, b, ctl, PHEV_EXEC_DONE, 0};
+    phev_run_hooks hooks = {keeps_profile, on_exec_day, &l};
+    int rc = phev_run_continue(x->run, &x->profile, &hooks, &x->sum, &err);
+    if (l.out_of_memory) phev_fail(&err, "/", "out of memory");
+    if (rc < 0 || l.out_of_memory)
+        return outcome_of(record_failure(s, c, x, b, &err, ctl), PHEV_EXEC_FAILED);
+    return l.outcome;
 }
 
 phev_exec_outcome phev_run_exec(phev_store *s, const store_claim *c, const phev_exec_control *ctl) {

@@ -12,25 +12,8 @@
 static const char *const own_keys[] = {"name",   "vehicle",        "prices", "cycle", "bank",
                                        "shared", "share_snapshot", "tags",   NULL};
 
-static int known_key(const char *key) {
-    for (const char *const *k = own_keys; *k; k++)
-        if (!strcmp(*k, key)) return 1;
-    for (const char *const *k = phev_run_params_keys(); *k; k++)
-        if (!strcmp(*k, key)) return 1;
-    return 0;
-}
-
 static int check_keys(const json_t *body, phev_error *err) {
-    json_t *o = (json_t *)body; /* jansson's iterators take no const; they do not modify */
-    for (void *it = json_object_iter(o); it; it = json_object_iter_next(o, it)) {
-        const char *key = json_object_iter_key(it);
-        if (json_object_iter_key_len(it) != strlen(key) || !known_key(key)) {
-            char ptr[PHEV_POINTER_MAX];
-            phev_pointer_join(ptr, "", key);
-            return phev_fail(err, ptr, "unknown field '%s'", key);
-        }
-    }
-    return 0;
+    return phev_jread_known_keys2(body, "", own_keys, phev_run_params_keys(), err);
 }
 
 void phev_run_tags_free(char **tags, int n) {

@@ -2,61 +2,34 @@
 
 #include <string.h>
 
+#include "fields.h"
+
 static const char tag[8] = {'p', 'h', 'v', 's', 'u', 'm', '0', '1'};
 
-/* The fields in storage order; integers travel as doubles (exact below 2^53). */
-static void to_array(const phev_summary *s, double v[18]) {
-    const double a[18] = {s->days,
-                          s->distance_km,
-                          s->h2_kg,
-                          s->grid_kwh,
-                          s->cost_h2,
-                          s->cost_battery,
-                          s->cost_grid,
-                          s->cost_fc,
-                          s->cost_replacement,
-                          s->cost_total,
-                          s->fc_hours,
-                          (double)s->fc_starts,
-                          (double)s->infeasible_s,
-                          s->infeasible_days,
-                          s->replacements,
-                          s->delta_b,
-                          s->delta_fc,
-                          s->compute_ms};
-    memcpy(v, a, sizeof a);
-}
-
-void phev_summary_pack(const phev_summary *s, unsigned char *out) {
-    double v[18];
-    to_array(s, v);
+size_t phev_summary_pack(const phev_summary *s, unsigned char *out) {
+    size_t n = sizeof tag;
     memcpy(out, tag, sizeof tag);
-    memcpy(out + sizeof tag, v, sizeof v);
+    for (const phev_field *f = phev_summary_fields(); f->name; f++) {
+        if (!phev_field_is_number(f)) continue; /* eol_reason is stored with the run */
+        double v = phev_field_get(s, f);
+        memcpy(out + n, &v, sizeof v);
+        n += sizeof v;
+    }
+    return n;
 }
 
 int phev_summary_unpack(const void *blob, size_t n, phev_summary *s) {
     memset(s, 0, sizeof *s);
-    if (n != PHEV_SUMMARY_STATE_BYTES || memcmp(blob, tag, sizeof tag)) return -1;
-    double v[18];
-    memcpy(v, (const unsigned char *)blob + sizeof tag, sizeof v);
-    s->days = (int)v[0];
-    s->distance_km = v[1];
-    s->h2_kg = v[2];
-    s->grid_kwh = v[3];
-    s->cost_h2 = v[4];
-    s->cost_battery = v[5];
-    s->cost_grid = v[6];
-    s->cost_fc = v[7];
-    s->cost_replacement = v[8];
-    s->cost_total = v[9];
-    s->fc_hours = v[10];
-    s->fc_starts = (long)v[11];
-    s->infeasible_s = (long)v[12];
-    s->infeasible_days = (int)v[13];
-    s->replacements = (int)v[14];
-    s->delta_b = v[15];
-    s->delta_fc = v[16];
-    s->compute_ms = v[17];
+    unsigned char probe[PHEV_SUMMARY_STATE_BYTES];
+    if (n != phev_summary_pack(s, probe) || memcmp(blob, tag, sizeof tag)) return -1;
+    size_t at = sizeof tag;
+    for (const phev_field *f = phev_summary_fields(); f->name; f++) {
+        if (!phev_field_is_number(f)) continue;
+        double v;
+        memcpy(&v, (const unsigned char *)blob + at, sizeof v);
+        phev_field_set(s, f, v);
+        at += sizeof v;
+    }
     return 0;
 }
 

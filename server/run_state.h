@@ -1,6 +1,7 @@
 /* The part of a run's state the service stores besides phev_run_carry: the summary's running
- * sums, packed as 8-byte IEEE doubles in a fixed order (a resumed run must continue the sums
- * exactly where they were, bit for bit); and the progress and ETA shown while it runs. */
+ * sums, every numeric field of the summary table (core/fields.h) packed as an 8-byte IEEE double
+ * in table order after a format tag (a resumed run must continue the sums exactly where they
+ * were, bit for bit); and the progress and ETA shown while it runs. */
 #ifndef PHEV_RUN_STATE_H
 #define PHEV_RUN_STATE_H
 
@@ -8,10 +9,11 @@
 
 #include "lifetime.h"
 
-#define PHEV_SUMMARY_STATE_BYTES (18 * 8 + 8) /* 18 fields and a format tag */
+/* Room for the tag and up to 64 numeric summary fields (the table has far fewer). */
+#define PHEV_SUMMARY_STATE_BYTES (8 + 64 * 8)
 
-/* Writes PHEV_SUMMARY_STATE_BYTES bytes. */
-void phev_summary_pack(const phev_summary *s, unsigned char *out);
+/* Writes at most PHEV_SUMMARY_STATE_BYTES bytes and returns how many. */
+size_t phev_summary_pack(const phev_summary *s, unsigned char *out);
 /* -1 when the blob is not of this format (written by another version). */
 int phev_summary_unpack(const void *blob, size_t n, phev_summary *s);
 

@@ -1,19 +1,15 @@
-// Reading run objects of GET /runs and /runs/{id} the same way everywhere.
-import { session } from './session.js';
+// Reading run objects of GET /runs and /runs/{id} the same way everywhere. The service always
+// sends team_name, mine, inputs ({vehicle, prices, cycle | bank}: names or ids), progress and
+// days_done (the Run schema of /api/v1/openapi.json); only what it sends is read.
 
 /** The team a run belongs to (a name). */
 export function runTeam(r) {
-  return r.team_name || (typeof r.team === 'string' ? r.team : r.team && r.team.name) || '';
+  return r.team_name || '';
 }
 
 /** Whether the caller's team owns the run (so may cancel, delete, change it). */
 export function isMine(r) {
-  if (typeof r.mine === 'boolean') return r.mine;
-  if (typeof r.owned === 'boolean') return r.owned;
-  const t = session.team;
-  if (!t) return false;
-  if (r.team_id !== undefined && t.id !== undefined) return String(r.team_id) === String(t.id);
-  return runTeam(r) === t.name;
+  return r.mine === true;
 }
 
 export function runInputs(r) {
@@ -21,18 +17,14 @@ export function runInputs(r) {
 }
 
 export function runVehicle(r) {
-  const v = runInputs(r).vehicle ?? r.vehicle;
-  return typeof v === 'string' ? v : (v && (v.name || v.id)) || '';
+  return runInputs(r).vehicle || '';
 }
 
 /** "cycle udds" or "bank hwfet-161". */
 export function runSource(r) {
   const i = runInputs(r);
-  const c = i.cycle ?? r.cycle;
-  const b = i.bank ?? r.bank;
-  const name = (x) => (typeof x === 'string' ? x : (x && (x.name || x.id)) || '');
-  if (c) return { kind: 'cycle', name: name(c) };
-  if (b) return { kind: 'bank', name: name(b) };
+  if (i.cycle) return { kind: 'cycle', name: i.cycle };
+  if (i.bank) return { kind: 'bank', name: i.bank };
   return { kind: '', name: '' };
 }
 
@@ -43,9 +35,7 @@ export function isActive(r) {
 /** Progress in [0, 1]. */
 export function runProgress(r) {
   if (r.status === 'done') return 1;
-  if (typeof r.progress === 'number') return r.progress;
-  if (r.max_days) return (r.days_done || 0) / r.max_days;
-  return 0;
+  return typeof r.progress === 'number' ? r.progress : 0;
 }
 
 export function lifeDays(r) {
@@ -61,7 +51,6 @@ export function totalCost(r) {
 export function currencyOf(r, presets) {
   const snap = r.snapshot && r.snapshot.prices;
   if (snap && snap.currency) return snap.currency;
-  if (r.currency) return r.currency;
   const name = runInputs(r).prices;
   const p = presets && (presets.prices || []).find((x) => x.name === name);
   if (p && p.prices && p.prices.currency) return p.prices.currency;
@@ -90,7 +79,7 @@ export function runCaveat(r) {
   }
   if (n > 0) {
     parts.push(`${n} d not fully driven`);
-    long.push(`${n} of ${s.days ?? r.days_done ?? '?'} days not fully driven (infeasible_s > 0): the trace was not followed, so the cost is not comparable`);
+    long.push(`${n} of ${s.days ?? r.days_done} days not fully driven (infeasible_s > 0): the trace was not followed, so the cost is not comparable`);
   }
   if (!parts.length) return null;
   return { short: `\u26a0 ${parts.join(', ')}`, long: long.join('; '), infeasibleDays: n };

@@ -16,18 +16,36 @@ export const STRATEGY_PARAMS = [
   { key: 'fallback_cs', label: 'fallback CS', for: ['unmanaged'] },
 ];
 
-// DP settings and their limits (core/ddp.h), read by the strategies in `for` (default: ddp, ddp_nodeg).
+// DP settings, read by the strategies in `for` (default: ddp, ddp_nodeg). Their limits and
+// defaults are the engine's (core/ddp.h), served by GET /presets as `dp_schema`: see dpParams().
 export const DP_PARAMS = [
-  { key: 'decision_s', label: 'decision interval', unit: 's', min: 1, max: 3600, def: 200, hint: '1–3600 s (default 200)', step: 1, for: ['ddp', 'ddp_nodeg', 'schedule'] },
-  { key: 'soc_points', label: 'SOC grid points', min: 3, max: 1001, def: 101, hint: '3–1001 (default 101)', step: 1 },
-  { key: 'u_points', label: 'command levels', min: 2, max: 51, def: 11, hint: '2–51 (default 11)', step: 1 },
+  { key: 'decision_s', label: 'decision interval', unit: 's', step: 1, for: ['ddp', 'ddp_nodeg', 'schedule'] },
+  { key: 'soc_points', label: 'SOC grid points', step: 1 },
+  { key: 'u_points', label: 'command levels', step: 1 },
   { key: 'soc_grid_min', label: 'SOC grid min', hint: 'default: the battery\u2019s hard minimum', step: 0.01 },
   { key: 'soc_grid_max', label: 'SOC grid max', hint: 'default: the battery\u2019s hard maximum', step: 0.01 },
-  { key: 'threads', label: 'optimiser threads', min: 1, max: 64, hint: '1–64, at most what the server allows', step: 1 },
+  { key: 'threads', label: 'optimiser threads', step: 1, note: 'at most what the server allows' },
   { key: 'soft_weight', label: 'soft SOC weight', hint: 'penalty per second at soft_width outside [soc_min, soc_max] (default 0.002)', step: 'any' },
   { key: 'soft_width', label: 'soft SOC width', hint: 'SOC distance at which the penalty reaches that weight (default 0.05)', step: 'any' },
 ];
 const DDP = ['ddp', 'ddp_nodeg'];
+
+/** DP_PARAMS with the served limits and defaults of GET /presets (`dp_schema.params`: name, min,
+ *  max, default) as min, max, def and a hint "min–max unit (default d)". */
+export function dpParams(presets) {
+  const served = new Map(((presets && presets.dp_schema && presets.dp_schema.params) || []).map((x) => [x.name, x]));
+  return DP_PARAMS.map((p) => {
+    const s = served.get(p.key);
+    if (!s) return p;
+    const range = `${s.min}–${s.max}${p.unit ? ` ${p.unit}` : ''}`;
+    return { ...p, min: s.min, max: s.max, def: s.default, hint: `${range} (default ${s.default})${p.note ? `, ${p.note}` : ''}` };
+  });
+}
+
+/** A served DP setting (dpParams) by key. */
+export function dpParam(presets, key) {
+  return dpParams(presets).find((p) => p.key === key);
+}
 
 export const PRICE_FIELDS = [
   { key: 'h2_per_kg', label: 'H2 price', per: 'kg' },

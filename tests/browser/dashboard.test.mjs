@@ -76,6 +76,12 @@ test('the new-run form shows the API\u2019s validation error next to the field i
   allowStatus(422);
   await go('#/new', '#run-form');
   await page.selectOption('#run-strategy', 'ddp');
+  // the grid limits and defaults of the form are the engine's, as GET /presets serves them
+  const dpServed = Object.fromEntries((await call('GET', '/presets')).dp_schema.params.map((p) => [p.name, p]));
+  for (const k of ['decision_s', 'soc_points', 'u_points']) {
+    assert.equal(await page.getAttribute(`#dp-${k}`, 'max'), String(dpServed[k].max), k);
+    assert.equal(await page.getAttribute(`#dp-${k}`, 'placeholder'), String(dpServed[k].default), k);
+  }
   await page.fill('#dp-soc_points', '5000');
   await screenshot(page, 'new-run');
   await page.click('#run-submit');

@@ -80,6 +80,13 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
   assert.equal(done.status, 'done', `sweep ended ${done.status}: ${done.error || ''}`);
   await page.waitForSelector('.sweep-view[data-ready]', { timeout: 30000 });
   await page.waitForFunction(() => window.phevHeatmaps().length > 0 && window.phevHeatmaps().every((m) => m.drawn > 0));
+  // the pack energy shown (and the bounds' ratio lines drawn with) is the engine's, as GET /presets serves it
+  const meta = await page.textContent('#sweep-meta');
+  const vehicle = /vehicle (\S+)/.exec(meta)[1];
+  const served = (await call('GET', '/presets')).vehicles.find((v) => v.name === vehicle);
+  assert.equal(typeof served.pack_kwh, 'number');
+  const shown = Number(/pack ([\d.,]+) kWh/.exec(meta)[1].replace(/,/g, ''));
+  assert.ok(Math.abs(shown - served.pack_kwh) <= 0.005 + 1e-9, `pack ${shown} kWh shown, ${served.pack_kwh} served`);
   const maps = await page.evaluate(() => window.phevHeatmaps());
   const names = maps.map((m) => m.name);
   for (const k of ['cost_total', 'h2_kg', 'delta_b', 'life_days']) assert.ok(names.includes(k), `a heatmap of ${k} (${names.join(', ')})`);

@@ -458,7 +458,7 @@ static void test_json_round_trip(void **state) {
 
     json_t *j = phev_bank_to_json(&a);
     assert_non_null(j);
-    char *text = json_dumps(j, PHEV_BANK_JSON_FLAGS);
+    char *text = json_dumps(j, PHEV_JSON_FLAGS);
     json_decref(j);
     json_error_t jerr;
     json_t *back = json_loads(text, 0, &jerr);

@@ -3,13 +3,11 @@
 import { h, clear, fmt } from '../ui.js';
 import { STRATEGY } from '../charts.js';
 import { field, formInputs, numberOf, postForm } from '../form.js';
-import { STRATEGY_PARAMS as ALL_STRATEGY_PARAMS, DP_PARAMS } from '../params.js';
+import { STRATEGY_PARAMS as ALL_STRATEGY_PARAMS, dpParams } from '../params.js';
 
 // The strategy parameters and DP settings a form offers (params.js: also the compare view's
 // parameter columns); fallback_cs is a checkbox of its own.
 const STRATEGY_PARAMS = ALL_STRATEGY_PARAMS.filter((p) => p.key !== 'fallback_cs');
-const MAX_CELLS = 4000000;
-const MAX_STATE_SECONDS = 5e8;
 
 export function newRunView() {
   const el = h('section', { class: 'newrun-view' },
@@ -91,7 +89,12 @@ function buildForm(ctx) {
   scheduleField.dataset.for = 'schedule';
 
   const dp = {};
-  const dpFields = DP_PARAMS.map((p) => {
+  const dpList = dpParams(presets);
+  // the grid limits of core/ddp.h, as GET /presets serves them
+  const limits = presets.dp_schema || {};
+  const maxCells = limits.max_cells;
+  const maxStateSeconds = limits.max_state_seconds;
+  const dpFields = dpList.map((p) => {
     dp[p.key] = num(`dp-${p.key}`, p);
     const f = field(`${p.label}${p.unit ? ` (${p.unit})` : ''}`, `/dp/${p.key}`, dp[p.key], p.hint);
     f.dataset.for = (p.for || ['ddp', 'ddp_nodeg']).join(' ');
@@ -169,16 +172,20 @@ function buildForm(ctx) {
       const c = allCycles.find((x) => String(x.id || x.name) === cycle.value);
       drive = c ? (c.driving_s ?? c.drive_s ?? c.duration_s ?? null) : null;
     }
-    const ds = Number(dp.decision_s.value) || 200;
-    const ns = Number(dp.soc_points.value) || 101;
-    const nu = Number(dp.u_points.value) || 11;
-    if (!drive) { dpBudget.textContent = 'Limits: stages × levels × SOC points ≤ 4 000 000; driving s × levels × SOC points ≤ 5e8 per day.'; return; }
+    const def = (key) => dpList.find((p) => p.key === key).def;
+    const ds = Number(dp.decision_s.value) || def('decision_s');
+    const ns = Number(dp.soc_points.value) || def('soc_points');
+    const nu = Number(dp.u_points.value) || def('u_points');
+    if (!drive) {
+      dpBudget.textContent = `Limits: stages × levels × SOC points ≤ ${fmt(maxCells, 0)}; driving s × levels × SOC points ≤ ${maxStateSeconds.toExponential(0)} per day.`;
+      return;
+    }
     const stages = Math.ceil(drive / ds);
     const cells = stages * nu * ns;
     const ss = drive * nu * ns;
-    dpBudget.textContent = `This cycle: ${stages} stages; ${fmt(cells, 0)} cells (limit ${fmt(MAX_CELLS, 0)}); `
-      + `${ss.toExponential(2)} state-seconds per day (limit 5e8).`;
-    dpBudget.classList.toggle('error-text', cells > MAX_CELLS || ss > MAX_STATE_SECONDS);
+    dpBudget.textContent = `This cycle: ${stages} stages; ${fmt(cells, 0)} cells (limit ${fmt(maxCells, 0)}); `
+      + `${ss.toExponential(2)} state-seconds per day (limit ${maxStateSeconds.toExponential(0)}).`;
+    dpBudget.classList.toggle('error-text', cells > maxCells || ss > maxStateSeconds);
   }
 
   for (const c of [strategy, srcCycle, srcBank, cycle, dp.decision_s, dp.soc_points, dp.u_points]) {
@@ -205,7 +212,7 @@ function buildForm(ctx) {
       b.schedule = schedule.value.split(/[\s,;]+/).filter(Boolean).map(Number);
     }
     const d = {};
-    for (const p of DP_PARAMS) {
+    for (const p of dpList) {
       const f = (p.for || ['ddp', 'ddp_nodeg']);
       if (f.includes(s) && dp[p.key].value.trim() !== '') d[p.key] = numberOf(dp[p.key]);
     }

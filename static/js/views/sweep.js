@@ -489,18 +489,18 @@ export function sweepView(id) {
 
   async function vehicleInfo() {
     const name = sweepVehicle(state.sweep);
+    // the pack's nominal energy as the engine computes it (GET /presets, GET /vehicles/{id})
     let v = null;
     const p = (state.presets.vehicles || []).find((x) => x.name === name);
-    if (p) v = p.vehicle;
+    if (p) v = p;
     else if (name) {
       try {
-        const res = await api(`/vehicles/${encodeURIComponent(name)}`, { signal: ctrl.signal });
-        v = res && (res.vehicle && res.vehicle.battery ? res.vehicle : res.spec || res);
+        v = await api(`/vehicles/${encodeURIComponent(name)}`, { signal: ctrl.signal });
       } catch (e) { if (e.name === 'AbortError') throw e; }
     }
-    if (v && v.battery) {
-      state.packKwh = packEnergyKwh(v.battery);
-      state.nParallel = v.battery.n_parallel;
+    if (v && v.vehicle && v.vehicle.battery) {
+      state.packKwh = v.pack_kwh ?? null;
+      state.nParallel = v.vehicle.battery.n_parallel;
     }
     // currency: the base run's prices (sweeps queued before they were recorded: the price preset's)
     const base = state.sweep.base && state.sweep.base.prices;
@@ -580,22 +580,4 @@ export function sweepView(id) {
       dropDay();
     },
   };
-}
-
-/** Nominal pack energy (kWh): capacity × the OCV averaged over SOC 0..1 (core/battery.c). */
-export function packEnergyKwh(b) {
-  const t = b.ocv_v || {};
-  const xs = t.x || [];
-  const ys = t.y || [];
-  const at = (x) => {
-    if (ys.length === 1 || xs.length < 2) return ys[0] ?? 0;
-    let i = 0;
-    while (i < xs.length - 2 && x > xs[i + 1]) i++;
-    let f = (x - xs[i]) / (xs[i + 1] - xs[i]);
-    f = Math.max(0, Math.min(1, f));
-    return ys[i] + f * (ys[i + 1] - ys[i]);
-  };
-  let v = 0;
-  for (let i = 0; i < 100; i++) v += at((i + 0.5) / 100);
-  return (b.cell_capacity_ah * b.n_parallel * (v / 100) * b.n_series) / 1000;
 }

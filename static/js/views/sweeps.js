@@ -7,6 +7,7 @@ import { h, clear, fmt, badge, progressBar, duration, loading, when, actionButto
 import { etaTracker } from '../model.js';
 import { STRATEGY, strategyColor } from '../charts.js';
 import { field, formInputs, numberOf, postForm } from '../form.js';
+import { dpParam } from '../params.js';
 
 const POLL_ACTIVE_MS = 1500;
 const POLL_IDLE_MS = 15000;
@@ -254,9 +255,12 @@ function buildForm(ctx) {
   const maxDays = num('sweep-max_days', { min: 1, max: 20000, step: 1, placeholder: 'until end of life' });
   const maxDaysField = field('max days', '/max_days', maxDays, 'lifetime horizon only: 1–20000');
 
-  const soc = num('sweep-dp-soc_points', { min: 3, max: 1001, step: 1, placeholder: '101' });
-  const up = num('sweep-dp-u_points', { min: 2, max: 51, step: 1, placeholder: '11' });
-  const ds = num('sweep-dp-decision_s', { min: 1, max: 3600, step: 1, placeholder: '200' });
+  // the DP limits and defaults the API serves (core/ddp.h)
+  const dpSoc = dpParam(presets, 'soc_points'), dpU = dpParam(presets, 'u_points'), dpDs = dpParam(presets, 'decision_s');
+  const dpNum = (id, p) => num(id, { min: p.min, max: p.max, step: 1, placeholder: p.def !== undefined ? String(p.def) : '' });
+  const soc = dpNum('sweep-dp-soc_points', dpSoc);
+  const up = dpNum('sweep-dp-u_points', dpU);
+  const ds = dpNum('sweep-dp-decision_s', dpDs);
 
   const boundsOn = h('input', { type: 'checkbox', id: 'sweep-bounds' });
   const ratioLo = num('sweep-ratio_lo', { min: 0, step: 'any', placeholder: '50' });
@@ -288,9 +292,9 @@ function buildForm(ctx) {
     h('div', { class: 'col' },
       h('fieldset', null, h('legend', null, 'Strategies'),
         field('strategies', '/strategies', stratRow, 'up to 6; each is solved in every cell'),
-        field('SOC grid points', '/dp/soc_points', soc, 'DP: 3–1001 (default 101)'),
-        field('command levels', '/dp/u_points', up, 'DP: 2–51 (default 11)'),
-        field('decision interval (s)', '/dp/decision_s', ds, 'DP: 1–3600 s (default 200)')),
+        field('SOC grid points', '/dp/soc_points', soc, `DP: ${dpSoc.hint || ''}`),
+        field('command levels', '/dp/u_points', up, `DP: ${dpU.hint || ''}`),
+        field('decision interval (s)', '/dp/decision_s', ds, `DP: ${dpDs.hint || ''}`)),
       h('fieldset', null, h('legend', null, 'Cost-ratio bounds'),
         field('bounds', '/bounds', h('label', null, boundsOn, 'search the ratios'),
           'per grid price, the battery:H2 pack-price ratios where ddp starts using the fuel cell and stops discharging the battery (bisection); pack price = battery price × pack kWh'),
