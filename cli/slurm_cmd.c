@@ -411,14 +411,13 @@ int phev_cmd_task(int argc, char **argv) {
     double t0 = wall_s();
     phev_error err = {{0}, {0}};
     const char *spool = NULL, *index = NULL;
-    for (int i = 0; i < argc; i++) {
+    for (int i = 0; i < argc; i += 2) {
         const char *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (strcmp(argv[i], "--spool") && strcmp(argv[i], "--index"))
             return phev_cli_bad_input(argv[i], "unknown option (phevlife task --spool DIR "
                                                "[--index I])");
         if (!val) return phev_cli_bad_input(argv[i], "needs a value");
         *(argv[i][2] == 's' ? &spool : &index) = val;
-        i++;
     }
     if (!spool) return phev_cli_bad_input("--spool", "the spool directory is required");
     int task = -1;

@@ -60,14 +60,24 @@ const SKIP = new Set(['/format', '/strategy', '/cycle', '/bank', '/profile_days'
 
 const snapshots = new Map(); // run id -> Promise of {run, snapshot} (frozen inputs: fetched once per page)
 
-/** A run with its frozen inputs (GET /runs/{id}?snapshot=true), fetched once: {run, snapshot}. */
-export function runWithSnapshot(id) {
+/**
+ * A run with its frozen inputs (GET /runs/{id}?snapshot=true), fetched once: {run, snapshot}.
+ * `known`, the run as a list gave it, says whether its inputs can be read: another team's run
+ * shared without them (share_snapshot false) is fetched alone, with snapshot null.
+ */
+export function runWithSnapshot(id, known = null) {
   if (!snapshots.has(id)) {
-    const p = api(`/runs/${encodeURIComponent(id)}`, { query: { snapshot: 'true' } }).then((r) => {
-      const snapshot = r.snapshot || {};
-      delete r.snapshot;
-      return { run: r, snapshot };
-    });
+    const url = `/runs/${encodeURIComponent(id)}`;
+    const alone = () => api(url).then((r) => ({ run: r, snapshot: null }));
+    const p = known && known.mine === false && !known.share_snapshot ? alone()
+      : api(url, { query: { snapshot: 'true' } }).then((r) => {
+        const snapshot = r.snapshot || {};
+        delete r.snapshot;
+        return { run: r, snapshot };
+      }, (e) => {
+        if (e.status !== 403) throw e;
+        return alone();
+      });
     p.catch(() => snapshots.delete(id));
     snapshots.set(id, p);
   }
@@ -75,8 +85,8 @@ export function runWithSnapshot(id) {
 }
 
 /** A run's frozen inputs alone. */
-export function runSnapshot(id) {
-  return runWithSnapshot(id).then((x) => x.snapshot);
+export function runSnapshot(id, known = null) {
+  return runWithSnapshot(id, known).then((x) => x.snapshot);
 }
 
 const isCurve = (v) => v && typeof v === 'object' && !Array.isArray(v) && Array.isArray(v.x) && Array.isArray(v.y);
@@ -95,7 +105,8 @@ export function flatParams(run, snap) {
   out['/inputs/vehicle'] = inp.vehicle ?? null;
   out['/inputs/prices'] = inp.prices ?? null;
   out['/inputs/drive'] = inp.cycle ? `cycle ${inp.cycle}` : inp.bank ? `bank ${inp.bank}` : null;
-  walk(snap || {}, '', out);
+  if (snap) walk(snap, '', out);
+  else Object.defineProperty(out, 'unshared', { value: true }); // its inputs are not shared: no parameter differs by it
   return out;
 }
 
@@ -111,7 +122,10 @@ export function differingPaths(flats) {
   const paths = [];
   const seen = new Set();
   for (const f of flats) for (const p of Object.keys(f)) if (!seen.has(p)) { seen.add(p); paths.push(p); }
-  return paths.filter((p) => flats.some((f) => !same(f[p], flats[0][p])))
+  return paths.filter((p) => {
+    const have = flats.filter((f) => !f.unshared || p in f);
+    return have.some((f) => !same(f[p], have[0][p]));
+  })
     .map((p, i) => [p, i]).sort((a, b) => rank(a[0]) - rank(b[0]) || a[1] - b[1]).map(([p]) => p);
 }
 

@@ -41,8 +41,8 @@ test('the vehicle editor saves an edited preset that the API returns with the ed
   await page.fill('#veh-fuelcell-efficiency-y', preset.fuelcell.efficiency.y.map((v) => v * 0.9).join(', '));
   assert.match(await page.textContent('#veh-changed'), /^3 fields changed/);
   await page.click('#veh-save');
-  await page.waitForFunction(() => /saved as veh_\d+/.test(document.querySelector('#veh-status')?.textContent || '')
-    || /veh_\d+/.test(location.hash));
+  await page.waitForFunction(() => /saved as veh_[A-Za-z0-9_-]+/.test(document.querySelector('#veh-status')?.textContent || '')
+    || /veh_[A-Za-z0-9_-]+/.test(location.hash));
   const list = await call('GET', '/vehicles');
   assert.equal(list.items.length, 1);
   const saved = await call('GET', `/vehicles/${list.items[0].id}`);
@@ -120,7 +120,7 @@ test('the prices editor saves a set, and shows a price out of range at its field
   await page.fill('#prc-name', 'eu hydrogen');
   assert.match(await page.textContent('#prices-form .field[data-pointer="/h2_per_kg"] .label'), /EUR\/kg/);
   await page.click('#prc-save');
-  await page.waitForFunction(() => /saved as prc_\d+/.test(document.querySelector('#prc-status')?.textContent || '') || /prices=prc_/.test(location.hash));
+  await page.waitForFunction(() => /saved as prc_[A-Za-z0-9_-]+/.test(document.querySelector('#prc-status')?.textContent || '') || /prices=prc_/.test(location.hash));
   const list = await call('GET', '/prices');
   assert.equal(list.items.length, 1);
   const p = await call('GET', `/prices/${list.items[0].id}`);
@@ -144,17 +144,19 @@ test('a cycle upload previews its trace, then shows the API\u2019s figures and t
 
   // a bad row: the API's message at the CSV field, nothing stored
   const good = await page.inputValue('#upload-csv');
-  await page.fill('#upload-csv', good.replace('\n3,', '\n4,'));
+  // the text set as one edit (page.fill of 600 lines takes tens of seconds on a loaded machine)
+  const paste = (v) => page.$eval('#upload-csv', (el, x) => { el.value = x; el.dispatchEvent(new Event('input', { bubbles: true })); }, v);
+  await paste(good.replace('\n3,', '\n4,'));
   await page.click('#upload-submit');
   await page.locator('[data-error-for="/csv"]').waitFor({ state: 'visible' });
   assert.match(await page.textContent('[data-error-for="/csv"]'), /line 5/);
   assert.equal((await call('GET', '/cycles')).items.filter((c) => !c.builtin).length, 0);
 
-  await page.fill('#upload-csv', good);
+  await paste(good);
   await page.click('#upload-submit');
   await page.waitForFunction(() => /cycle=cyc_/.test(location.hash));
   await page.waitForSelector('#chart-cycle-speed canvas');
-  const id = /cycle=(cyc_\d+)/.exec(page.url())[1];
+  const id = /cycle=(cyc_[A-Za-z0-9_-]+)/.exec(page.url())[1];
   const c = await call('GET', `/cycles/${id}`);
   assert.equal(c.name, 'hill');
   const cards = await page.$$eval('#cycle-cards .card', (els) => Object.fromEntries(els.map((e) => [e.dataset.key, e.querySelector('.v').firstChild.textContent])));
@@ -178,7 +180,7 @@ test('a bank generated from the form is followed to done and shown with its stat
   await page.waitForSelector('#bank-progress .progress');
   await page.waitForFunction(() => /bank=bank_/.test(location.hash), null, { timeout: 60000 });
   await page.waitForSelector('#chart-bank-spread canvas');
-  const id = /bank=(bank_\d+)/.exec(page.url())[1];
+  const id = /bank=(bank_[A-Za-z0-9_-]+)/.exec(page.url())[1];
   const b = await call('GET', `/banks/${id}?cycles=1`);
   assert.equal(b.status, 'done');
   assert.deepEqual([b.params.count, b.params.target_km, b.params.seed, b.seed_cycle], [12, 24, 7, 'udds']);

@@ -351,7 +351,7 @@ export function compareView() {
       const days = Promise.all(state.picked.map((rid) => (state.days.has(rid) ? null : daysOf(rid))));
       await Promise.all(state.picked.map(async (rid) => {
         if (state.flats.has(rid)) return;
-        const { run, snapshot } = await runWithSnapshot(rid);
+        const { run, snapshot } = await runWithSnapshot(rid, state.info.get(rid));
         if (!state.info.has(rid)) state.info.set(rid, run);
         state.flats.set(rid, flatParams(run, snapshot));
       }));
@@ -447,7 +447,7 @@ export function compareView() {
     const listP = apiList('/runs').then((runs) => { state.runs = runs; for (const r of runs) if (!state.info.has(r.id)) state.info.set(r.id, r); });
     for (const rid of state.picked) daysOf(rid).catch(() => null);
     // runs named in the address that cannot be read (deleted, private) are dropped
-    const named = await Promise.all(state.picked.map((rid) => runWithSnapshot(rid).then(({ run }) => { state.info.set(rid, run); return rid; }, () => null)));
+    const named = await Promise.all(state.picked.map((rid) => api(`/runs/${encodeURIComponent(rid)}`).then((run) => { state.info.set(rid, run); return rid; }, () => null)));
     if (!alive) return;
     state.picked = named.filter(Boolean);
     if (!state.picked.includes(state.baseline)) state.baseline = state.picked[0] || '';

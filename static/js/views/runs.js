@@ -188,7 +188,7 @@ export function runsView() {
     if (!state.schema.length) state.schema = (await api('/presets').catch(() => ({}))).vehicle_schema || [];
     const need = visible().filter((r) => !state.flats.has(r.id));
     for (let i = 0; i < need.length; i += 6) {
-      await Promise.all(need.slice(i, i + 6).map((r) => runSnapshot(r.id).then((s) => state.flats.set(r.id, flatParams(r, s))).catch(() => null)));
+      await Promise.all(need.slice(i, i + 6).map((r) => runSnapshot(r.id, r).then((s) => state.flats.set(r.id, flatParams(r, s))).catch(() => null)));
       if (!alive || mine !== paramsReq) return;
     }
     if (need.length) draw();
