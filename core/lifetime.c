@@ -242,6 +242,19 @@ int phev_run_continue(phev_run *run, phev_profile *profile, const phev_run_hooks
     }
 }
 
+int phev_run_first_day(const phev_run_spec *spec, phev_day_result *day, phev_profile *profile,
+                       phev_error *err) {
+    phev_run *run;
+    if (phev_run_create(spec, &run, err)) return -1;
+    int rc = 0;
+    if (profile && phev_profile_alloc(profile, phev_run_max_steps(run), spec->strategy.decision_s))
+        rc = phev_fail(err, "/profile", "out of memory for the day's profile");
+    if (!rc && phev_run_next(run, day, profile, err) < 0) rc = -1;
+    phev_run_destroy(run);
+    if (rc && profile) phev_profile_free(profile);
+    return rc;
+}
+
 typedef struct {
     phev_day_fn on_day;
     void *ctx;

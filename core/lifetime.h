@@ -106,6 +106,10 @@ int phev_run_continue(phev_run *run, phev_profile *profile, const phev_run_hooks
  * -2 if a day fails. */
 int phev_run_to_end(const phev_run_spec *spec, int want_profile, phev_day_fn on_day, void *ctx,
                     phev_summary *sum, phev_error *err);
+/* The first day of a spec alone; with `profile` non-NULL, its profile is allocated here and
+ * filled (free it with phev_profile_free; on failure nothing is left to free). 0 or -1. */
+int phev_run_first_day(const phev_run_spec *spec, phev_day_result *day, phev_profile *profile,
+                       phev_error *err);
 /* The end-of-life reason after a day, or NULL if the run goes on. */
 const char *phev_run_end_reason(const phev_run_spec *spec, const phev_day_result *d, int day_count);
 /* The engine's own end-of-life reason spelled `name` (for summaries read back), or NULL. */

@@ -331,11 +331,7 @@ static int one_day(const study *s, phev_strategy_kind kind, const phev_prices *p
     if (pr) spec.prices = pr;
     spec.max_days = 1;
     spec.strategy.fallback_cs = 0; /* paper 1's unmanaged is ddp_nodeg */
-    phev_run *run;
-    if (phev_run_create(&spec, &run, err)) return -1;
-    int rc = phev_run_next(run, d, NULL, err) < 0 ? -1 : 0;
-    phev_run_destroy(run);
-    return rc;
+    return phev_run_first_day(&spec, d, NULL, err);
 }
 
 /* The pack:H2 price ratio r = a_b E_pack / a_H2 of a price set. */

@@ -142,15 +142,7 @@ int phev_sweep_cell_day(const phev_sweep_spec *s, long index, phev_day_result *d
     phev_sweep_cell cell;
     if (cell_spec(s, index, &veh, &pr, &spec, &cell, err)) return -1;
     spec.max_days = 1;
-    phev_run *run;
-    if (phev_run_create(&spec, &run, err)) return -1;
-    int rc = 0;
-    if (profile && phev_profile_alloc(profile, phev_run_max_steps(run), spec.strategy.decision_s))
-        rc = phev_fail(err, "/profile", "out of memory for the day's profile");
-    if (!rc && phev_run_next(run, day, profile, err) < 0) rc = -1;
-    phev_run_destroy(run);
-    if (rc && profile) phev_profile_free(profile);
-    return rc;
+    return phev_run_first_day(&spec, day, profile, err);
 }
 
 int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *out,
