@@ -305,14 +305,20 @@ int phev_bank_generate(const phev_bank_params *p, phev_bank *out, phev_error *er
     return phev_bank_generate_until(p, NULL, out, err);
 }
 
-int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
-                             phev_error *err) {
+/* The empty bank of p and the scratch its cycles are drawn in; on failure nothing is left. */
+static int bank_begin(const phev_bank_params *p, phev_bank *out, scratch *s, phev_error *err) {
     if (bank_init(p, out, err)) return -1;
-    scratch s;
-    if (scratch_alloc(&s, out, err)) {
+    if (scratch_alloc(s, out, err)) {
         phev_bank_free(out);
         return -1;
     }
+    return 0;
+}
+
+int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
+                             phev_error *err) {
+    scratch s;
+    if (bank_begin(p, out, &s, err)) return -1;
     int rc = 0;
     for (int i = 0; i < p->count && !rc; i++) rc = accept_cycle(out, i, &s, cancel, err);
     scratch_free(&s);
@@ -331,12 +337,8 @@ int phev_bank_restore(const phev_bank_params *p, const int *attempts, int count,
         return phev_fail(err, "/attempts", "%d attempts given for a bank of %d cycles", count,
                          p->count);
     }
-    if (bank_init(p, out, err)) return -1;
     scratch s;
-    if (scratch_alloc(&s, out, err)) {
-        phev_bank_free(out);
-        return -1;
-    }
+    if (bank_begin(p, out, &s, err)) return -1;
     int rc = 0;
     for (int i = 0; i < count && !rc; i++) {
         char field[32];
