@@ -315,19 +315,24 @@ static int bank_begin(const phev_bank_params *p, phev_bank *out, scratch *s, phe
     return 0;
 }
 
-int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
-                             phev_error *err) {
-    scratch s;
-    if (bank_begin(p, out, &s, err)) return -1;
-    int rc = 0;
-    for (int i = 0; i < p->count && !rc; i++) rc = accept_cycle(out, i, &s, cancel, err);
-    scratch_free(&s);
+/* Frees the scratch; on failure (rc != 0) the bank too, else its mean statistics. */
+static int bank_end(phev_bank *out, scratch *s, int rc) {
+    scratch_free(s);
     if (rc) {
         phev_bank_free(out);
         return -1;
     }
     mean_stats(out);
     return 0;
+}
+
+int phev_bank_generate_until(const phev_bank_params *p, const phev_cancel *cancel, phev_bank *out,
+                             phev_error *err) {
+    scratch s;
+    if (bank_begin(p, out, &s, err)) return -1;
+    int rc = 0;
+    for (int i = 0; i < p->count && !rc; i++) rc = accept_cycle(out, i, &s, cancel, err);
+    return bank_end(out, &s, rc);
 }
 
 int phev_bank_restore(const phev_bank_params *p, const int *attempts, int count, phev_bank *out,
@@ -357,13 +362,7 @@ int phev_bank_restore(const phev_bank_params *p, const int *attempts, int count,
         out->rejections += attempts[i];
         stats_with(out, s.buf, n, s.hist, &out->stats[i]);
     }
-    scratch_free(&s);
-    if (rc) {
-        phev_bank_free(out);
-        return -1;
-    }
-    mean_stats(out);
-    return 0;
+    return bank_end(out, &s, rc);
 }
 
 int phev_bank_cycle(const phev_bank *b, int index, phev_cycle *out, phev_error *err) {
