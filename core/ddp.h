@@ -19,9 +19,13 @@
 #include "ddp_kernel.h"
 #include "error.h"
 
+/* The grid's limits (served to clients by GET /presets as `dp_schema`, api/run_json.h). */
+#define PHEV_DP_MIN_SOC_POINTS 3
 #define PHEV_DP_MAX_SOC_POINTS 1001
+#define PHEV_DP_MIN_U_POINTS 2
 #define PHEV_DP_MAX_U_POINTS 51
 #define PHEV_DP_MAX_THREADS 64
+#define PHEV_DP_MIN_DECISION_S 1
 #define PHEV_DP_MAX_DECISION_S 3600
 #define PHEV_DP_MAX_REUSE_TOL 0.1
 /* stages x levels x grid points held in memory at once (3 doubles each) */
@@ -55,16 +59,13 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
 void phev_dp_destroy(phev_dp *dp);
 
 /* Solves the day from `carry` and drives it; out->dp_gap holds the grid estimate's relative
- * difference from the forward result. The chosen commands stay readable via phev_dp_schedule. */
+ * difference from the forward result. */
 int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
                 phev_profile *profile, phev_error *err);
 
 /* 1 if the last day computed a backward solution, 0 if it reused one (reuse_tol > 0). */
 int phev_dp_solved(const phev_dp *dp);
-
-/* The commands of the last solved day, one per decision interval. */
-const double *phev_dp_schedule(const phev_dp *dp, int *n);
 
 /* The day's stepping problem for the kernel (ddp_kernel.h), `tables` built from `pack`: the
  * optimiser's hot loop, exposed for the benchmark and the tests. */

@@ -80,6 +80,13 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
   assert.equal(done.status, 'done', `sweep ended ${done.status}: ${done.error || ''}`);
   await page.waitForSelector('.sweep-view[data-ready]', { timeout: 30000 });
   await page.waitForFunction(() => window.phevHeatmaps().length > 0 && window.phevHeatmaps().every((m) => m.drawn > 0));
+  // the pack energy shown (and the bounds' ratio lines drawn with) is the engine's, as GET /presets serves it
+  const meta = await page.textContent('#sweep-meta');
+  const vehicle = /vehicle (\S+)/.exec(meta)[1];
+  const served = (await call('GET', '/presets')).vehicles.find((v) => v.name === vehicle);
+  assert.equal(typeof served.pack_kwh, 'number');
+  const shown = Number(/pack ([\d.,]+) kWh/.exec(meta)[1].replace(/,/g, ''));
+  assert.ok(Math.abs(shown - served.pack_kwh) <= 0.005 + 1e-9, `pack ${shown} kWh shown, ${served.pack_kwh} served`);
   const maps = await page.evaluate(() => window.phevHeatmaps());
   const names = maps.map((m) => m.name);
   for (const k of ['cost_total', 'h2_kg', 'delta_b', 'life_days']) assert.ok(names.includes(k), `a heatmap of ${k} (${names.join(', ')})`);
@@ -161,8 +168,10 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
 });
 
 test('a running sweep shows the time it has left', async () => {
+  // large enough to be still running when the list is looked at (1200 coarse cells took 3 s on an
+  // idle machine: the sweep could end before the list saw it progress); cancelled at the end
   const s = await call('POST', '/sweeps', { name: 'eta sweep', vehicle: 'lsv-leadacid', cycle: 'nycc', strategies: ['ddp'],
-    axes: { h2: { start: 1, stop: 30, step: 1 }, battery: { start: 100, stop: 4000, step: 100 } }, dp: { soc_points: 21, u_points: 4 }, horizon: 'day' });
+    axes: { h2: { start: 1, stop: 60, step: 1 }, battery: { start: 100, stop: 8000, step: 100 } }, horizon: 'day' });
   try {
     await go(`#/sweeps/${s.id}`, '#sweep-progress .progress');
     await page.waitForFunction(() => /about .+ left/.test(document.querySelector('#sweep-eta')?.textContent || ''), null, { timeout: 90000 });
