@@ -194,7 +194,8 @@ static json_t *compare_row_json(const phev_cli_options *o, const phev_compare_ro
     json_object_set_new(j, "followed_trace", json_boolean(r->followed_trace));
     json_object_set_new(j, "relative_total", phev_compare_ratios_to_json(r->relative_total));
     json_object_set_new(j, "relative_same_day",
-                        r->has_same_day ? phev_compare_ratios_to_json(r->relative_same_day) : json_null());
+                        r->has_same_day ? phev_compare_ratios_to_json(r->relative_same_day)
+                                        : json_null());
     return j;
 }
 

@@ -166,7 +166,8 @@ static int keeps_profile(void *ctx, int day) {
 }
 
 static int stop_with(exec_loop *l, phev_job_status status, phev_exec_outcome outcome) {
-    l->outcome = phev_exec_outcome_of(commit(l->s, l->c->id, l->x, l->b, status, NULL, l->ctl), outcome);
+    l->outcome =
+        phev_exec_outcome_of(commit(l->s, l->c->id, l->x, l->b, status, NULL, l->ctl), outcome);
     return 1;
 }
 
@@ -174,7 +175,8 @@ static int on_exec_day(void *ctx, const phev_day_result *d, const phev_profile *
     exec_loop *l = ctx;
     if (add_day(l->b, d, p, p != NULL)) return l->out_of_memory = 1;
     if (l->x->sum.eol_reason) return stop_with(l, PHEV_STATUS_DONE, PHEV_EXEC_DONE);
-    if (atomic_load(l->ctl->cancel)) return stop_with(l, PHEV_STATUS_CANCELLED, PHEV_EXEC_CANCELLED);
+    if (atomic_load(l->ctl->cancel))
+        return stop_with(l, PHEV_STATUS_CANCELLED, PHEV_EXEC_CANCELLED);
     if (atomic_load(l->ctl->stop)) return stop_with(l, PHEV_STATUS_QUEUED, PHEV_EXEC_REQUEUED);
     if (l->b->n == PHEV_EXEC_BATCH_DAYS || phev_exec_now_s() - l->b->started >= PHEV_EXEC_BATCH_S) {
         int crc = commit(l->s, l->c->id, l->x, l->b, PHEV_STATUS_RUNNING, NULL, l->ctl);
