@@ -63,10 +63,10 @@ build/san/phevlife: $(SAN_OBJ) build/san/cli/main.o
 
 # Unit tests link their layer and those below only: the engine's neither jansson,
 # libmicrohttpd nor SQLite; the JSON ones jansson; the Slurm ones no server; the store and
-# routing ones everything.
+# routing ones and the field table's (it reaches the stored run state) everything.
 UNIT_API := test_bank test_vehicle_json
 UNIT_SLURM := test_spool
-UNIT_SERVER := test_store test_routes
+UNIT_SERVER := test_store test_routes test_fields
 UNIT_CORE := $(filter-out $(UNIT_API) $(UNIT_SLURM) $(UNIT_SERVER),$(patsubst tests/unit/%.c,%,$(UNIT_SRC)))
 san_of = $(patsubst %.c,build/san/%.o,$(1))
 SAN_CORE := $(call san_of,$(CORE_SRC))
