@@ -293,7 +293,9 @@ for method, path, auth, body, query in routes:
             documented.append(extra["name"])
     if "format" in query:
         o["responses"]["200"].setdefault("content", {}).update(CSV_ANSWER)
-        o["responses"].setdefault("400", E["400"])
+    # dispatch answers a query parameter the route does not take with a 400, on every route
+    o["responses"].setdefault("400", E["400"])
+    o["responses"] = dict(sorted(o["responses"].items()))
     if sorted(documented) != sorted(query):
         problems.append("%s %s takes the query parameters %s, documented %s" % (method.upper(), path, sorted(query), sorted(documented)))
     documented = sorted(o.get("requestBody", {}).get("content", {}))
