@@ -168,10 +168,11 @@ test('a tiny sweep launched from the form is followed to done and drawn as heatm
 });
 
 test('a running sweep shows the time it has left', async () => {
-  // large enough to be still running when the list is looked at (1200 coarse cells took 3 s on an
-  // idle machine: the sweep could end before the list saw it progress); cancelled at the end
+  // long enough to be still running when the list is looked at: day cells take about a
+  // millisecond now (4800 of them ended in under 2 s), so 80 lifetime cells on a coarse grid
+  // (about a minute on two workers); cancelled at the end
   const s = await call('POST', '/sweeps', { name: 'eta sweep', vehicle: 'lsv-leadacid', cycle: 'nycc', strategies: ['ddp'],
-    axes: { h2: { start: 1, stop: 60, step: 1 }, battery: { start: 100, stop: 8000, step: 100 } }, horizon: 'day' });
+    axes: { h2: { start: 1, stop: 20, step: 1 }, battery: { start: 100, stop: 400, step: 100 } }, dp: { soc_points: 21, u_points: 4 }, horizon: 'lifetime' });
   try {
     await go(`#/sweeps/${s.id}`, '#sweep-progress .progress');
     await page.waitForFunction(() => /about .+ left/.test(document.querySelector('#sweep-eta')?.textContent || ''), null, { timeout: 90000 });
