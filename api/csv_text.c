@@ -9,7 +9,7 @@
 /* ------------------------------------------------------------------------------------------ */
 /* Text                                                                                       */
 
-static void put(phev_csv_text *t, const char *s, size_t n) {
+void phev_csv_put(phev_csv_text *t, const char *s, size_t n) {
     if (t->failed) return;
     if (t->len + n + 1 > t->cap) {
         size_t cap = t->cap ? t->cap : 65536;
@@ -30,9 +30,9 @@ static void put(phev_csv_text *t, const char *s, size_t n) {
 /* The end of a row: CRLF as RFC 4180 says, LF when the text was asked to end its lines so. */
 static void put_eol(phev_csv_text *t) {
     if (t->lf)
-        put(t, "\n", 1);
+        phev_csv_put(t, "\n", 1);
     else
-        put(t, "\r\n", 2);
+        phev_csv_put(t, "\r\n", 2);
 }
 
 void phev_csv_free(phev_csv_text *t) {
@@ -43,14 +43,14 @@ void phev_csv_free(phev_csv_text *t) {
 /* A field, quoted when it holds a separator, a quote or a line break (RFC 4180). */
 static void put_text(phev_csv_text *t, const char *s, size_t n) {
     if (!memchr(s, ',', n) && !memchr(s, '"', n) && !memchr(s, '\n', n) && !memchr(s, '\r', n))
-        return put(t, s, n);
-    put(t, "\"", 1);
+        return phev_csv_put(t, s, n);
+    phev_csv_put(t, "\"", 1);
     for (const char *q; (q = memchr(s, '"', n)); n -= (size_t)(q + 1 - s), s = q + 1) {
-        put(t, s, (size_t)(q + 1 - s));
-        put(t, "\"", 1);
+        phev_csv_put(t, s, (size_t)(q + 1 - s));
+        phev_csv_put(t, "\"", 1);
     }
-    put(t, s, n);
-    put(t, "\"", 1);
+    phev_csv_put(t, s, n);
+    phev_csv_put(t, "\"", 1);
 }
 
 /* A value as the JSON writes it: numbers with the JSON's 17 significant digits (jansson's own
@@ -61,13 +61,13 @@ static void put_value(phev_csv_text *t, const json_t *v) {
     case JSON_NULL:
         return;
     case JSON_TRUE:
-        return put(t, "true", 4);
+        return phev_csv_put(t, "true", 4);
     case JSON_FALSE:
-        return put(t, "false", 5);
+        return phev_csv_put(t, "false", 5);
     case JSON_INTEGER:
     case JSON_REAL: {
         size_t n = json_dumpb(v, num, sizeof num, JSON_ENCODE_ANY | PHEV_JSON_FLAGS);
-        return put(t, num, n < sizeof num ? n : 0);
+        return phev_csv_put(t, num, n < sizeof num ? n : 0);
     }
     case JSON_STRING:
         return put_text(t, json_string_value(v), json_string_length(v));
@@ -85,7 +85,7 @@ static void put_value(phev_csv_text *t, const json_t *v) {
 
 void phev_csv_header(phev_csv_text *t, const char *const *cols, int n) {
     for (int i = 0; i < n; i++) {
-        if (i) put(t, ",", 1);
+        if (i) phev_csv_put(t, ",", 1);
         put_text(t, cols[i], strlen(cols[i]));
     }
     put_eol(t);
@@ -109,7 +109,7 @@ static const json_t *member(const json_t *o, const char *path) {
 
 void phev_csv_row(phev_csv_text *t, const json_t *o, const char *const *cols, int n) {
     for (int i = 0; i < n; i++) {
-        if (i) put(t, ",", 1);
+        if (i) phev_csv_put(t, ",", 1);
         put_value(t, member(o, cols[i]));
     }
     put_eol(t);
@@ -228,7 +228,7 @@ int phev_csv_row_text(phev_csv_text *t, const char *text, size_t len, const char
         return 0;
     }
     for (int i = 0; i < n; i++) {
-        if (i) put(t, ",", 1);
+        if (i) phev_csv_put(t, ",", 1);
         size_t cl = strlen(cols[i]);
         /* the members come in the columns' order, so the search mostly stops at once */
         for (int k = 0; k < nm; k++) {
@@ -345,7 +345,7 @@ void phev_csv_arrays(phev_csv_text *t, const json_t *o) {
     phev_csv_header(t, cols, n);
     for (size_t r = 0; r < rows; r++) {
         for (int i = 0; i < n; i++) {
-            if (i) put(t, ",", 1);
+            if (i) phev_csv_put(t, ",", 1);
             put_value(t, json_array_get(arrays[i], r));
         }
         put_eol(t);

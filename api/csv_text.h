@@ -17,6 +17,8 @@ typedef struct {
 } phev_csv_text;
 
 void phev_csv_free(phev_csv_text *t);
+/* Appends n bytes as they are (the text stays NUL-terminated; `failed` on out of memory). */
+void phev_csv_put(phev_csv_text *t, const char *s, size_t n);
 /* The header row of `n` column names. */
 void phev_csv_header(phev_csv_text *t, const char *const *cols, int n);
 /* One row: for each column, the member of `o` it names (`a.b`: member b of member a), empty

@@ -274,32 +274,10 @@ void phev_h_run_delete(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* Days                                                                                       */
 
-typedef struct {
-    char *buf;
-    size_t len, cap;
-    int failed;
-} text;
-
-static void put(text *t, const char *s, size_t n) {
-    if (t->failed) return;
-    if (t->len + n + 1 > t->cap) {
-        size_t cap = t->cap ? t->cap : 65536;
-        while (cap < t->len + n + 1) cap *= 2;
-        char *grown = realloc(t->buf, cap);
-        if (!grown) {
-            t->failed = 1;
-            return;
-        }
-        t->buf = grown;
-        t->cap = cap;
-    }
-    memcpy(t->buf + t->len, s, n);
-    t->len += n;
-    t->buf[t->len] = '\0';
-}
-
+/* The days' JSON is assembled in the CSV writer's growing text (api/csv_text.h). */
+typedef phev_csv_text text;
 static void puts_(text *t, const char *s) {
-    put(t, s, strlen(s));
+    phev_csv_put(t, s, strlen(s));
 }
 
 static void putf(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -309,7 +287,7 @@ static void putf(text *t, const char *fmt, ...) {
     va_start(ap, fmt);
     int n = vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    if (n > 0) put(t, buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
+    if (n > 0) phev_csv_put(t, buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
 }
 
 /* The field names of a day object, as phev_day_to_json writes them. */
@@ -375,11 +353,11 @@ static void put_selected(days_ctx *c, const char *body, size_t len) {
 static void on_day(void *ctx, int day, const char *body, size_t len, const char *profile) {
     (void)day, (void)profile;
     days_ctx *c = ctx;
-    if (c->count++) put(&c->out, ",", 1);
+    if (c->count++) phev_csv_put(&c->out, ",", 1);
     if (c->n_fields)
         put_selected(c, body, len);
     else
-        put(&c->out, body, len); /* stored exactly as served: no re-encoding */
+        phev_csv_put(&c->out, body, len); /* stored exactly as served: no re-encoding */
 }
 
 /* ?fields=a,b,c against the day's field names; -1 after a 400. */
@@ -465,11 +443,11 @@ static void on_one_day(void *ctx, int day, const char *body, size_t len, const c
     (void)day;
     day_ctx *c = ctx;
     c->found = 1;
-    if (!profile || len < 2) return put(&c->out, body, len);
-    put(&c->out, body, len - 1);
+    if (!profile || len < 2) return phev_csv_put(&c->out, body, len);
+    phev_csv_put(&c->out, body, len - 1);
     puts_(&c->out, ",\"profile\":");
     puts_(&c->out, profile);
-    put(&c->out, "}", 1);
+    phev_csv_put(&c->out, "}", 1);
 }
 
 /* The day's profile as CSV: one row per decision interval. */
