@@ -295,7 +295,6 @@ for method, path, auth, body, query in routes:
         o["responses"]["200"].setdefault("content", {}).update(CSV_ANSWER)
     # dispatch answers a query parameter the route does not take with a 400, on every route
     o["responses"].setdefault("400", E["400"])
-    o["responses"] = dict(sorted(o["responses"].items()))
     if sorted(documented) != sorted(query):
         problems.append("%s %s takes the query parameters %s, documented %s" % (method.upper(), path, sorted(query), sorted(documented)))
     documented = sorted(o.get("requestBody", {}).get("content", {}))
@@ -304,7 +303,7 @@ for method, path, auth, body, query in routes:
     o["security"] = [] if auth == "NONE" else sec
     if body != "NONE":  # what any body may get, before its handler reads it
         for code in ["413", "415"]: o["responses"].setdefault(code, E[code])
-        o["responses"] = dict(sorted(o["responses"].items()))
+    o["responses"] = dict(sorted(o["responses"].items()))
     paths.setdefault(path, {})[method] = o
 problems += ["%s %s is documented but not a route" % (m.upper(), p) for m, p in docs]
 if problems: sys.exit("gen_openapi:\n  " + "\n  ".join(problems))

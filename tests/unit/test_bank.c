@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "bank.h"
+#include "countdown.h"
 #include "bank_json.h"
 #include "markov.h"
 #include "rng.h"
@@ -366,16 +367,6 @@ static void test_invalid_params(void **state) {
     assert_int_equal(phev_cycle_from_kmh(cruise, 200, "cruise", "/cycle", &p.seed_cycle, &err), 0);
     expect_error(&p, "/seed_cycle");
     phev_cycle_free(&p.seed_cycle);
-}
-
-/* A cancel callback that says stop at its n-th question. */
-typedef struct {
-    int asked, stop_at;
-} countdown;
-
-static int count_down(void *arg) {
-    countdown *c = arg;
-    return ++c->asked >= c->stop_at;
 }
 
 /* Generation stops at the first attempt after the callback says so, leaves nothing allocated,

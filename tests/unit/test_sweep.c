@@ -1,5 +1,6 @@
 /* Sweeps, ratio bounds and the replacement study: monotone where physics demands it,
  * reproducible cell by cell, bounds that agree with a dense grid, limits enforced. */
+#include "countdown.h"
 #include "fixture.h"
 
 #include <math.h>
@@ -175,15 +176,6 @@ static void replacement_study_charges_forfeited_life(void **state) {
     assert_int_equal(phev_replace_study(&base, &bad, 1, 10, rows, &err), -1);
     assert_string_equal(err.field, "/thresholds");
     fixture_free(f);
-}
-
-typedef struct {
-    int asked, stop_at;
-} countdown;
-
-static int count_down(void *arg) {
-    countdown *c = arg;
-    return ++c->asked >= c->stop_at;
 }
 
 /* A lifetime cell, a replacement row and the twice-the-life horizon stop within one day of
