@@ -20,13 +20,14 @@ UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
 HDRS := $(wildcard core/*.h api/*.h cli/*.h slurm/*.h tests/unit/*.h)
 include server/server.mk
 
-# The layers, cli -> server -> api -> core (and slurm beside the server), enforced by what each
+# The layers, cli -> server -> slurm -> api -> core (the server hands studies to Slurm through
+# slurm/, which knows nothing of HTTP or SQL), enforced by what each
 # may include: a file is compiled with its own layer's folders and those below only, so that
 # core/ cannot include a header of api/ or server/ at all (`$(call layer_inc,FILE)`).
 INC_core := -Icore
 INC_api := $(INC_core) -Iapi
 INC_slurm := $(INC_api) -Islurm
-INC_server := $(INC_api) $(SERVER_INC)
+INC_server := $(INC_slurm) $(SERVER_INC)
 INC_cli := $(INC_slurm) $(INC_server) -Icli
 INC_build := $(INC_server)
 INC_ALL := $(INC_cli)
@@ -117,7 +118,7 @@ build/san/tests/slurm_watch: tests/slurm/test_watch.c $(SAN_OBJ) $(HDRS)
 	@echo "LD $@"
 	@$(CC) $(CFLAGS_SAN) $(INC_ALL) $< $(SAN_OBJ) -o $@ $(LIBS) -lcmocka
 
-slurm-test: build/san/phevlife build/san/tests/slurm_watch
+slurm-test: deps build/san/phevlife build/san/tests/slurm_watch
 	@bash tests/slurm/run.sh build/san/phevlife build/san/tests/slurm_watch
 
 # Local against Slurm on this machine's CPUs (docs/slurm.md has the figures); minutes.

@@ -7,10 +7,11 @@
 #include "args.h"
 #include "error.h"
 #include "options.h"
+#include "slurm.h"
 #include "sweep.h"
 
-#define PHEV_CLI_SLURM_RETRIES 2
-#define PHEV_CLI_SLURM_MAX_RETRIES 10
+#define PHEV_CLI_SLURM_RETRIES PHEV_SLURM_DEFAULT_RETRIES
+#define PHEV_CLI_SLURM_MAX_RETRIES PHEV_SLURM_MAX_RETRIES
 
 typedef struct {
     int on; /* --slurm */

@@ -35,17 +35,6 @@ static int whole(const char *val, const char *opt, long lo, long hi, long *out, 
     return 0;
 }
 
-/* A partition or account name: what Slurm allows in one, nothing a shell or sbatch would read. */
-static int slurm_name(const char *val, const char *opt, phev_error *err) {
-    size_t n = val ? strlen(val) : 0;
-    if (n < 1 || n > 64 ||
-        strspn(val, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.,-") != n)
-        return phev_fail(err, opt,
-                         "must be 1 to 64 letters, digits or '_', '.', ',', '-', got '%s'",
-                         val ? val : "");
-    return 0;
-}
-
 const phev_opt phev_slurm_opts[] = {
     {"--slurm", NULL, "compute on Slurm: one job array of `phevlife task` (docs/slurm.md)"},
     {"--slurm-spool", "DIR", "a new directory that the compute nodes share"},
@@ -78,10 +67,10 @@ int phev_slurm_args_set(phev_slurm_args *a, const char *opt, const char *val, ph
         if (!val || !*val) return phev_fail(err, opt, "needs a directory");
         a->spool = val;
     } else if (!strcmp(opt, "--slurm-partition")) {
-        if (slurm_name(val, opt, err)) return -1;
+        if (phev_slurm_check_name(val, opt, err)) return -1;
         a->partition = val;
     } else if (!strcmp(opt, "--slurm-account")) {
-        if (slurm_name(val, opt, err)) return -1;
+        if (phev_slurm_check_name(val, opt, err)) return -1;
         a->account = val;
     } else if (!strcmp(opt, "--slurm-extra")) {
         if (!val) return phev_fail(err, opt, "needs sbatch options, e.g. \"--qos=long\"");

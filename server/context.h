@@ -29,6 +29,11 @@ typedef struct {
     int body_timeout_s;                /* idle time while a body arrives or the answer leaves */
     char metrics_token[PHEV_PATH_MAX]; /* "" unless --metrics-token */
     int quiet;
+    /* issue 16: where a study runs unless its request says ("executor"), and the Slurm site
+     * (has_slurm: --slurm-spool was given, so studies may ask for Slurm) */
+    phev_executor executor;
+    int has_slurm;
+    phev_slurm_site slurm;
 } phev_config;
 
 typedef struct {

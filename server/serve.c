@@ -18,6 +18,7 @@
 #include "embedded.h"
 #include "http.h"
 #include "queue.h"
+#include "slurm.h"
 #include "store.h"
 
 #define DEFAULT_MAX_BODY (8u << 20)
@@ -51,6 +52,9 @@ static void defaults(phev_config *c) {
     c->max_connections_per_ip = DEFAULT_MAX_CONNECTIONS_PER_IP;
     c->header_timeout_s = DEFAULT_HEADER_TIMEOUT_S;
     c->body_timeout_s = DEFAULT_BODY_TIMEOUT_S;
+    c->executor = PHEV_EXECUTOR_LOCAL;
+    c->slurm.max_array = PHEV_SPOOL_DEFAULT_MAX_ARRAY;
+    c->slurm.retries = PHEV_SLURM_DEFAULT_RETRIES;
 }
 
 static int bad(const char *opt, const char *msg) {
@@ -107,7 +111,13 @@ static void usage(void) {
         "                      [--max-connections 1024] [--max-connections-per-ip 64]\n"
         "                      [--header-timeout 10] [--body-timeout 60]\n"
         "                      [--metrics-token TOKEN] [--root DIR] [--quiet]\n"
-        "Serves the REST API (/api/v1, documented at /api/v1/openapi.json) and the dashboard.\n");
+        "                      [--executor local|slurm] [--slurm-spool DIR]\n"
+        "                      [--slurm-partition P] [--slurm-account A] [--slurm-max-array 1000]\n"
+        "                      [--slurm-extra \"SBATCH OPTIONS\"] [--slurm-retries 2]\n"
+        "Serves the REST API (/api/v1, documented at /api/v1/openapi.json) and the dashboard.\n"
+        "With --slurm-spool (a directory the compute nodes share), sweeps and replacement\n"
+        "studies may run as Slurm job arrays (\"executor\": \"slurm\" in the request, or every\n"
+        "one with --executor slurm); see docs/slurm.md.\n");
 }
 
 /* The token is kept for hashing at start-up, and wiped from the command line at once so that
@@ -121,9 +131,49 @@ static int metrics_token(phev_config *c, char *v) {
     return 0;
 }
 
+static int slurm_option(phev_config *c, const char *o, const char *v) {
+    phev_error err = {{0}, {0}};
+    int rc = 0;
+    if (!strcmp(o, "--executor")) {
+        if (phev_executor_parse(v, &c->executor)) return bad(o, "must be local or slurm");
+    } else if (!strcmp(o, "--slurm-spool")) {
+        rc = copy_path(c->slurm.spool_root, sizeof c->slurm.spool_root, v, o);
+        c->has_slurm = 1;
+    } else if (!strcmp(o, "--slurm-partition") || !strcmp(o, "--slurm-account")) {
+        if (phev_slurm_check_name(v, o, &err)) return bad(o, err.message);
+        char *dst = o[8] == 'p' ? c->slurm.partition : c->slurm.account;
+        snprintf(dst, sizeof c->slurm.partition, "%s", v);
+    } else if (!strcmp(o, "--slurm-extra")) {
+        if (strlen(v) >= sizeof c->slurm.extra) return bad(o, "at most 1023 bytes");
+        snprintf(c->slurm.extra, sizeof c->slurm.extra, "%s", v);
+        phev_slurm_config cfg;
+        char words[sizeof c->slurm.extra];
+        memset(&cfg, 0, sizeof cfg);
+        snprintf(words, sizeof words, "%s", v);
+        if (phev_slurm_parse_extra(words, &cfg, &err)) return bad(o, err.message);
+    } else if (!strcmp(o, "--slurm-max-array")) {
+        rc = parse_int_opt(o, v, 1, PHEV_SPOOL_MAX_TASKS, &c->slurm.max_array);
+    } else if (!strcmp(o, "--slurm-retries")) {
+        rc = parse_int_opt(o, v, 0, PHEV_SLURM_MAX_RETRIES, &c->slurm.retries);
+    } else {
+        rc = bad(o, "unknown option (see phevlife --help)");
+    }
+    return rc;
+}
+
+/* The Slurm options together: --executor slurm and every --slurm-* option need the spool. */
+static int slurm_options_check(const phev_config *c, const char *first_slurm_opt) {
+    if (c->has_slurm) return 0;
+    if (c->executor == PHEV_EXECUTOR_SLURM)
+        return bad("--executor", "slurm needs --slurm-spool DIR, a directory the compute nodes "
+                                 "share");
+    return first_slurm_opt ? bad(first_slurm_opt, "needs --slurm-spool DIR") : 0;
+}
+
 /* 0 to serve, 1 after --help, -1 on a bad option. */
 static int parse_options(int argc, char **argv, phev_config *c) {
     defaults(c);
+    const char *first_slurm_opt = NULL;
     for (int i = 0; i < argc; i++) {
         const char *o = argv[i];
         if (!strcmp(o, "--help") || !strcmp(o, "-h")) return usage(), 1;
@@ -165,11 +215,15 @@ static int parse_options(int argc, char **argv, phev_config *c) {
             rc = copy_path(c->root, sizeof c->root, v, o);
         else if (!strcmp(o, "--admin-token-file"))
             rc = copy_path(c->admin_token_file, sizeof c->admin_token_file, v, o);
+        else if (!strncmp(o, "--slurm-", 8) || !strcmp(o, "--executor"))
+            rc = slurm_option(c, o, v);
         else
             rc = bad(o, "unknown option (see phevlife --help)");
         if (rc) return -1;
+        if (!strncmp(o, "--slurm-", 8) && strcmp(o, "--slurm-spool") && !first_slurm_opt)
+            first_slurm_opt = o;
     }
-    return 0;
+    return slurm_options_check(c, first_slurm_opt);
 }
 
 /* ------------------------------------------------------------------------------------------ */
@@ -407,6 +461,24 @@ static void block_signals(void) {
     signal(SIGPIPE, SIG_IGN);
 }
 
+/* The Slurm executor, its spool root made absolute (tasks on other nodes read it). */
+static int start_slurm(phev_server *srv) {
+    phev_slurm_site *site = &srv->cfg.slurm;
+    char abs[PHEV_PATH_MAX];
+    errno = 0;
+    if (!realpath(site->spool_root, abs) || strlen(abs) >= sizeof site->spool_root)
+        return fprintf(stderr, "phevlife: --slurm-spool: '%s': %s\n", site->spool_root,
+                       strerror(errno ? errno : ENAMETOOLONG)),
+               -1;
+    memcpy(site->spool_root, abs, strlen(abs) + 1);
+    phev_slurm_exec *x;
+    phev_error err = {{0}, {0}};
+    if (phev_slurm_exec_start(site, &x, &err))
+        return fprintf(stderr, "phevlife: %s: %s\n", err.field, err.message), -1;
+    phev_queue_set_slurm(srv->queue, x);
+    return 0;
+}
+
 static int start(phev_server *srv, struct MHD_Daemon **d) {
     int created = 0;
     char dbdir[PHEV_PATH_MAX], token[PHEV_TOKEN_MAX];
@@ -418,6 +490,7 @@ static int start(phev_server *srv, struct MHD_Daemon **d) {
         return -1;
     if (phev_queue_start(srv->cfg.workers, &srv->queue))
         return fprintf(stderr, "phevlife serve: cannot start the workers\n"), -1;
+    if (srv->cfg.has_slurm && start_slurm(srv)) return -1;
     if (phev_http_start(srv, d)) return -1;
     announce(srv, token); /* always: tests and scripts read the port from it */
     return 0;

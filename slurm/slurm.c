@@ -48,6 +48,16 @@ static double timeout_of(const phev_slurm_config *c) {
 /* ------------------------------------------------------------------------------------------ */
 /* Options                                                                                    */
 
+int phev_slurm_check_name(const char *val, const char *opt, phev_error *err) {
+    size_t n = val ? strlen(val) : 0;
+    if (n < 1 || n > 64 ||
+        strspn(val, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.,-") != n)
+        return phev_fail(err, opt,
+                         "must be 1 to 64 letters, digits or '_', '.', ',', '-', got '%s'",
+                         val ? val : "");
+    return 0;
+}
+
 int phev_slurm_parse_extra(char *buf, phev_slurm_config *cfg, phev_error *err) {
     static const char *const own[] = {
         "--array",    "-a",      "--output",     "-o",         "--error",

@@ -21,7 +21,9 @@
 
 #define PHEV_SLURM_RECORD_FORMAT "phevlife-slurm-1"
 #define PHEV_SLURM_MAX_EXTRA 32
-#define PHEV_SLURM_TAIL_BYTES 2000 /* of a failed task's stderr */
+#define PHEV_SLURM_TAIL_BYTES 2000   /* of a failed task's stderr */
+#define PHEV_SLURM_DEFAULT_RETRIES 2 /* resubmissions of a failed task */
+#define PHEV_SLURM_MAX_RETRIES 10
 
 typedef struct {
     const char *partition;                   /* NULL: the cluster's default */
@@ -34,6 +36,9 @@ typedef struct {
     double command_timeout_s;
 } phev_slurm_config;
 
+/* A partition or account name: what Slurm allows in one, nothing a shell or sbatch would read
+ * (1 to 64 letters, digits, '_', '.', ',', '-'); fails naming `opt`. */
+int phev_slurm_check_name(const char *val, const char *opt, phev_error *err);
 /* Splits "--qos=x --time=1:00:00" at spaces into cfg->extra (pointers into buf, which must
  * outlive cfg). Fails (field "--slurm-extra") on too many words or on an option phevlife sets
  * itself (--array, --output, --error, --chdir, --parsable, --wrap, --job-name, --dependency). */

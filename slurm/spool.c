@@ -173,21 +173,26 @@ int phev_spool_new_id(char id[PHEV_SPOOL_ID_LEN + 1], phev_error *err) {
     return 0;
 }
 
+static json_t *layout_json(const phev_spool_layout *l) {
+    json_t *layout = json_object();
+    json_object_set_new(layout, "items", json_integer(l->items));
+    json_object_set_new(layout, "chunk", json_integer(l->chunk));
+    json_object_set_new(layout, "lead_tasks", json_integer(l->lead_tasks));
+    json_object_set_new(layout, "tasks", json_integer(l->n_tasks));
+    json_object_set_new(layout, "jobs", json_integer(l->jobs));
+    return layout;
+}
+
 json_t *phev_spool_job_json(phev_spool_kind kind, const char *id, const json_t *snapshot,
                             const json_t *spec, const phev_spool_layout *l) {
-    json_t *o = json_object(), *layout = json_object();
+    json_t *o = json_object();
     json_object_set_new(o, "format", json_string(PHEV_SPOOL_FORMAT));
     json_object_set_new(o, "id", json_string(id));
     json_object_set_new(o, "kind",
                         json_string(kind == PHEV_SPOOL_SWEEP ? "sweep" : "replace_study"));
     json_object_set(o, "snapshot", (json_t *)snapshot);
     json_object_set(o, "spec", (json_t *)spec);
-    json_object_set_new(layout, "items", json_integer(l->items));
-    json_object_set_new(layout, "chunk", json_integer(l->chunk));
-    json_object_set_new(layout, "lead_tasks", json_integer(l->lead_tasks));
-    json_object_set_new(layout, "tasks", json_integer(l->n_tasks));
-    json_object_set_new(layout, "jobs", json_integer(l->jobs));
-    json_object_set_new(o, "layout", layout);
+    json_object_set_new(o, "layout", layout_json(l));
     return o;
 }
 
@@ -286,6 +291,22 @@ static int read_job(const json_t *doc, phev_spool_job *job, phev_error *err) {
     } else if (phev_replace_params_from_json(spec, &job->replace, err)) {
         return under(err, "/spec");
     }
+    return 0;
+}
+
+int phev_spool_job_planned(phev_spool_kind kind, const char *id, const json_t *snapshot,
+                           const json_t *spec, int max_array, int cpus, phev_spool_job *job,
+                           phev_error *err) {
+    memset(job, 0, sizeof *job);
+    phev_spool_layout none = {0, 1, 0, 1, 1};
+    job->doc = phev_spool_job_json(kind, id, snapshot, spec, &none);
+    if (read_job(job->doc, job, err)) return -1;
+    long items;
+    int lead;
+    phev_spool_job_counts(job, &items, &lead);
+    int day = kind == PHEV_SPOOL_SWEEP && job->spec.horizon == PHEV_HORIZON_DAY;
+    if (phev_spool_plan(items, lead, day, 0, max_array, cpus, 1, &job->layout, err)) return -1;
+    json_object_set_new(job->doc, "layout", layout_json(&job->layout));
     return 0;
 }
 

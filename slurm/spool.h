@@ -97,6 +97,12 @@ json_t *phev_spool_job_json(phev_spool_kind kind, const char *id, const json_t *
  * may be NULL (a document not yet written). Takes its own reference to doc. */
 int phev_spool_job_from_json(const json_t *doc, const char *dir, phev_spool_job *job,
                              phev_error *err);
+/* The job of a frozen run snapshot and study spec (their JSON as the service stores them), its
+ * layout planned by the chunk rule (phev_spool_plan, one item at a time per task) and written
+ * into job->doc: the document phev_spool_create writes. Fails on what a task would refuse. */
+int phev_spool_job_planned(phev_spool_kind kind, const char *id, const json_t *snapshot,
+                           const json_t *spec, int max_array, int cpus, phev_spool_job *job,
+                           phev_error *err);
 void phev_spool_job_free(phev_spool_job *job);
 /* The items and lead tasks of a decoded document whose layout is not yet known: cells or
  * thresholds, and bounds (one per grid price) or the horizon task. */

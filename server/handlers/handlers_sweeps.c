@@ -62,6 +62,9 @@ static json_t *study_json(const study_type *t, const store_study_row *r, phev_qu
                                              : 0.0;
     json_object_set_new(o, "progress", json_real(p));
     json_object_set_new(o, "workers", json_integer(phev_study_workers(t->kind, r->id)));
+    json_object_set_new(o, "executor", json_string(phev_executor_name(r->executor)));
+    json_object_set_new(
+        o, "slurm", r->executor == PHEV_EXECUTOR_SLURM ? phev_json_parsed(r->slurm) : json_null());
     if (t->kind == STORE_SWEEP) {
         phev_sweep_params sp;
         phev_error err;
@@ -281,13 +284,14 @@ static void default_name(const json_t *body, const char *what, const char *strat
 }
 
 static void create(const study_type *t, phev_request *rq, phev_response *rs, const char *spec,
-                   const phev_run_request *r, int total) {
+                   const phev_run_request *r, int total, phev_executor executor) {
     phev_store *s = phev_store_thread();
     int64_t id = 0;
     char *base = base_of(t, r), public_id[PHEV_ID_MAX];
-    int rc = s && base ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, base,
-                                            spec, total, rq->srv->cfg.max_queued, &id, public_id)
-                       : STORE_ERROR;
+    int rc = s && base
+                 ? store_study_create(s, t->kind, rq->team_id, r->name, r->snapshot, base, spec,
+                                      total, executor, rq->srv->cfg.max_queued, &id, public_id)
+                 : STORE_ERROR;
     free(base);
     if (rc == STORE_LIMIT) return phev_reply_queue_full(rq, rs, t->plural);
     if (rc != STORE_OK) return phev_reply_store_error(rs);
@@ -295,19 +299,38 @@ static void create(const study_type *t, phev_request *rq, phev_response *rs, con
     reply_study(t, rq, rs, id, 202, 0);
 }
 
-static int object_body(phev_request *rq, phev_response *rs, json_t **body) {
+/* The body's "executor" (taken out of it: the base run does not know it), else the server's
+ * default; 422 for Slurm on a server started without it. */
+static int take_executor(phev_request *rq, phev_response *rs, json_t *body, phev_executor *out) {
+    *out = rq->srv->cfg.executor;
+    json_t *e = json_object_get(body, "executor");
+    if (!e) return 0;
+    if (!json_is_string(e) || phev_executor_parse(json_string_value(e), out))
+        return phev_reply_problem(rs, 422, "/executor", "must be \"local\" or \"slurm\""), -1;
+    json_object_del(body, "executor");
+    if (*out == PHEV_EXECUTOR_SLURM && !phev_queue_has_slurm(rq->srv->queue))
+        return phev_reply_problem(rs, 422, "/executor",
+                                  "this server has no Slurm (start it with --slurm-spool DIR)"),
+               -1;
+    return 0;
+}
+
+static int object_body(phev_request *rq, phev_response *rs, json_t **body,
+                       phev_executor *executor) {
     *body = phev_body_json(rq, rs);
     if (!*body) return -1;
     if (!json_is_object(*body)) {
         json_decref(*body);
         return phev_reply_problem(rs, 422, "", "the body must be a JSON object"), -1;
     }
+    if (take_executor(rq, rs, *body, executor)) return json_decref(*body), -1;
     return 0;
 }
 
 void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
     json_t *body;
-    if (object_body(rq, rs, &body)) return;
+    phev_executor executor;
+    if (object_body(rq, rs, &body, &executor)) return;
     phev_store *s = phev_store_thread();
     if (!s) return json_decref(body), phev_reply_store_error(rs);
     phev_error err = {{0}, {0}};
@@ -356,7 +379,7 @@ void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
         json_t *sj = phev_sweep_params_to_json(&p);
         char *text = json_dumps(sj, JSON_REAL_PRECISION(17));
         json_decref(sj);
-        create(&sweep_type, rq, rs, text, &first, (int)phev_sweep_count(&spec));
+        create(&sweep_type, rq, rs, text, &first, (int)phev_sweep_count(&spec), executor);
         free(text);
         phev_run_request_free(&first);
     }
@@ -365,7 +388,8 @@ void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
 
 void phev_h_replace_create(phev_request *rq, phev_response *rs) {
     json_t *body;
-    if (object_body(rq, rs, &body)) return;
+    phev_executor executor;
+    if (object_body(rq, rs, &body, &executor)) return;
     phev_store *s = phev_store_thread();
     if (!s) return json_decref(body), phev_reply_store_error(rs);
     phev_error err = {{0}, {0}};
@@ -390,7 +414,7 @@ void phev_h_replace_create(phev_request *rq, phev_response *rs) {
         json_t *spec = phev_replace_params_to_json(&p);
         char *text = json_dumps(spec, JSON_REAL_PRECISION(17));
         json_decref(spec);
-        create(&replace_type, rq, rs, text, &r, p.n);
+        create(&replace_type, rq, rs, text, &r, p.n, executor);
         free(text);
         phev_run_request_free(&r);
     }

@@ -142,9 +142,20 @@ static json_t *strategy_names(void) {
     return a;
 }
 
+/* Where this server can compute a study, its default first. */
+static json_t *executors(const phev_server *srv) {
+    json_t *a = json_array();
+    json_array_append_new(a, json_string(phev_executor_name(srv->cfg.executor)));
+    if (phev_queue_has_slurm(srv->queue) && srv->cfg.executor == PHEV_EXECUTOR_LOCAL)
+        json_array_append_new(a, json_string(phev_executor_name(PHEV_EXECUTOR_SLURM)));
+    if (srv->cfg.executor == PHEV_EXECUTOR_SLURM)
+        json_array_append_new(a, json_string(phev_executor_name(PHEV_EXECUTOR_LOCAL)));
+    return a;
+}
+
 void phev_h_presets(phev_request *rq, phev_response *rs) {
-    (void)rq;
     json_t *o = json_object();
+    json_object_set_new(o, "executors", executors(rq->srv));
     json_object_set_new(o, "vehicles", vehicle_presets());
     json_object_set_new(o, "prices", price_presets());
     json_object_set_new(o, "cycles", cycle_presets());

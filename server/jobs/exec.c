@@ -68,3 +68,19 @@ int phev_exec_write(phev_store *s, const phev_exec_control *ctl, phev_job_kind k
         ctl->stalled(ctl->stalled_arg, kind, id, NULL);
     return rc;
 }
+
+typedef struct {
+    const store_study_batch *batch;
+    int *cancelled;
+} study_write;
+
+static int write_study(phev_store *s, const void *arg) {
+    const study_write *w = arg;
+    return store_study_commit(s, w->batch, w->cancelled);
+}
+
+int phev_exec_study_commit(phev_store *s, const phev_exec_control *ctl, const store_study_batch *b,
+                           int *cancelled) {
+    study_write w = {b, cancelled};
+    return phev_exec_write(s, ctl, store_study_job(b->kind), b->id, write_study, &w);
+}

@@ -61,6 +61,10 @@ typedef int (*phev_store_write)(phev_store *s, const void *arg);
 int phev_exec_write(phev_store *s, const phev_exec_control *ctl, phev_job_kind kind, int64_t id,
                     phev_store_write write, const void *arg);
 
+/* A study's batch (store_study_commit) written as above. */
+int phev_exec_study_commit(phev_store *s, const phev_exec_control *ctl, const store_study_batch *b,
+                           int *cancelled);
+
 /* The control's flags as a phev_cancel for the engine: stop or cancel set. */
 int phev_exec_halted(void *ctl);
 

@@ -70,3 +70,14 @@ const char *phev_job_kind_name(phev_job_kind k) {
                                                         "replacement study"};
     return (unsigned)k < PHEV_JOB_N_KINDS ? kinds[k] : "job";
 }
+
+const char *phev_executor_name(phev_executor e) {
+    static const char *const names[PHEV_EXECUTOR_N] = {"local", "slurm"};
+    return (unsigned)e < PHEV_EXECUTOR_N ? names[e] : "local";
+}
+
+int phev_executor_parse(const char *name, phev_executor *out) {
+    for (int e = 0; name && e < PHEV_EXECUTOR_N; e++)
+        if (!strcmp(name, phev_executor_name((phev_executor)e))) return *out = (phev_executor)e, 0;
+    return -1;
+}

@@ -69,4 +69,13 @@ int phev_status_final(phev_job_status s);
 /* A job kind's name in messages and metrics: "run", "bank", "sweep", "replacement study". */
 const char *phev_job_kind_name(phev_job_kind k);
 
+/* Where a sweep or replacement study is computed (issue 16): on the server's worker threads, or
+ * as Slurm job arrays (jobs/slurm_exec.h). Chosen per job when it is created; it never changes. */
+typedef enum { PHEV_EXECUTOR_LOCAL, PHEV_EXECUTOR_SLURM, PHEV_EXECUTOR_N } phev_executor;
+
+/* "local", "slurm" (the API's and the database's names). */
+const char *phev_executor_name(phev_executor e);
+/* 0 with *out set, or -1 for a name that is neither. */
+int phev_executor_parse(const char *name, phev_executor *out);
+
 #endif

@@ -11,6 +11,7 @@
 #include "bank_exec.h"
 #include "metrics.h"
 #include "run_exec.h"
+#include "slurm_exec.h"
 #include "store.h"
 #include "study_exec.h"
 
@@ -37,9 +38,10 @@ struct phev_queue {
     pthread_cond_t work;     /* new work, or stopping */
     pthread_cond_t released; /* a worker let go of a job */
     atomic_int stop;
-    atomic_uint posted; /* bumped by every notify: helpers of a study go back to the queue */
-    int pending;        /* notifications not yet taken */
-    int stopped;        /* the workers are joined (only the stopping thread touches it) */
+    atomic_uint posted;     /* bumped by every notify: helpers of a study go back to the queue */
+    int pending;            /* notifications not yet taken */
+    int stopped;            /* the workers are joined (only the stopping thread touches it) */
+    phev_slurm_exec *slurm; /* NULL: no Slurm */
     int n;
     worker w[];
 };
@@ -120,7 +122,7 @@ static phev_exec_control control_of(worker *w, int with_posted) {
 static int study_once(worker *w, phev_store *s) {
     phev_exec_control ctl = control_of(w, 1);
     store_study_claim sc;
-    if (store_study_claim_next(s, &sc) != STORE_OK) {
+    if (store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &sc) != STORE_OK) {
         if (!phev_study_open()) return 0; /* an idle worker is not counted busy */
         set_busy(w, 1);
         int helped = phev_study_help(s, &ctl);
@@ -199,8 +201,17 @@ int phev_queue_start(int workers, phev_queue **out) {
     return 0;
 }
 
+void phev_queue_set_slurm(phev_queue *q, phev_slurm_exec *x) {
+    q->slurm = x;
+}
+
+int phev_queue_has_slurm(const phev_queue *q) {
+    return q && q->slurm;
+}
+
 void phev_queue_notify(phev_queue *q) {
     if (!q) return;
+    phev_slurm_exec_notify(q->slurm);
     atomic_fetch_add(&q->posted, 1);
     pthread_mutex_lock(&q->mu);
     if (q->pending < q->n) q->pending++;
@@ -215,11 +226,14 @@ static worker *holder(phev_queue *q, phev_job_kind kind, int64_t id) {
 }
 
 /* A study is held by whichever workers compute it; study_exec.h halts it and counts them. */
-static int cancel_study(phev_job_kind kind, int64_t id, int timeout_ms) {
+static int cancel_study(phev_queue *q, phev_job_kind kind, int64_t id, int timeout_ms) {
     store_study_kind sk = kind == PHEV_JOB_SWEEP ? STORE_SWEEP : STORE_REPLACE;
+    phev_slurm_exec *slurm = q ? q->slurm : NULL;
     phev_study_halt(sk, id);
+    phev_slurm_exec_halt(slurm, sk, id);
     const struct timespec step = {0, 10000000L};
-    for (int waited = 0; phev_study_workers(sk, id) > 0; waited += 10) {
+    for (int waited = 0; phev_study_workers(sk, id) > 0 || phev_slurm_exec_holds(slurm, sk, id);
+         waited += 10) {
         if (waited >= timeout_ms) return 0;
         nanosleep(&step, NULL);
     }
@@ -228,7 +242,7 @@ static int cancel_study(phev_job_kind kind, int64_t id, int timeout_ms) {
 
 int phev_queue_cancel(phev_queue *q, phev_job_kind kind, int64_t id, int timeout_ms) {
     if (kind == PHEV_JOB_SWEEP || kind == PHEV_JOB_REPLACE)
-        return cancel_study(kind, id, timeout_ms);
+        return cancel_study(q, kind, id, timeout_ms);
     if (!q) return 1;
     struct timespec ts;
     deadline_in(&ts, timeout_ms);
@@ -278,12 +292,14 @@ void phev_queue_stop(phev_queue *q) {
     pthread_cond_broadcast(&q->work);
     pthread_mutex_unlock(&q->mu);
     for (int i = 0; i < q->n; i++) pthread_join(q->w[i].thread, NULL);
+    phev_slurm_exec_stop(q->slurm);
     q->stopped = 1;
 }
 
 void phev_queue_free(phev_queue *q) {
     if (!q) return;
     phev_queue_stop(q);
+    phev_slurm_exec_free(q->slurm);
     pthread_cond_destroy(&q->work);
     pthread_cond_destroy(&q->released);
     pthread_mutex_destroy(&q->mu);

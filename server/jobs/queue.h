@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "lifecycle.h"
+#include "slurm_exec.h"
 
 #define PHEV_QUEUE_MAX_WORKERS 256
 #define PHEV_QUEUE_POLL_S 1
@@ -19,6 +20,11 @@
 typedef struct phev_queue phev_queue;
 
 int phev_queue_start(int workers, phev_queue **out);
+/* Hands the Slurm studies to x (jobs/slurm_exec.h), which the queue then owns: notified with
+ * the workers, cancelled through phev_queue_cancel, stopped and freed with the queue. */
+void phev_queue_set_slurm(phev_queue *q, phev_slurm_exec *x);
+/* Whether the server can run studies on Slurm. */
+int phev_queue_has_slurm(const phev_queue *q);
 /* New work is in the store. */
 void phev_queue_notify(phev_queue *q);
 /* Makes the workers computing job (kind, id) stop it before their next simulated day, cycle

@@ -125,16 +125,6 @@ static char *compute_bounds(study_state *x, phev_error *err) {
     return text;
 }
 
-typedef struct {
-    store_study_batch batch;
-    int *cancelled;
-} study_write;
-
-static int write_study(phev_store *s, const void *arg) {
-    const study_write *w = arg;
-    return store_study_commit(s, &w->batch, w->cancelled);
-}
-
 static int commit(phev_store *s, const store_study_claim *c, study_batch *b, const char *bounds,
                   phev_job_status status, const char *error, int *cancelled,
                   const phev_exec_control *ctl) {
@@ -147,8 +137,7 @@ static int commit(phev_store *s, const store_study_claim *c, study_batch *b, con
                             .compute_s = b->compute_s,
                             .status = status,
                             .error = error};
-    study_write w = {sb, cancelled};
-    int rc = phev_exec_write(s, ctl, store_study_job(c->kind), c->id, write_study, &w);
+    int rc = phev_exec_study_commit(s, ctl, &sb, cancelled);
     batch_clear(b);
     return rc;
 }

@@ -202,6 +202,8 @@ typedef struct {
     const char *public_id;
     int items_total, items_done, cancel_requested;
     double compute_s;
+    phev_executor executor;
+    const char *slurm; /* a Slurm study's spool and task states (JSON), NULL until submitted */
 } store_study_row;
 typedef void (*store_study_cb)(void *ctx, const store_study_row *row);
 /* One item (a sweep cell, a study row) as stored. */
@@ -210,7 +212,8 @@ typedef void (*store_item_cb)(void *ctx, int idx, const char *body, size_t len);
 /* STORE_LIMIT when the team has max_queued (> 0) of this kind queued. */
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
                        const char *snapshot, const char *base, const char *spec, int items_total,
-                       int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]);
+                       phev_executor executor, int max_queued, int64_t *id,
+                       char public_id[PHEV_ID_MAX]);
 int store_study_get(phev_store *s, store_study_kind kind, int64_t team, int64_t id,
                     int with_snapshot, store_study_cb cb, void *ctx);
 /* Newest first, ids below before_id. */
@@ -230,11 +233,17 @@ typedef struct {
     store_study_kind kind;
     int64_t id;
     char *snapshot, *spec, *bounds; /* malloc'd; bounds NULL until computed */
+    char *slurm;                    /* malloc'd; NULL until a Slurm study is submitted */
+    char public_id[PHEV_ID_MAX];
     int items_done, items_total, cancel_requested;
 } store_study_claim;
 void store_study_claim_free(store_study_claim *c);
-/* The oldest queued sweep, else the oldest queued study, now running. STORE_NOT_FOUND if none. */
-int store_study_claim_next(phev_store *s, store_study_claim *out);
+/* The oldest queued sweep, else the oldest queued study, of this executor, now running.
+ * STORE_NOT_FOUND if none. */
+int store_study_claim_next(phev_store *s, phev_executor executor, store_study_claim *out);
+/* A running study's Slurm record (its spool and task states, JSON text); STORE_NOT_FOUND when
+ * it is gone or no longer running. */
+int store_study_set_slurm(phev_store *s, int64_t id, const char *slurm);
 
 typedef struct {
     store_study_kind kind;

@@ -1,6 +1,7 @@
 /* Sweeps and replacement studies (store.h): one table of both kinds (migration 006), their
  * items in order, the claim of the next one and the workers' batches of items (the lifecycle's
  * statements are jobs.c's). */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -19,23 +20,25 @@ enum {
     Q_CANCEL_FLAG,
     Q_ITEM,
     Q_ITEM_INDICES,
+    Q_SET_SLURM,
     Q_N
 };
 
 #define STUDY_COLUMNS                                                                              \
     "id, team_id, name, status, spec, items_total, items_done, bounds, cancel_requested, error, "  \
-    "compute_s, created_at, started_at, finished_at, base, public_id"
+    "compute_s, created_at, started_at, finished_at, base, public_id, executor, slurm"
 
 /* The statements of a study kind ('sweep', 'replace'), in the order of the ST_ enum. */
 #define STUDY_SQL(kind)                                                                            \
     "INSERT INTO studies (kind, team_id, name, status, snapshot, spec, items_total, base, "        \
-    "public_id) VALUES ('" kind "', ?1, ?2, ?8, ?3, ?4, ?5, ?6, ?7)",                              \
+    "public_id, executor) VALUES ('" kind "', ?1, ?2, ?8, ?3, ?4, ?5, ?6, ?7, ?9)",                \
         "SELECT " STUDY_COLUMNS " FROM studies WHERE id = ?1 AND team_id = ?2 AND kind = '" kind   \
         "'",                                                                                       \
         "SELECT " STUDY_COLUMNS " FROM studies WHERE team_id = ?1 AND id < ?3 AND kind = '" kind   \
         "' ORDER BY id DESC LIMIT ?2",                                                             \
         "DELETE FROM studies WHERE id = ?1 AND team_id = ?2 AND kind = '" kind "'",                \
-        "SELECT id FROM studies WHERE status = ?1 AND kind = '" kind "' ORDER BY id LIMIT 1",      \
+        "SELECT id FROM studies WHERE status = ?1 AND kind = '" kind "' AND executor = ?2 "        \
+        "ORDER BY id LIMIT 1",                                                                     \
         "SELECT " STUDY_COLUMNS ", snapshot FROM studies WHERE id = ?1 AND team_id = ?2 "          \
         "AND kind = '" kind "'"
 
@@ -44,8 +47,8 @@ static const char *const sql_text[Q_N] = {
     STUDY_SQL("sweep"),
     STUDY_SQL("replace"),
     [Q_ITEMS] = "SELECT idx, body FROM study_items WHERE study_id = ?1 ORDER BY idx",
-    [Q_CLAIMED] = "SELECT snapshot, spec, bounds, items_done, items_total, cancel_requested "
-                  "FROM studies WHERE id = ?1",
+    [Q_CLAIMED] = "SELECT snapshot, spec, bounds, items_done, items_total, cancel_requested, "
+                  "slurm, public_id FROM studies WHERE id = ?1",
     [Q_ITEM_INSERT] = "INSERT INTO study_items (study_id, idx, body) VALUES (?1, ?2, ?3)",
     /* ?4 the status after the batch (running: stays), ?6 whether it is final, ?7 running */
     [Q_CHECKPOINT] = "UPDATE studies SET items_done = (SELECT COUNT(*) FROM study_items "
@@ -56,10 +59,17 @@ static const char *const sql_text[Q_N] = {
     [Q_CANCEL_FLAG] = "SELECT cancel_requested FROM studies WHERE id = ?1",
     [Q_ITEM] = "SELECT idx, body FROM study_items WHERE study_id = ?1 AND idx = ?2",
     [Q_ITEM_INDICES] = "SELECT idx, NULL FROM study_items WHERE study_id = ?1",
+    [Q_SET_SLURM] = "UPDATE studies SET slurm = ?2 WHERE id = ?1 AND status = ?3",
 };
 
 static sqlite3_stmt *q(phev_store *s, int id) {
     return store_stmt(s, SQL_STUDIES, id, sql_text);
+}
+
+static phev_executor store_col_executor(sqlite3_stmt *st, int col) {
+    phev_executor e = PHEV_EXECUTOR_LOCAL;
+    phev_executor_parse(store_col_text(st, col), &e);
+    return e;
 }
 
 static void study_row(sqlite3_stmt *st, void *cb, void *ctx) {
@@ -80,14 +90,17 @@ static void study_row(sqlite3_stmt *st, void *cb, void *ctx) {
         .finished_at = store_col_text(st, 13),
         .base = store_col_text(st, 14),
         .public_id = store_col_text(st, 15),
-        .snapshot = sqlite3_column_count(st) > 16 ? store_col_text(st, 16) : NULL,
+        .executor = store_col_executor(st, 16),
+        .slurm = store_col_text(st, 17),
+        .snapshot = sqlite3_column_count(st) > 18 ? store_col_text(st, 18) : NULL,
     };
     ((store_study_cb)cb)(ctx, &r);
 }
 
 int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const char *name,
                        const char *snapshot, const char *base, const char *spec, int items_total,
-                       int max_queued, int64_t *id, char public_id[PHEV_ID_MAX]) {
+                       phev_executor executor, int max_queued, int64_t *id,
+                       char public_id[PHEV_ID_MAX]) {
     if (store_begin(s)) return STORE_ERROR;
     int rc = store_job_under_limit(s, store_study_job(kind), team, max_queued);
     sqlite3_stmt *st = NULL;
@@ -100,6 +113,7 @@ int store_study_create(phev_store *s, store_study_kind kind, int64_t team, const
         sqlite3_bind_int(st, 5, items_total);
         store_bind_text(st, 6, base);
         store_bind_status(st, 8, PHEV_STATUS_QUEUED);
+        store_bind_text(st, 9, phev_executor_name(executor));
         rc = store_bind_new_id(s, st, 7, kind == STORE_SWEEP ? PHEV_ID_SWEEP : PHEV_ID_REPLACE,
                                public_id)
                  ? (store_done(st), STORE_ERROR)
@@ -177,13 +191,16 @@ void store_study_claim_free(store_study_claim *c) {
     free(c->snapshot);
     free(c->spec);
     free(c->bounds);
+    free(c->slurm);
     memset(c, 0, sizeof *c);
 }
 
-static int claim_kind(phev_store *s, store_study_kind kind, store_study_claim *c) {
+static int claim_kind(phev_store *s, store_study_kind kind, phev_executor executor,
+                      store_study_claim *c) {
     sqlite3_stmt *st = q(s, STUDY_Q(kind, ST_NEXT));
     if (!st) return STORE_ERROR;
     store_bind_status(st, 1, PHEV_STATUS_QUEUED);
+    store_bind_text(st, 2, phev_executor_name(executor));
     int r = sqlite3_step(st);
     if (r == SQLITE_ROW) c->id = sqlite3_column_int64(st, 0);
     store_done(st);
@@ -200,17 +217,20 @@ static int claim_kind(phev_store *s, store_study_kind kind, store_study_claim *c
         c->items_done = sqlite3_column_int(st, 3);
         c->items_total = sqlite3_column_int(st, 4);
         c->cancel_requested = sqlite3_column_int(st, 5);
+        c->slurm = store_col_dup(st, 6);
+        const char *pub = store_col_text(st, 7);
+        snprintf(c->public_id, sizeof c->public_id, "%s", pub ? pub : "");
     }
     store_done(st);
     return r == SQLITE_ROW && c->snapshot && c->spec ? STORE_OK : STORE_ERROR;
 }
 
-int store_study_claim_next(phev_store *s, store_study_claim *out) {
+int store_study_claim_next(phev_store *s, phev_executor executor, store_study_claim *out) {
     memset(out, 0, sizeof *out);
     if (store_begin(s)) return STORE_ERROR;
     int rc = STORE_NOT_FOUND;
     for (int k = 0; k < STORE_N_STUDY_KINDS && rc == STORE_NOT_FOUND; k++)
-        rc = claim_kind(s, (store_study_kind)k, out);
+        rc = claim_kind(s, (store_study_kind)k, executor, out);
     rc = store_end(s, rc);
     if (rc != STORE_OK) store_study_claim_free(out);
     return rc;
@@ -257,4 +277,14 @@ int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled
         if (rc == STORE_OK && sqlite3_changes(s->db) == 0) rc = STORE_NOT_FOUND;
     }
     return store_end(s, rc);
+}
+
+int store_study_set_slurm(phev_store *s, int64_t id, const char *slurm) {
+    sqlite3_stmt *st = q(s, Q_SET_SLURM);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    store_bind_text(st, 2, slurm);
+    store_bind_status(st, 3, PHEV_STATUS_RUNNING);
+    int rc = store_exec(s, st);
+    return rc == STORE_OK && sqlite3_changes(s->db) == 0 ? STORE_NOT_FOUND : rc;
 }

@@ -116,7 +116,7 @@ static void work_one(phev_store *s) {
         return;
     }
     store_study_claim c;
-    if (store_study_claim_next(s, &c) != STORE_OK) die("no job to compute");
+    if (store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c) != STORE_OK) die("no job to compute");
     phev_study_exec(s, &c, &ctl);
     store_study_claim_free(&c);
 }

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # `make slurm-test`: brings up a one-node Slurm cluster (tests/slurm/cluster.sh), runs the
 # command line's Slurm path on it against the local computation (byte for byte), a task killed
-# with scancel and resubmitted, an incomplete spool, a task out of attempts, and the watcher's C
-# interface (test_watch.c), then tears the cluster down, also when a test fails or the run is
+# with scancel and resubmitted, an incomplete spool, a task out of attempts, the watcher's C
+# interface (test_watch.c) and the service's Slurm executor over its API (server.test.mjs), then
+# tears the cluster down, also when a test fails or the run is
 # interrupted, and checks that no daemon of it is left.
 # Usage: tests/slurm/run.sh path/to/phevlife path/to/test_watch
 set -u
@@ -161,7 +162,7 @@ else
     fail "a task out of attempts" err
 fi
 
-# --- the watcher's interface, as the server will use it
+# --- the watcher's interface, as the server uses it
 QUICK="sweep --vehicle lsv-leadacid --cycle udds-lsv --strategies cdcs --h2 2,3,4 --horizon lifetime"
 phev $QUICK --slurm --slurm-spool "$WORK/wa" --slurm-dry-run >/dev/null 2>err &&
     phev $LIFE --slurm --slurm-spool "$WORK/wb" --slurm-dry-run >/dev/null 2>>err ||
@@ -170,6 +171,15 @@ if timeout 300 "$WATCH" "$WORK/wa" "$WORK/wb" >watch.txt 2>&1; then
     ok "watcher: submit, restart, poll to the end, import each task once; cancel empties the queue"
 else
     fail "watcher interface" watch.txt
+fi
+
+# --- the service's Slurm executor (tests/slurm/server.test.mjs, Node's test runner)
+if (cd "$HERE/../.." && timeout 900 node --test --test-reporter=tap tests/slurm/server.test.mjs) \
+    >server.tap 2>&1; then
+    ok "the service on Slurm: $(sed -n 's/^# pass //p' server.tap) API tests (64-cell sweep = local, scancel, kill -9, cancel/delete, replacement study, 422)"
+else
+    grep -E "^not ok|error:|expected|actual" server.tap >server.fail
+    fail "the service on Slurm ($(sed -n 's/^# fail //p' server.tap) failed)" server.fail
 fi
 
 # --- no task reported a sanitizer error

@@ -67,6 +67,14 @@ static void test_lifecycle_names(void **state) {
     assert_false(phev_status_active(PHEV_STATUS_DONE));
     assert_true(phev_status_final(PHEV_STATUS_CANCELLED) &&
                 !phev_status_final(PHEV_STATUS_RUNNING));
+    for (int e = 0; e < PHEV_EXECUTOR_N; e++) {
+        phev_executor back;
+        assert_int_equal(phev_executor_parse(phev_executor_name((phev_executor)e), &back), 0);
+        assert_int_equal(back, e);
+    }
+    phev_executor ex;
+    assert_int_equal(phev_executor_parse("Slurm", &ex), -1);
+    assert_int_equal(phev_executor_parse(NULL, &ex), -1);
 }
 
 /* Every (status, event) pair against the machine drawn in lifecycle.h. */
@@ -567,6 +575,14 @@ static void on_study(void *ctx, const store_study_row *r) {
     snprintf(v->body, sizeof v->body, "%s", r->bounds ? r->bounds : "-");
 }
 
+static void on_study_executor(void *ctx, const store_study_row *r) {
+    seen *v = ctx;
+    v->n++;
+    v->status = r->status;
+    snprintf(v->name, sizeof v->name, "%s", phev_executor_name(r->executor));
+    snprintf(v->body, sizeof v->body, "%s", r->slurm ? r->slurm : "-");
+}
+
 static void on_item(void *ctx, int idx, const char *body, size_t len) {
     seen *v = ctx;
     v->n++;
@@ -602,14 +618,14 @@ static void test_studies(void **state) {
     int64_t team = make_team(s, "t", pub);
     int64_t sw, st, id;
     assert_int_equal(store_study_create(s, STORE_REPLACE, team, "study", "{\"s\":2}", "{}", "{}", 2,
-                                        5, &st, study_pub),
+                                        PHEV_EXECUTOR_LOCAL, 5, &st, study_pub),
                      STORE_OK);
     assert_int_equal(store_study_create(s, STORE_SWEEP, team, "sweep", "{\"s\":1}", "{}", "{}", 3,
-                                        1, &sw, sweep_pub),
+                                        PHEV_EXECUTOR_LOCAL, 1, &sw, sweep_pub),
                      STORE_OK);
-    assert_int_equal(
-        store_study_create(s, STORE_SWEEP, team, "more", "{}", "{}", "{}", 3, 1, &id, pub),
-        STORE_LIMIT); /* one queued sweep: the limit, whatever the studies */
+    assert_int_equal(store_study_create(s, STORE_SWEEP, team, "more", "{}", "{}", "{}", 3,
+                                        PHEV_EXECUTOR_LOCAL, 1, &id, pub),
+                     STORE_LIMIT); /* one queued sweep: the limit, whatever the studies */
     /* one table, each kind its own: ids and lists do not cross */
     assert_int_equal(store_id_lookup(s, PHEV_ID_SWEEP, sweep_pub, &id), STORE_OK);
     assert_int_equal(id, sw);
@@ -622,7 +638,7 @@ static void test_studies(void **state) {
     assert_int_equal(v.id, sw);
     /* sweeps are claimed before studies */
     store_study_claim c;
-    assert_int_equal(store_study_claim_next(s, &c), STORE_OK);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
     assert_int_equal(c.kind, STORE_SWEEP);
     assert_int_equal(c.id, sw);
     assert_string_equal(c.snapshot, "{\"s\":1}");
@@ -668,7 +684,7 @@ static void test_studies(void **state) {
                      STORE_ERROR);
 
     /* the study: a cancel request ends it at its next batch */
-    assert_int_equal(store_study_claim_next(s, &c), STORE_OK);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
     assert_int_equal(c.kind, STORE_REPLACE);
     store_study_claim_free(&c);
     phev_job_status was;
@@ -684,21 +700,21 @@ static void test_studies(void **state) {
     assert_int_equal(store_study_get(s, STORE_REPLACE, team, st, 0, on_study, &v), STORE_OK);
     assert_int_equal(v.status, PHEV_STATUS_CANCELLED);
     assert_int_equal(v.items_done, 1);
-    assert_int_equal(store_study_claim_next(s, &c), STORE_NOT_FOUND);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_NOT_FOUND);
 
     /* a crash: a running study goes back to the queue with its items */
     int64_t again;
-    assert_int_equal(
-        store_study_create(s, STORE_REPLACE, team, "again", "{}", "{}", "{}", 2, 0, &again, pub),
-        STORE_OK);
-    assert_int_equal(store_study_claim_next(s, &c), STORE_OK);
+    assert_int_equal(store_study_create(s, STORE_REPLACE, team, "again", "{}", "{}", "{}", 2,
+                                        PHEV_EXECUTOR_LOCAL, 0, &again, pub),
+                     STORE_OK);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
     store_study_claim_free(&c);
     assert_int_equal(
         commit_items(s, STORE_REPLACE, again, 1, one, NULL, PHEV_STATUS_RUNNING, &cancelled),
         STORE_OK);
     int requeued;
     assert_int_equal(store_recover(s, &requeued), STORE_OK);
-    assert_int_equal(store_study_claim_next(s, &c), STORE_OK);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
     assert_int_equal(c.id, again);
     assert_int_equal(c.items_done, 1);
     store_study_claim_free(&c);
@@ -713,6 +729,57 @@ static void test_studies(void **state) {
         STORE_NOT_FOUND);
 }
 
+/* Issue 16: each executor claims its own studies only; a Slurm study's record survives a crash. */
+static void test_study_executors(void **state) {
+    (void)state;
+    int created = 0;
+    phev_store *s = fresh_store(&created);
+    char pub[PHEV_ID_MAX], local_pub[PHEV_ID_MAX], slurm_pub[PHEV_ID_MAX];
+    int64_t team = make_team(s, "t", pub);
+    int64_t local, slurm;
+    assert_int_equal(store_study_create(s, STORE_SWEEP, team, "on slurm", "{}", "{}", "{}", 4,
+                                        PHEV_EXECUTOR_SLURM, 0, &slurm, slurm_pub),
+                     STORE_OK);
+    assert_int_equal(store_study_create(s, STORE_SWEEP, team, "local", "{}", "{}", "{}", 4,
+                                        PHEV_EXECUTOR_LOCAL, 0, &local, local_pub),
+                     STORE_OK);
+    store_study_claim c;
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
+    assert_int_equal(c.id, local); /* the older Slurm sweep is not the workers' */
+    store_study_claim_free(&c);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_NOT_FOUND);
+    /* the record can only be written while it runs */
+    assert_int_equal(store_study_set_slurm(s, slurm, "{\"spool\":\"/x\"}"), STORE_NOT_FOUND);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_SLURM, &c), STORE_OK);
+    assert_int_equal(c.id, slurm);
+    assert_null(c.slurm);
+    assert_string_equal(c.public_id, slurm_pub);
+    store_study_claim_free(&c);
+    assert_int_equal(store_study_set_slurm(s, slurm, "{\"spool\":\"/x\"}"), STORE_OK);
+    seen v = {0};
+    assert_int_equal(store_study_get(s, STORE_SWEEP, team, slurm, 0, on_study_executor, &v),
+                     STORE_OK);
+    assert_string_equal(v.name, "slurm");
+    assert_string_equal(v.body, "{\"spool\":\"/x\"}");
+    memset(&v, 0, sizeof v);
+    assert_int_equal(store_study_get(s, STORE_SWEEP, team, local, 0, on_study_executor, &v),
+                     STORE_OK);
+    assert_string_equal(v.name, "local");
+    assert_string_equal(v.body, "-");
+    /* a crash: back in the queue with its spool, claimed again by the Slurm executor only */
+    int requeued;
+    assert_int_equal(store_recover(s, &requeued), STORE_OK);
+    assert_int_equal(requeued, 0); /* runs only */
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_OK);
+    assert_int_equal(c.id, local);
+    store_study_claim_free(&c);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_LOCAL, &c), STORE_NOT_FOUND);
+    assert_int_equal(store_study_claim_next(s, PHEV_EXECUTOR_SLURM, &c), STORE_OK);
+    assert_int_equal(c.id, slurm);
+    assert_string_equal(c.slurm, "{\"spool\":\"/x\"}");
+    store_study_claim_free(&c);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lifecycle_names),
@@ -724,6 +791,7 @@ int main(void) {
         cmocka_unit_test(test_runs),
         cmocka_unit_test(test_banks),
         cmocka_unit_test(test_studies),
+        cmocka_unit_test(test_study_executors),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -5,6 +5,7 @@ import { api, apiList, ApiError } from '../api.js';
 import { h, clear, fmt, badge, progressBar, duration, loading, columnFormat, when, routeParams, setRouteParams } from '../ui.js';
 import { downloadBar, serverCsv } from '../download.js';
 import { etaTracker } from '../model.js';
+import { executorSelect, slurmStatus } from '../slurm.js';
 import { chart, emptyChart, COMPONENT, STRATEGY } from '../charts.js';
 import { parseAxis } from './sweeps.js';
 
@@ -86,6 +87,8 @@ export function replaceView() {
         + (s.workers > 0 ? ` by ${s.workers} worker${s.workers > 1 ? 's' : ''}` : '')),
       h('span', { class: 'muted' }, left === null ? 'estimating the time left…' : `about ${duration(left) || '0 s'} left`));
     } else if (s.status === 'failed') progress.append(h('span', { class: 'error-text' }, `failed: ${s.error || 'no message'}`));
+    const onSlurm = slurmStatus(s);
+    if (onSlurm) progress.append(onSlurm);
     const rows = (s.rows || []).slice().sort((a, b) => a.threshold - b.threshold);
     if (!rows.length) { emptyChart(chartBody, 'No threshold computed yet.'); clear(compBody); return; }
     clear(chartBody);
@@ -184,6 +187,7 @@ function studyForm(presets, vehicles, cycles, onCreated) {
   strategy.value = 'cdcs';
   const thresholds = h('input', { type: 'text', id: 'rps-thresholds', value: '0.5:0.95:0.05', size: 18 });
   const horizon = h('input', { type: 'number', id: 'rps-horizon_days', min: 0, step: 1, placeholder: '2 × life' });
+  const executor = executorSelect(presets, 'rps-executor');
   const errs = {};
   const row = (label, ptr, c) => {
     errs[ptr] = h('div', { class: 'error', 'data-error-for': ptr, hidden: true });
@@ -195,6 +199,7 @@ function studyForm(presets, vehicles, cycles, onCreated) {
     h('fieldset', null, h('legend', null, 'New study'),
       row('vehicle', '/vehicle', vehicle), row('drive', '/cycle', srcSel), row('strategy', '/strategy', strategy),
       row('thresholds δ_b', '/thresholds', thresholds), row('horizon (days)', '/horizon_days', horizon),
+      executor ? row('compute on', '/executor', executor) : null,
       formError, h('div', { class: 'form-actions' }, submit)));
   if ((presets.vehicles || []).some((v) => v.name === 'sedan-lfp')) vehicle.value = 'sedan-lfp';
   if ((presets.banks || []).some((b) => b.name === 'hwfet-161')) srcSel.value = 'bank:hwfet-161';
@@ -207,6 +212,7 @@ function studyForm(presets, vehicles, cycles, onCreated) {
     const t = parseAxis(thresholds.value);
     if (t !== null) body.thresholds = t;
     if (horizon.value.trim()) body.horizon_days = Number(horizon.value);
+    if (executor) body.executor = executor.value;
     submit.disabled = true;
     try {
       onCreated(await api('/replace-studies', { method: 'POST', body }));

@@ -10,6 +10,7 @@ import { drawDayProfile, hasProfile, profileNote } from '../profile.js';
 import { heatmap, tick } from '../heatmap.js';
 import { serverCsv } from '../download.js';
 import { etaTracker } from '../model.js';
+import { slurmStatus } from '../slurm.js';
 import { axisInfo, axisLabel, isActiveSweep, sweepProgress, sweepVehicle, sweepPrices, sweepSource } from './sweeps.js';
 
 const POLL_MS = 1500;
@@ -130,6 +131,8 @@ export function sweepView(id) {
     } else {
       progress.append(h('span', { class: 'muted' }, `${fmt(s.cells_done ?? s.cells_total ?? 0, 0)} cells${s.finished_at ? ` · finished ${when(s.finished_at)}` : ''}`));
     }
+    const onSlurm = slurmStatus(s);
+    if (onSlurm) progress.append(onSlurm);
     const src = sweepSource(s);
     meta.textContent = [
       s.id,

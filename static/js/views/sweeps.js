@@ -7,6 +7,7 @@ import { h, clear, fmt, badge, progressBar, duration, loading, when, actionButto
 import { etaTracker } from '../model.js';
 import { STRATEGY, strategyColor } from '../charts.js';
 import { field, formInputs, numberOf, postForm } from '../form.js';
+import { executorSelect } from '../slurm.js';
 import { dpParam } from '../params.js';
 
 const POLL_ACTIVE_MS = 1500;
@@ -76,6 +77,7 @@ export function sweepsView() {
       status.append(progressBar(sweepProgress(s)), h('span', { class: 'muted' }, `${fmt(100 * sweepProgress(s), 0)} %${left === null ? '' : ` · ${duration(left) || '0 s'} left`}`));
     }
     else if (s.status === 'failed' && s.error) status.append(h('span', { class: 'error-text', title: s.error }, s.error.slice(0, 60)));
+    if (s.executor === 'slurm') status.append(h('span', { class: 'chip executor', title: 'computed as Slurm job arrays' }, 'slurm'));
     const href = `#/sweeps/${encodeURIComponent(s.id)}`;
     const src = sweepSource(s);
     const actions = h('td', { class: 'actions' }, h('a', { class: 'button small', href }, 'Open'));
@@ -270,6 +272,7 @@ function buildForm(ctx) {
     field('ratio to', '/bounds/ratio_hi', ratioHi, 'highest ratio searched'),
   ];
 
+  const executor = executorSelect(presets, 'sweep-executor');
   const formError = h('div', { class: 'form-error', id: 'sweep-form-error', role: 'alert' });
   const submit = h('button', { class: 'primary', type: 'submit', id: 'sweep-submit' }, 'Launch sweep');
   const status = h('span', { class: 'muted' });
@@ -298,7 +301,9 @@ function buildForm(ctx) {
       h('fieldset', null, h('legend', null, 'Cost-ratio bounds'),
         field('bounds', '/bounds', h('label', null, boundsOn, 'search the ratios'),
           'per grid price, the battery:H2 pack-price ratios where ddp starts using the fuel cell and stops discharging the battery (bisection); pack price = battery price × pack kWh'),
-        ratioFields)),
+        ratioFields),
+      executor ? h('fieldset', null, h('legend', null, 'Computing'),
+        field('compute on', '/executor', executor, 'Slurm: the cells as job arrays on the cluster, imported as they finish')) : null),
     formError,
     h('div', { class: 'form-actions' }, submit, status));
 
@@ -343,6 +348,7 @@ function buildForm(ctx) {
     if (up.value.trim()) dp.u_points = numberOf(up);
     if (ds.value.trim()) dp.decision_s = numberOf(ds);
     if (Object.keys(dp).length) b.dp = dp;
+    if (executor) b.executor = executor.value;
     if (boundsOn.checked) {
       b.bounds = {};
       if (ratioLo.value.trim()) b.bounds.ratio_lo = numberOf(ratioLo);
