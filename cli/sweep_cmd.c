@@ -26,6 +26,7 @@ static const struct {
     {"--fc", PHEV_AXIS_FC},
     {"--cells-parallel", PHEV_AXIS_CELLS_PARALLEL},
     {"--fc-power-kw", PHEV_AXIS_FC_POWER_KW},
+    {"--bank-seed", PHEV_AXIS_BANK_SEED},
 };
 #define N_AXIS_OPTIONS ((int)(sizeof axis_options / sizeof axis_options[0]))
 
@@ -36,6 +37,7 @@ static const phev_opt sweep_axis_opts[] = {
     {"--fc", "LIST|A:B:STEP", "fuel-cell prices, per kW"},
     {"--cells-parallel", "LIST|A:B:STEP", "battery strings in parallel"},
     {"--fc-power-kw", "LIST|A:B:STEP", "fuel-cell rated power"},
+    {"--bank-seed", "LIST|A:B:STEP", "seeds of --bank's generator: each cell drives its own bank"},
     {NULL, NULL, NULL},
 };
 static const phev_opt sweep_own_opts[] = {

@@ -5,8 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *const axis_names[] = {"h2", "battery",        "grid",
-                                         "fc", "cells_parallel", "fc_power_kw"};
+static const char *const axis_names[] = {"h2",          "battery",  "grid", "fc", "cells_parallel",
+                                         "fc_power_kw", "bank_seed"};
 
 const char *phev_axis_name(phev_axis_kind k) {
     return axis_names[k];
@@ -20,7 +20,7 @@ int phev_axis_parse(const char *name, phev_axis_kind *out, phev_error *err) {
         }
     return phev_fail(err, "/axes",
                      "unknown axis '%s' (h2, battery, grid, fc, cells_parallel, "
-                     "fc_power_kw)",
+                     "fc_power_kw, bank_seed)",
                      name);
 }
 
@@ -37,10 +37,12 @@ static int check_axis(const phev_axis *ax, phev_error *err) {
         return phev_fail(err, field, "needs 1 to %d values, got %d", PHEV_SWEEP_MAX_POINTS, ax->n);
     for (int i = 0; i < ax->n; i++) {
         double v = ax->values[i];
-        int whole = ax->kind == PHEV_AXIS_CELLS_PARALLEL;
-        double lo = whole ? 1 : 0, hi = whole                               ? 1000
-                                        : ax->kind == PHEV_AXIS_FC_POWER_KW ? 2000
-                                                                            : 1e6;
+        int seed = ax->kind == PHEV_AXIS_BANK_SEED;
+        int whole = ax->kind == PHEV_AXIS_CELLS_PARALLEL || seed;
+        double lo = whole && !seed ? 1 : 0, hi = seed    ? (double)PHEV_BANK_SEED_MAX
+                                                 : whole ? 1000
+                                                 : ax->kind == PHEV_AXIS_FC_POWER_KW ? 2000
+                                                                                     : 1e6;
         if (!isfinite(v) || v < lo || v > hi || (whole && v != floor(v)))
             return phev_fail(err, field, "value %d (%g) is outside [%g, %g]%s", i, v, lo, hi,
                              whole ? " or not whole" : "");
@@ -53,6 +55,8 @@ int phev_sweep_check(const phev_sweep_spec *s, phev_error *err) {
         return phev_fail(err, "/axes", "at most %d axes", PHEV_SWEEP_MAX_AXES);
     for (int a = 0; a < s->n_axes; a++) {
         if (check_axis(&s->axes[a], err)) return -1;
+        if (s->axes[a].kind == PHEV_AXIS_BANK_SEED && !s->base.bank)
+            return phev_fail(err, "/axes/bank_seed", "needs a run on a bank (\"bank\")");
         for (int b = 0; b < a; b++)
             if (s->axes[b].kind == s->axes[a].kind)
                 return phev_fail(err, "/axes", "axis '%s' given twice",
@@ -90,7 +94,23 @@ static void apply_axis(phev_axis_kind k, double v, phev_vehicle *veh, phev_price
     case PHEV_AXIS_FC_POWER_KW:
         veh->fuelcell.power_max_w = v * 1000.0;
         break;
+    case PHEV_AXIS_BANK_SEED:
+        break; /* a bank of its own: cell_bank */
     }
+}
+
+/* The cell's own bank when it has a seed axis: the base bank's parameters with that seed. */
+static int cell_bank(const phev_sweep_spec *s, const phev_sweep_cell *cell, phev_bank *bank,
+                     phev_run_spec *spec, phev_error *err) {
+    memset(bank, 0, sizeof *bank);
+    for (int a = 0; a < s->n_axes; a++)
+        if (s->axes[a].kind == PHEV_AXIS_BANK_SEED) {
+            phev_bank_params p = s->base.bank->params;
+            p.seed = (uint64_t)cell->value[a];
+            if (phev_bank_generate(&p, bank, err)) return -1;
+            spec->bank = bank;
+        }
+    return 0;
 }
 
 static void keep_first_day(void *ctx, const phev_day_result *d, const phev_profile *p) {
@@ -140,9 +160,13 @@ int phev_sweep_cell_day(const phev_sweep_spec *s, long index, phev_day_result *d
     phev_prices pr;
     phev_run_spec spec;
     phev_sweep_cell cell;
-    if (cell_spec(s, index, &veh, &pr, &spec, &cell, err)) return -1;
+    phev_bank bank;
+    if (cell_spec(s, index, &veh, &pr, &spec, &cell, err) || cell_bank(s, &cell, &bank, &spec, err))
+        return -1;
     spec.max_days = 1;
-    return phev_run_first_day(&spec, day, profile, err);
+    int rc = phev_run_first_day(&spec, day, profile, err);
+    phev_bank_free(&bank);
+    return rc;
 }
 
 int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *out,
@@ -150,10 +174,14 @@ int phev_sweep_run_cell(const phev_sweep_spec *s, long index, phev_sweep_cell *o
     phev_vehicle veh;
     phev_prices pr;
     phev_run_spec spec;
-    if (cell_spec(s, index, &veh, &pr, &spec, out, err)) return -1;
+    phev_bank bank;
+    if (cell_spec(s, index, &veh, &pr, &spec, out, err) || cell_bank(s, out, &bank, &spec, err))
+        return -1;
     phev_summary sum;
     phev_day_result first;
-    if (run_summary(&spec, &sum, &first, err)) return -1;
+    int rc = run_summary(&spec, &sum, &first, err);
+    phev_bank_free(&bank);
+    if (rc) return -1;
     out->days = sum.days;
     out->eol_reason = sum.eol_reason;
     out->cost_total = sum.cost_total;

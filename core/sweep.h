@@ -1,10 +1,11 @@
 /* Price and size sweeps, cost-ratio bounds and the preemptive-replacement study (the thesis's
  * analyses: paper 1's price maps and battery:H2 ratio band, paper 3's replacement question).
  *
- * A sweep is a base run specification, axes over prices and component sizes, a list of
- * strategies and a horizon: one day per cell (from a new pack; projected battery life = 1 /
- * the day's wear, as paper 1) or a whole lifetime per cell. Cells are numbered so that any one
- * can be computed alone from (spec, index): a sweep is resumable and splits over workers. */
+ * A sweep is a base run specification, axes over prices, component sizes and (for a run on a
+ * bank) the bank's seed, a list of strategies and a horizon: one day per cell (from a new pack;
+ * projected battery life = 1 / the day's wear, as paper 1) or a whole lifetime per cell. Cells are
+ * numbered so that any one can be computed alone from (spec, index): a sweep is resumable and
+ * splits over workers. */
 #ifndef PHEV_SWEEP_H
 #define PHEV_SWEEP_H
 
@@ -24,6 +25,9 @@ typedef enum {
     PHEV_AXIS_FC,             /* a_fc, per kW */
     PHEV_AXIS_CELLS_PARALLEL, /* battery strings in parallel */
     PHEV_AXIS_FC_POWER_KW,    /* fuel-cell rated power */
+    /* the seed of the base run's bank: each cell drives a bank generated from the base bank's
+     * parameters with this seed (a batch of runs over bank seeds, issue 16) */
+    PHEV_AXIS_BANK_SEED,
 } phev_axis_kind;
 
 typedef struct {

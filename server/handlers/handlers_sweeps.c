@@ -348,6 +348,9 @@ void phev_h_sweep_create(phev_request *rq, phev_response *rs) {
     phev_sweep_spec spec;
     memset(&spec, 0, sizeof spec);
     phev_sweep_params_apply(&p, &spec);
+    /* the base run is built below; of it the check asks only whether it drives a bank */
+    static const phev_bank a_bank;
+    if (json_object_get(body, "bank")) spec.base.bank = &a_bank;
     if (phev_sweep_check(&spec, &err)) {
         json_decref(body);
         phev_sweep_params_free(&p);

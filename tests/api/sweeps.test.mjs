@@ -297,6 +297,10 @@ test('limits and validation: 422 with the JSON pointer before any work', async (
       [{ strategies: ['ddp'], axes: { h2: [1] }, dp: { soc_points: 2 } }, '/dp/soc_points'],
       [{ strategies: ['ddp'], axes: { h2: [1] }, bogus: 1 }, '/bogus'],
       [{ strategies: ['ddp'], axes: { h2: [1] }, tags: ['a', 5] }, '/tags/1'],
+      // a bank seed needs a run on a bank, and whole seeds
+      [{ strategies: ['cdcs'], axes: { bank_seed: [1, 2] } }, '/axes/bank_seed'],
+      [{ strategies: ['cdcs'], axes: { bank_seed: [1.5] }, cycle: undefined, bank: 'hwfet-161' }, '/axes/bank_seed'],
+      [{ strategies: ['cdcs'], axes: { h2: [1] }, executor: 'cluster' }, '/executor'],
     ];
     for (const [body, pointer] of cases) {
       const r = await srv.post('/api/v1/sweeps', { ...BASE, ...body });

@@ -3,7 +3,8 @@
 // the same sweep on the worker threads cell by cell; a task killed with scancel is resubmitted
 // and the sweep still ends with the same cells; kill -9 of the server while tasks run, then a
 // restart: every cell stored once, the same cells; cancel and delete leave nothing in Slurm's
-// queue; a replacement study on Slurm equals the local one; 422 for "executor": "slurm" on a
+// queue; a batch of lifetime runs over bank seeds and a replacement study on Slurm equal the
+// local ones; 422 for "executor": "slurm" on a
 // server without Slurm, and for an unknown executor; the dashboard shows the executor, the task
 // states and the resubmissions. Uses the API tests' helpers (every answer checked against
 // server/openapi.json) and the browser tests' Chromium.
@@ -207,6 +208,20 @@ test('cancel and delete run scancel: nothing of the study is left in the queue',
     }
     await waitFor(`the arrays of the ${how}led sweep to leave the queue`, async () => (await queued(arrays)) === 0, 30000, 200);
   }
+});
+
+test('a batch of lifetime runs (every strategy over bank seeds) as one array equals the local batch', { timeout: 300000 }, async () => {
+  const srv = await slurmServer();
+  const body = { vehicle: 'sedan-lfp', bank: 'hwfet-161', strategies: ['sr', 'cdcs'], horizon: 'lifetime', max_days: 200, axes: { bank_seed: [1, 2] } };
+  const local = await post(srv, '/api/v1/sweeps', body);
+  const sw = await post(srv, '/api/v1/sweeps', { ...body, executor: 'slurm' });
+  const done = await waitStudy(srv, '/api/v1/sweeps', sw.id);
+  await waitStudy(srv, '/api/v1/sweeps', local.id);
+  const cells = await cellsOf(srv, sw.id);
+  assert.deepStrictEqual(cells.map((c) => [c.strategy, c.bank_seed, c.days]), [['sr', 1, 200], ['sr', 2, 200], ['cdcs', 1, 200], ['cdcs', 2, 200]]);
+  assert.notEqual(cells[0].cost_total, cells[1].cost_total); // each seed its own bank
+  assert.deepStrictEqual(cells, await cellsOf(srv, local.id));
+  assert.equal(done.slurm.task_counts.done, done.slurm.tasks);
 });
 
 test('a replacement study on Slurm (horizon task, then the thresholds) equals the local one', { timeout: 300000 }, async () => {

@@ -218,6 +218,61 @@ static void whole_run_computations_stop_within_a_day(void **state) {
     sweep_free(w);
 }
 
+/* A bank-seed axis (a batch of runs over bank seeds): each cell is the run on the bank generated
+ * with its seed, the seeds give different drives, and the axis needs a bank and whole seeds. */
+static void a_bank_seed_axis_runs_each_seed_on_its_own_bank(void **state) {
+    (void)state;
+    sweep_fixture *w = sweep_new();
+    phev_bank_params p;
+    phev_bank_params_default(&p);
+    phev_error err = {{0}, {0}};
+    assert_int_equal(phev_cycle_builtin("udds-lsv", &p.seed_cycle, &err), 0);
+    p.count = 6;
+    p.target_km = 20.0;
+    p.seed = 1;
+    phev_bank base;
+    assert_int_equal(phev_bank_generate(&p, &base, &err), 0);
+    const double seeds[2] = {5, 9};
+    w->s.n_axes = 1;
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_BANK_SEED, 2, seeds};
+    w->s.strategies[0] = PHEV_STRATEGY_CDCS;
+    w->s.horizon = PHEV_HORIZON_LIFETIME;
+    w->s.base.max_days = 12;
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1); /* the fixture drives a cycle */
+    assert_string_equal(err.field, "/axes/bank_seed");
+    w->s.base.cycle = NULL;
+    w->s.base.demand = NULL;
+    w->s.base.bank = &base;
+    assert_int_equal(phev_sweep_check(&w->s, &err), 0);
+    phev_sweep_cell c[2];
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(phev_sweep_run_cell(&w->s, i, &c[i], &err), 0);
+        assert_true(c[i].value[0] == seeds[i]);
+        /* the run on a bank generated with the cell's seed, computed directly */
+        phev_bank_params q = p;
+        q.seed = (uint64_t)seeds[i];
+        phev_bank own;
+        assert_int_equal(phev_bank_generate(&q, &own, &err), 0);
+        phev_run_spec spec = w->s.base;
+        spec.bank = &own;
+        spec.strategy.kind = PHEV_STRATEGY_CDCS;
+        phev_summary sum;
+        assert_int_equal(phev_run_to_end(&spec, 0, NULL, NULL, &sum, &err), 0);
+        assert_int_equal(c[i].days, sum.days);
+        assert_true(c[i].cost_total == sum.cost_total && c[i].h2_kg == sum.h2_kg);
+        phev_bank_free(&own);
+    }
+    assert_int_equal(c[0].days, 12);
+    assert_true(c[0].cost_total != c[1].cost_total); /* other seeds, other drives */
+    const double half[1] = {1.5};
+    w->s.axes[0] = (phev_axis){PHEV_AXIS_BANK_SEED, 1, half};
+    assert_int_equal(phev_sweep_check(&w->s, &err), -1);
+    assert_string_equal(err.field, "/axes/bank_seed");
+    phev_bank_free(&base);
+    phev_cycle_free(&p.seed_cycle);
+    sweep_free(w);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(day_sweep_is_monotone_where_physics_demands),
@@ -226,6 +281,7 @@ int main(void) {
         cmocka_unit_test(sweep_limits_are_enforced),
         cmocka_unit_test(replacement_study_charges_forfeited_life),
         cmocka_unit_test(whole_run_computations_stop_within_a_day),
+        cmocka_unit_test(a_bank_seed_axis_runs_each_seed_on_its_own_bank),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -21,6 +21,7 @@ export const AXES = [
   { key: 'fc', label: 'fuel-cell price', unit: '$/kW', money: true, per: 'kW', hint: 'stack price per rated kW' },
   { key: 'cells_parallel', label: 'cells in parallel', unit: 'cells', hint: 'battery size: whole numbers, e.g. 1:4:1' },
   { key: 'fc_power_kw', label: 'fuel-cell rated power', unit: 'kW', hint: 'stack size, e.g. 2:8:2' },
+  { key: 'bank_seed', label: 'bank seed', unit: '', hint: 'a cycle bank only: each cell drives the bank regenerated with this seed, e.g. 1:100:1' },
 ];
 
 export function axisInfo(key) {
