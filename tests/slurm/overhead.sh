@@ -5,7 +5,9 @@
 # the wall time here and on Slurm (submission to merged output, `--wait`), the chunking, the
 # tasks' own times (from the spool's timing files) and the share of the Slurm wall time spent
 # outside cell computation, 1 - sum(task compute s x CPUs it holds) / (wall s x CPUs). The
-# outputs are compared byte for byte. Usage: tests/slurm/overhead.sh path/to/phevlife [REPEATS]
+# outputs are compared byte for byte. Then the lifetime sweep through the service: posted with
+# "executor": "local" and "slurm" to one `phevlife serve --slurm-spool`, POST to done, cells
+# compared. Usage: tests/slurm/overhead.sh path/to/phevlife [REPEATS]
 set -u
 REPEATS=${2:-1}
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -71,3 +73,40 @@ measure "20 x 20 x 2 lsv-leadacid day sweep, ddp, --threads 2, bounds" 2 "" \
 measure "16-cell lifetime sweep of sr and cdcs, sedan-lfp on commute (here --jobs 2)" 1 "--jobs 2" \
     sweep --vehicle sedan-lfp --cycle commute --strategies sr,cdcs --h2 2,3,4,5 --battery 300,500 \
     --horizon lifetime
+
+# --- the same lifetime sweep through the service, local workers against its Slurm executor
+mkdir -p "$WORK/db" "$WORK/sspool"
+"$BIN" serve --port 0 --db "$WORK/db/phevlife.db" --workers "$CPUS" --slurm-spool "$WORK/sspool" \
+    >"$WORK/serve.log" 2>&1 &
+SERVE=$!
+trap 'kill $SERVE 2>/dev/null; wait $SERVE 2>/dev/null; cluster_stop >/dev/null 2>&1 || echo "daemons left behind" >&2; rm -rf "$WORK"' EXIT
+for _ in $(seq 100); do grep -q "listening on" "$WORK/serve.log" && break; sleep 0.1; done
+PORT=$(sed -n 's|.*listening on http://127.0.0.1:\([0-9]*\)/.*|\1|p' "$WORK/serve.log" | head -1)
+python3 - "$PORT" "$(cat "$WORK/db/default.token")" "$CPUS" "$REPEATS" <<'PY'
+import glob, json, sys, time, urllib.request
+port, token, cpus, repeats = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+def call(method, path, body=None):
+    req = urllib.request.Request(f"http://127.0.0.1:{port}/api/v1{path}", method=method,
+                                 data=json.dumps(body).encode() if body is not None else None,
+                                 headers={"Authorization": f"Bearer {token}", "Content-Type": "application/json"})
+    with urllib.request.urlopen(req) as r:
+        return json.load(r)
+body = {"vehicle": "sedan-lfp", "cycle": "commute", "strategies": ["sr", "cdcs"], "horizon": "lifetime",
+        "axes": {"h2": [2, 3, 4, 5], "battery": [300, 500]}}
+def run(executor):
+    t0 = time.time()
+    s = call("POST", "/sweeps", {**body, "executor": executor})
+    while s["status"] in ("queued", "running"):
+        time.sleep(0.05)
+        s = call("GET", f"/sweeps/{s['id']}")
+    return time.time() - t0, s, call("GET", f"/sweeps/{s['id']}/cells")["cells"]
+for r in range(repeats):
+    local, sl, cl = run("local")
+    slurm, ss, cs = run("slurm")
+    times = [json.load(open(f)) for f in glob.glob(ss["slurm"]["spool"] + "/timing/*.json")]
+    compute = sum(t["compute_s"] for t in times)
+    print(f"service, 16-cell lifetime sweep of sr and cdcs: local workers {local:.1f} s, Slurm executor "
+          f"{slurm:.1f} s ({slurm / local - 1:+.1%}), cells {'identical' if cl == cs else 'DIFFERENT'}, "
+          f"{ss['slurm']['tasks']} tasks of {ss['slurm']['items_per_task']}; outside cell computation "
+          f"{1 - compute / (slurm * cpus):.1%} of {slurm:.1f} s x {cpus} CPUs")
+PY
