@@ -450,7 +450,12 @@ static double look_interval(const slurm_study *st, double now) {
 }
 
 static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
-    if (atomic_load(&st->halt)) return halt_study(x, s, st);
+    /* the halt flag is set by a cancel that found the study held; one that came while it was
+     * being claimed is in the store only */
+    int requested = 0;
+    int asked = store_study_cancel_requested(s, st->c.id, &requested);
+    if (atomic_load(&st->halt) || asked == STORE_NOT_FOUND || requested)
+        return halt_study(x, s, st);
     phev_slurm_progress p;
     phev_error err = {{0}, {0}};
     if (phev_slurm_poll(st->w, &p, &err)) {

@@ -241,6 +241,8 @@ void store_study_claim_free(store_study_claim *c);
 /* The oldest queued sweep, else the oldest queued study, of this executor, now running.
  * STORE_NOT_FOUND if none. */
 int store_study_claim_next(phev_store *s, phev_executor executor, store_study_claim *out);
+/* Whether a cancel of the study was requested; STORE_NOT_FOUND when it is gone. */
+int store_study_cancel_requested(phev_store *s, int64_t id, int *requested);
 /* A running study's Slurm record (its spool and task states, JSON text); STORE_NOT_FOUND when
  * it is gone or no longer running. */
 int store_study_set_slurm(phev_store *s, int64_t id, const char *slurm);

@@ -288,3 +288,14 @@ int store_study_set_slurm(phev_store *s, int64_t id, const char *slurm) {
     int rc = store_exec(s, st);
     return rc == STORE_OK && sqlite3_changes(s->db) == 0 ? STORE_NOT_FOUND : rc;
 }
+
+int store_study_cancel_requested(phev_store *s, int64_t id, int *requested) {
+    *requested = 0;
+    sqlite3_stmt *st = q(s, Q_CANCEL_FLAG);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int64(st, 1, id);
+    int r = sqlite3_step(st);
+    if (r == SQLITE_ROW) *requested = sqlite3_column_int(st, 0);
+    store_done(st);
+    return r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+}

@@ -478,6 +478,17 @@ kill $holder 2>/dev/null; wait $holder 2>/dev/null
 [ $rc -ne 0 ] && grep -q "^phevlife serve: --port: 127.0.0.1:$(cat "$TMP/port") is already in use .*--port N (make run PORT=N)" "$TMP/e" \
     && ok "serve on a port in use says so and suggests --port / make run PORT=" || fail "serve on a taken port" "$TMP/e"
 
+# --- serve's Slurm options: the executor needs the spool, and so does every --slurm-* option
+expect_error "serve --executor slurm without a spool" "^phevlife: --executor: slurm needs --slurm-spool" serve --executor slurm --db "$TMP/serve.db"
+expect_error "serve --executor of another name" "^phevlife: --executor: must be local or slurm" serve --executor cluster
+expect_error "serve --slurm-partition without a spool" "^phevlife: --slurm-partition: needs --slurm-spool" serve --slurm-partition batch
+expect_error "serve --slurm-partition with a shell character" "^phevlife: --slurm-partition: must be 1 to 64" serve --slurm-spool "$TMP" --slurm-partition 'a;b'
+expect_error "serve --slurm-extra setting what phevlife sets" "^phevlife: --slurm-extra: " serve --slurm-spool "$TMP" --slurm-extra "--array=1-3"
+expect_error "serve --slurm-retries out of range" "^phevlife: --slurm-retries: must be an integer from 0 to 10" serve --slurm-spool "$TMP" --slurm-retries 11
+"$BIN" serve --slurm-spool "$TMP/no-such-dir" --port 0 --db "$TMP/serve2.db" >"$TMP/o" 2>"$TMP/e"
+[ $? -eq 1 ] && grep -q "^phevlife: --slurm-spool: '$TMP/no-such-dir': No such file or directory" "$TMP/e" \
+    && ok "serve with a spool root that does not exist: exit 1 naming it" || fail "serve with a missing spool root" "$TMP/e"
+
 # --- bad input: exit 2, one line naming the field
 expect_error "missing vehicle" "/vehicle" run --cycle udds --strategy sr
 expect_error "unknown vehicle" "/vehicle" run --vehicle tesla --cycle udds --strategy sr

@@ -778,6 +778,16 @@ static void test_study_executors(void **state) {
     assert_int_equal(c.id, slurm);
     assert_string_equal(c.slurm, "{\"spool\":\"/x\"}");
     store_study_claim_free(&c);
+    /* the executor's look at a study it holds: a cancel request, then its deletion */
+    int requested = -1;
+    assert_int_equal(store_study_cancel_requested(s, slurm, &requested), STORE_OK);
+    assert_int_equal(requested, 0);
+    phev_job_status was;
+    assert_int_equal(store_job_cancel(s, PHEV_JOB_SWEEP, team, slurm, &was), STORE_OK);
+    assert_int_equal(store_study_cancel_requested(s, slurm, &requested), STORE_OK);
+    assert_int_equal(requested, 1);
+    assert_int_equal(store_study_delete(s, STORE_SWEEP, team, slurm), STORE_OK);
+    assert_int_equal(store_study_cancel_requested(s, slurm, &requested), STORE_NOT_FOUND);
 }
 
 int main(void) {
