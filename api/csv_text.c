@@ -40,11 +40,21 @@ void phev_csv_free(phev_csv_text *t) {
     memset(t, 0, sizeof *t);
 }
 
-/* A field, quoted when it holds a separator, a quote or a line break (RFC 4180). */
+/* Whether a spreadsheet would read the text as a formula (a run's name is another team's text
+ * when the run is shared): such a field is written quoted after a ' (OWASP's CSV injection
+ * advice), which spreadsheets show and do not evaluate. */
+static int formula_like(const char *s, size_t n) {
+    return n > 0 && memchr("=+-@\t\r", s[0], 6) != NULL;
+}
+
+/* A field, quoted when it holds a separator, a quote or a line break (RFC 4180), or starts as a
+ * formula would. */
 static void put_text(phev_csv_text *t, const char *s, size_t n) {
-    if (!memchr(s, ',', n) && !memchr(s, '"', n) && !memchr(s, '\n', n) && !memchr(s, '\r', n))
+    int formula = formula_like(s, n);
+    if (!formula && !memchr(s, ',', n) && !memchr(s, '"', n) && !memchr(s, '\n', n) &&
+        !memchr(s, '\r', n))
         return phev_csv_put(t, s, n);
-    phev_csv_put(t, "\"", 1);
+    phev_csv_put(t, formula ? "\"'" : "\"", formula ? 2 : 1);
     for (const char *q; (q = memchr(s, '"', n)); n -= (size_t)(q + 1 - s), s = q + 1) {
         phev_csv_put(t, s, (size_t)(q + 1 - s));
         phev_csv_put(t, "\"", 1);

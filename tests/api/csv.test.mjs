@@ -17,7 +17,7 @@ before(async () => {
   srv = await new Server({ workers: 2 }).start();
   const base = { vehicle: 'sedan-lfp', cycle: 'commute', max_days: 30 };
   R.sr = (await srv.run({ ...base, name: 'sr, "quoted", name', strategy: 'sr', profile_days: [7] })).id;
-  R.cdcs = (await srv.run({ ...base, name: 'cdcs', strategy: 'cdcs' })).id;
+  R.cdcs = (await srv.run({ ...base, name: '=cdcs+HYPERLINK("x")', strategy: 'cdcs' })).id;
   const sw = await srv.post('/api/v1/sweeps', { vehicle: 'lsv-leadacid', cycle: 'udds-lsv', strategies: ['cdcs', 'sr'], axes: { h2: [2, 3], grid: [0.1, 0.12] }, horizon: 'day' });
   assert.equal(sw.status, 202, sw.text);
   R.sweep = sw.json.id;
@@ -56,7 +56,7 @@ function sameValue(field, value, label) {
     assert.notEqual(field, '', label);
     assert.equal(Number(field), value, label);
   } else if (typeof value === 'boolean') assert.equal(field, String(value), label);
-  else if (typeof value === 'string') assert.equal(field, value, label);
+  else if (typeof value === 'string') assert.equal(field, /^[=+\-@\t\r]/.test(value) ? `'${value}` : value, label);
   else assert.deepEqual(JSON.parse(field), value, label);
 }
 
@@ -140,6 +140,7 @@ test('compare: one row per run, nested members as parent.member, the baseline on
     assert.ok(rows[0].includes('relative_total.total') && rows[0].includes('summary.cost_total'));
     sameRows(rows, json.runs.map((r) => ({ ...r, baseline: json.baseline })), 'compare');
     assert.equal(rows[1][rows[0].indexOf('name')], 'sr, "quoted", name', 'a name with a comma and quotes survives');
+    assert.equal(rows[2][rows[0].indexOf('name')], `'=cdcs+HYPERLINK("x")`, 'a name a spreadsheet would evaluate is written after a quote');
     assert.equal(disposition, `attachment; filename="compare-${R.sr}-${R.cdcs}.csv"`);
   }
   assertProblem(await srv.get(`/api/v1/compare?runs=${R.sr}&format=pdf`), 400, { parameter: 'format' });
