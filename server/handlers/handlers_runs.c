@@ -2,14 +2,13 @@
 
 #include <math.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "csv.h"
 #include "day_json.h"
-#include "days_csv.h"
+#include "days_stream.h"
 #include "ids.h"
 #include "job_control.h"
 #include "json_read.h"
@@ -274,20 +273,10 @@ void phev_h_run_delete(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* Days                                                                                       */
 
-/* The days' JSON is assembled in the CSV writer's growing text (api/csv_text.h). */
+/* A day with its profile is assembled in the CSV writer's growing text (api/csv_text.h). */
 typedef phev_csv_text text;
 static void puts_(text *t, const char *s) {
     phev_csv_put(t, s, strlen(s));
-}
-
-static void putf(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void putf(text *t, const char *fmt, ...) {
-    char buf[256];
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    if (n > 0) phev_csv_put(t, buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
 }
 
 /* The field names of a day object, as phev_day_to_json writes them. */
@@ -327,38 +316,11 @@ static int visible_run(phev_request *rq, phev_response *rs, int64_t *id, run_inf
 
 #define MAX_FIELDS 64
 
+/* The day fields ?fields= asks for (pointers into the caller's copy of the parameter). */
 typedef struct {
-    text out;
-    int count;
     const char *fields[MAX_FIELDS];
     int n_fields;
 } days_ctx;
-
-/* The day with only the asked fields (and "day"), in the order asked. */
-static void put_selected(days_ctx *c, const char *body, size_t len) {
-    json_t *d = json_loadb(body, len, 0, NULL), *o = json_object();
-    json_object_set(o, "day", json_object_get(d, "day"));
-    for (int i = 0; i < c->n_fields; i++)
-        json_object_set(o, c->fields[i], json_object_get(d, c->fields[i]));
-    char *s = json_dumps(o, PHEV_JSON_FLAGS);
-    if (s)
-        puts_(&c->out, s);
-    else
-        c->out.failed = 1;
-    free(s);
-    json_decref(o);
-    json_decref(d);
-}
-
-static void on_day(void *ctx, int day, const char *body, size_t len, const char *profile) {
-    (void)day, (void)profile;
-    days_ctx *c = ctx;
-    if (c->count++) phev_csv_put(&c->out, ",", 1);
-    if (c->n_fields)
-        put_selected(c, body, len);
-    else
-        phev_csv_put(&c->out, body, len); /* stored exactly as served: no re-encoding */
-}
 
 /* ?fields=a,b,c against the day's field names; -1 after a 400. */
 static int read_fields(phev_request *rq, phev_response *rs, char *buf, size_t n, days_ctx *c) {
@@ -420,17 +382,12 @@ void phev_h_run_days(phev_request *rq, phev_response *rs) {
     char fields[2048];
     if (read_fields(rq, rs, fields, sizeof fields, &c)) return;
     if (csv) return reply_days_csv(rq, rs, id, from, to, &c);
-    putf(&c.out,
-         "{\"run\":\"%s\",\"status\":\"%s\",\"days_done\":%d,\"from\":%ld,\"to\":%ld,\"days\":[",
-         rq->params[0], info.status, info.days_done, from, to);
-    int rc = to >= from ? store_days(phev_store_thread(), id, (int)from, (int)to, 0, on_day, &c)
-                        : STORE_OK;
-    putf(&c.out, "],\"count\":%d}", c.count);
-    if (rc != STORE_OK || c.out.failed) {
-        free(c.out.buf);
-        return phev_reply_store_error(rs);
-    }
-    phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
+    char head[256];
+    snprintf(head, sizeof head,
+             "{\"run\":\"%s\",\"status\":\"%s\",\"days_done\":%d,\"from\":%ld,\"to\":%ld,"
+             "\"days\":[",
+             rq->params[0], info.status, info.days_done, from, to);
+    phev_reply_days_json(rs, id, (int)from, (int)to, head, c.fields, c.n_fields);
 }
 
 typedef struct {

@@ -119,8 +119,8 @@ static void stream_free(void *cls) {
     free(s);
 }
 
-void phev_reply_csv_stream(phev_response *rs, const char *filename, phev_csv_page_fn next,
-                           void *ctx, void (*done)(void *ctx)) {
+void phev_reply_paged(phev_response *rs, const char *content_type, phev_csv_page_fn next, void *ctx,
+                      void (*done)(void *ctx)) {
     csv_stream *s = calloc(1, sizeof *s);
     if (!s) {
         if (done) done(ctx);
@@ -129,6 +129,11 @@ void phev_reply_csv_stream(phev_response *rs, const char *filename, phev_csv_pag
     s->next = next;
     s->done = done;
     s->ctx = ctx;
-    phev_reply_stream(rs, 200, PHEV_CSV_TYPE, stream_read, stream_free, s);
-    attach(rs, filename);
+    phev_reply_stream(rs, 200, content_type, stream_read, stream_free, s);
+}
+
+void phev_reply_csv_stream(phev_response *rs, const char *filename, phev_csv_page_fn next,
+                           void *ctx, void (*done)(void *ctx)) {
+    phev_reply_paged(rs, PHEV_CSV_TYPE, next, ctx, done);
+    if (rs->stream) attach(rs, filename);
 }

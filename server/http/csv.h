@@ -37,5 +37,9 @@ void phev_reply_csv_arrays(phev_response *rs, const json_t *o, const char *filen
 typedef int (*phev_csv_page_fn)(void *ctx, phev_csv_text *out);
 void phev_reply_csv_stream(phev_response *rs, const char *filename, phev_csv_page_fn next,
                            void *ctx, void (*done)(void *ctx));
+/* The same paging for an answer of another type (a run's days as JSON, days_stream.h): 200,
+ * no attachment. */
+void phev_reply_paged(phev_response *rs, const char *content_type, phev_csv_page_fn next, void *ctx,
+                      void (*done)(void *ctx));
 
 #endif

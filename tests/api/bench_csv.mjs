@@ -1,5 +1,5 @@
 // Figures of the CSV answers (issue 13): the server's peak resident memory (VmHWM) while it
-// serves a 20 000-day run's days as CSV (streamed) and as JSON (built whole), each in a fresh
+// serves a 20 000-day run's days as CSV and as JSON (both streamed), each in a fresh
 // server process on the same database, and the time to serve 2000 days either way (median of
 // BENCH_REPEAT requests). Loopback only; about a minute.
 // Usage: PHEVLIFE_BIN=build/phevlife node tests/api/bench_csv.mjs
@@ -30,7 +30,7 @@ await srv.waitRun(short.id, ['done'], 600000);
 await srv.stop();
 
 console.log('20 000-day run (sr, sedan-lfp, a 2-minute cycle): peak RSS of a fresh server serving its days once');
-for (const [label, q] of [['CSV (streamed)', '?format=csv'], ['JSON', '']]) {
+for (const [label, q] of [['CSV (streamed)', '?format=csv'], ['JSON (streamed)', '']]) {
   srv = await new Server({ dir, workers: 1 }).start();
   const before = hwmKb(srv.proc.pid);
   const r = await fetchBody(srv, `/api/v1/runs/${run.id}/days${q}`);

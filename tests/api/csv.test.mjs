@@ -188,7 +188,7 @@ function stream(path) {
   });
 }
 
-test('a 20 000-day run\u2019s days stream as CSV: chunked, in pieces, every day there and equal to the JSON', { timeout: 240000 }, async () => {
+test('a 20 000-day run\u2019s days stream as CSV and as JSON: chunked, in pieces, every day there, the two equal', { timeout: 240000 }, async () => {
   // a two-minute cycle: days of ~0.2 ms, the pack replaced at 0.9, so the run lasts 20 000 days
   const speed = [0, ...Array.from({ length: 29 }, (_, i) => 3 * (i + 1)), ...Array(60).fill(87), ...Array.from({ length: 29 }, (_, i) => 87 - 3 * (i + 1))];
   const cyc = await srv.post('/api/v1/cycles', { name: 'blip', speed_kmh: speed });
@@ -210,6 +210,18 @@ test('a 20 000-day run\u2019s days stream as CSV: chunked, in pieces, every day 
   sameRows([header, ...lines.slice(19990).map((l) => parseCsv(l)[0])], tail, 'the last days');
   const json = (await srv.get(`/api/v1/runs/${run.id}/days?from=1&to=40`)).json.days;
   sameRows([header, ...lines.slice(1, 41).map((l) => parseCsv(l)[0])], json, 'the first days');
+  // the JSON streams the same way: chunked, in pieces, the same days, the count at the end
+  const j = await stream(`/api/v1/runs/${run.id}/days`);
+  assert.equal(j.status, 200);
+  assert.equal(j.headers['transfer-encoding'], 'chunked');
+  assert.equal(j.headers['content-length'], undefined);
+  assert.ok(j.pieces.length > 10, `the JSON came in ${j.pieces.length} pieces`);
+  const whole = JSON.parse(j.text);
+  assert.equal(whole.count, 20000);
+  assert.equal(whole.days.length, 20000);
+  assert.deepEqual(whole.days.slice(19989), tail);
+  const some = JSON.parse((await stream(`/api/v1/runs/${run.id}/days?fields=cost_total&from=19999`)).text);
+  assert.deepEqual(some, { run: run.id, status: 'done', days_done: 20000, from: 19999, to: 20000, days: tail.slice(-2).map((d) => ({ day: d.day, cost_total: d.cost_total })), count: 2 });
 });
 
 test('unknown query parameters are a 400 naming them, on every kind of route; the declared ones work', { timeout: 30000 }, async () => {
