@@ -11,6 +11,8 @@ typedef struct {
     const char *path; /* as in the source tree: "static/index.html" */
     const char *data; /* len bytes, then a NUL */
     size_t len;
+    const char *gz; /* its gzip form (gz_len bytes) when smaller (dashboard text), else NULL */
+    size_t gz_len;
 } phev_embedded;
 
 /* Every embedded file, in the order the build gave them (migrations sorted), then {NULL}. */

@@ -28,7 +28,7 @@ EMBED_FILES := $(sort $(wildcard migrations/*.sql)) server/openapi.json \
 
 build/tools/embed: tools/embed.c
 	@mkdir -p $(dir $@)
-	@$(CC) -std=c11 -O1 $(WARN) $< -o $@
+	@$(CC) -std=c11 -O1 $(WARN) $< -o $@ -lz
 
 build/gen/embedded.c: build/tools/embed $(EMBED_FILES)
 	@mkdir -p $(dir $@)

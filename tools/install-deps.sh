@@ -2,7 +2,7 @@
 # Installs the Debian packages the build and the tests need, only when one is missing
 # (idempotent: a machine that has them all returns at once without touching apt).
 set -e
-PKGS="build-essential clang-format clang libclang-rt-14-dev libjansson-dev libcmocka-dev libmicrohttpd-dev libsqlite3-dev libssl-dev chromium curl wrk"
+PKGS="build-essential clang-format clang libclang-rt-14-dev libjansson-dev libcmocka-dev libmicrohttpd-dev libsqlite3-dev libssl-dev zlib1g-dev chromium curl wrk"
 # The one-node Slurm cluster of `make slurm-test` (tests/slurm/): the daemons, the clients and
 # munge, without their recommends (42 packages instead of 8, none of them needed).
 SLURM_PKGS="slurmctld slurmd slurm-client munge"

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -236,19 +237,45 @@ static uint64_t hash_of(const char *p, size_t n) {
     return h;
 }
 
+/* Whether Accept-Encoding takes gzip: a "gzip" (or "x-gzip", or "*") coding whose q is not 0. */
+static int accepts_gzip(const phev_request *rq) {
+    const char *h = phev_header(rq, "Accept-Encoding");
+    for (const char *p = h; p && *p;) {
+        p += strspn(p, " \t,");
+        size_t n = strcspn(p, " \t;,");
+        int named = (n == 4 && !strncasecmp(p, "gzip", 4)) ||
+                    (n == 6 && !strncasecmp(p, "x-gzip", 6)) || (n == 1 && *p == '*');
+        const char *end = p + strcspn(p, ",");
+        const char *q = memchr(p, ';', (size_t)(end - p));
+        double weight = 1.0;
+        if (q) {
+            q += 1 + strspn(q + 1, " \t");
+            if (!strncasecmp(q, "q=", 2)) weight = strtod(q + 2, NULL);
+        }
+        if (named && weight > 0.0) return 1;
+        p = end;
+    }
+    return 0;
+}
+
+/* An embedded file, its gzip form to a client that takes it (a representation of its own: its
+ * ETag ends in -gz, and Vary says the answer depends on Accept-Encoding). */
 static void embedded_file(phev_request *rq, phev_response *rs, const char *rel) {
     char path[STATIC_PATH_MAX + 16], etag[64];
     snprintf(path, sizeof path, "static/%s", rel);
     const phev_embedded *e = phev_embedded_find(path);
     if (!e) return not_found(rs, rq->path);
-    snprintf(etag, sizeof etag, "\"%llx-%llx\"", (unsigned long long)e->len,
-             (unsigned long long)hash_of(e->data, e->len));
+    int gz = e->gz && accepts_gzip(rq);
+    snprintf(etag, sizeof etag, "\"%llx-%llx%s\"", (unsigned long long)e->len,
+             (unsigned long long)hash_of(e->data, e->len), gz ? "-gz" : "");
     if (!not_modified(rq, rs, etag)) {
         rs->status = 200;
         rs->content_type = content_type_of(rel);
-        rs->embedded = e->data;
-        rs->len = e->len;
+        rs->embedded = gz ? e->gz : e->data;
+        rs->len = gz ? e->gz_len : e->len;
+        if (gz) phev_add_header(rs, "Content-Encoding", "gzip");
     }
+    if (e->gz) phev_add_header(rs, "Vary", "Accept-Encoding");
     validators(rs, etag, NULL);
 }
 

@@ -3,6 +3,8 @@
 // directory a fresh temporary one (no migrations/, static/ or server/ there), it migrates a new
 // database and serves the same bytes as the repository's files.
 import { test } from 'node:test';
+import http from 'node:http';
+import { gunzipSync } from 'node:zlib';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import { readFileSync, readdirSync, existsSync } from 'node:fs';
@@ -34,11 +36,35 @@ test('serve from any directory: /, a static module, the OpenAPI document and a m
       assert.deepEqual(Buffer.from(await r.arrayBuffer()), readFileSync(join(ROOT, file)), `${path} is ${file}`);
       const etag = r.headers.get('etag');
       if (path !== '/api/v1/openapi.json') {
-        assert.match(etag, /^"[0-9a-f]+-[0-9a-f]+"$/);
+        assert.match(etag, /^"[0-9a-f]+-[0-9a-f]+(-gz)?"$/);
         assert.equal((await fetch(url + path, { headers: { 'if-none-match': etag } })).status, 304, path);
       }
     }
     assert.equal((await fetch(url + '/js/no-such.js')).status, 404);
+    // text files go gzipped to a client that takes gzip (fetch does, and unpacks them above)
+    const raw = (path, enc) => new Promise((res, rej) => {
+      http.get(url + path, { headers: enc === undefined ? {} : { 'accept-encoding': enc } }, (r) => {
+        const parts = [];
+        r.on('data', (d) => parts.push(d));
+        r.on('end', () => res({ status: r.statusCode, headers: r.headers, body: Buffer.concat(parts) }));
+      }).on('error', rej);
+    });
+    for (const [path, file] of [['/js/main.js', 'static/js/main.js'], ['/', 'static/index.html'], ['/vendor/uPlot.min.css', 'static/vendor/uPlot.min.css']]) {
+      const want = readFileSync(join(ROOT, file));
+      const z = await raw(path, 'br, gzip;q=0.8');
+      assert.equal(z.headers['content-encoding'], 'gzip', path);
+      assert.equal(z.headers.vary, 'Accept-Encoding', path);
+      assert.ok(z.body.length < want.length, `${path}: ${z.body.length} of ${want.length} bytes`);
+      assert.deepEqual(gunzipSync(z.body), want, `${path} unpacks to ${file}`);
+      assert.match(z.headers.etag, /-gz"$/);
+      for (const enc of [undefined, 'identity', 'gzip;q=0', 'deflate']) {
+        const plain = await raw(path, enc);
+        assert.equal(plain.headers['content-encoding'], undefined, `${path} with ${enc}`);
+        assert.equal(plain.headers.vary, 'Accept-Encoding');
+        assert.deepEqual(plain.body, want);
+        assert.doesNotMatch(plain.headers.etag, /-gz"$/);
+      }
+    }
     // the database is at the schema of the repository's last migration, and it works
     const token = readFileSync(join(cwd, 'data', 'default.token'), 'utf8').trim();
     const team = await fetch(url + '/api/v1/team', { headers: { authorization: `Bearer ${token}` } });
