@@ -23,7 +23,8 @@ typedef struct slurm_study {
     unsigned char *imported; /* per task: its items are in the store (lead tasks: none to store) */
     atomic_int halt;         /* a cancel request or a deletion, from an HTTP thread */
     double claimed_at, next_look;
-    char *record; /* the `slurm` record last written */
+    double submit_failing_since; /* 0: the tasks are submitted, or sbatch took the last try */
+    char *record;                /* the `slurm` record last written */
     char poll_error[256];
     struct slurm_study *link;
 } slurm_study;
@@ -240,7 +241,11 @@ static int attach(phev_slurm_exec *x, phev_store *s, slurm_study *st, phev_error
     if (st->c.slurm ? old_spool(st, err) : new_spool(x, s, st, err)) return -1;
     if (phev_slurm_open(&st->job, &x->cfg, &st->w, err) || mark_imported(s, st, err)) return -1;
     char first[32];
-    if (phev_slurm_submit(st->w, first, err)) return -1;
+    phev_error refused = {{0}, {0}};
+    if (phev_slurm_submit(st->w, first, &refused)) { /* tried again at each look */
+        phev_exec_error_text(&refused, st->poll_error, sizeof st->poll_error);
+        st->submit_failing_since = phev_exec_now_s();
+    }
     save_record(s, st);
     return 0;
 }
@@ -442,6 +447,14 @@ static look_result halt_study(phev_slurm_exec *x, phev_store *s, slurm_study *st
     return LOOK_ENDED;
 }
 
+/* Tasks not yet taken by sbatch. */
+static int unsubmitted(const slurm_study *st) {
+    int n, count = 0;
+    const phev_slurm_task *t = phev_slurm_task_states(st->w, &n);
+    for (int i = 0; i < n; i++) count += t[i].state == PHEV_TASK_UNSUBMITTED;
+    return count;
+}
+
 static double look_interval(const slurm_study *st, double now) {
     double age = now - st->claimed_at;
     return age < 60    ? PHEV_SLURM_EXEC_POLL_FIRST_S
@@ -461,10 +474,22 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
     if (phev_slurm_poll(st->w, &p, &err)) {
         /* the controller busy or restarting: look again later, and say so meanwhile */
         phev_exec_error_text(&err, st->poll_error, sizeof st->poll_error);
+        if (!unsubmitted(st)) {
+            st->submit_failing_since = 0.0;
+        } else if (st->submit_failing_since == 0.0) {
+            st->submit_failing_since = phev_exec_now_s();
+        } else if (phev_exec_now_s() - st->submit_failing_since >
+                   PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S) {
+            char why[400];
+            snprintf(why, sizeof why, "Slurm refused the submission for %.0f s: %s",
+                     PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S, st->poll_error);
+            return fail_study(x, s, st, why);
+        }
         save_record(s, st);
         return LOOK_GOING;
     }
     st->poll_error[0] = '\0';
+    st->submit_failing_since = 0.0;
     int rc_store, cancelled;
     if (import_done(x, s, st, &rc_store, &cancelled, &err)) {
         char msg[600];
@@ -563,6 +588,12 @@ static int check_site(phev_slurm_exec *x, phev_error *err) {
         return phev_fail(err, "--executor", "cannot find this program's path: %s", strerror(errno));
     x->binary[n] = '\0';
     x->cfg.binary = x->binary;
+    /* a partition the controller does not know, or a controller that does not answer, is said
+     * at once; studies wait for Slurm meanwhile (their looks are repeated) */
+    int cpus;
+    phev_error slurm = {{0}, {0}};
+    if (phev_slurm_partition_cpus(x->cfg.partition, 10.0, &cpus, &slurm))
+        fprintf(stderr, "phevlife serve: warning: Slurm: %s: %s\n", slurm.field, slurm.message);
     return 0;
 }
 

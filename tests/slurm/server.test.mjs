@@ -4,7 +4,8 @@
 // and the sweep still ends with the same cells; kill -9 of the server while tasks run, then a
 // restart: every cell stored once, the same cells; cancel and delete leave nothing in Slurm's
 // queue; a batch of lifetime runs over bank seeds and a replacement study on Slurm equal the
-// local ones; 422 for "executor": "slurm" on a
+// local ones; a submission sbatch refuses is retried and shown, and cancellable; 422 for
+// "executor": "slurm" on a
 // server without Slurm, and for an unknown executor; the dashboard shows the executor, the task
 // states and the resubmissions. Uses the API tests' helpers (every answer checked against
 // server/openapi.json) and the browser tests' Chromium.
@@ -222,6 +223,25 @@ test('a batch of lifetime runs (every strategy over bank seeds) as one array equ
   assert.notEqual(cells[0].cost_total, cells[1].cost_total); // each seed its own bank
   assert.deepStrictEqual(cells, await cellsOf(srv, local.id));
   assert.equal(done.slurm.task_counts.done, done.slurm.tasks);
+});
+
+test('a submission sbatch refuses is retried at each look, shown in the record, and can be cancelled', { timeout: 120000 }, async () => {
+  const dir = tempDir('phevlife-spool-');
+  mkdirSync(join(dir, 'spool'));
+  const srv = new Server({ args: ['--slurm-spool', join(dir, 'spool'), '--slurm-partition', 'nope'] });
+  servers.push(srv);
+  await srv.start();
+  assert.match(srv.err, /warning: Slurm: sinfo: no CPUs found for partition nope/);
+  const sw = await post(srv, '/api/v1/sweeps', { ...DAY, strategies: ['cdcs'], axes: { h2: [2, 3] }, executor: 'slurm' });
+  const held = await waitStudy(srv, '/api/v1/sweeps', sw.id, (s) => s.slurm && s.slurm.poll_error, 60000);
+  assert.equal(held.status, 'running');
+  assert.match(held.slurm.poll_error, /sbatch/);
+  assert.equal(held.slurm.task_counts.unsubmitted, held.slurm.tasks);
+  await new Promise((r) => setTimeout(r, 1500)); // not failed at once: a controller may come back
+  assert.equal((await srv.get(`/api/v1/sweeps/${sw.id}`)).json.status, 'running');
+  const c = await srv.post(`/api/v1/sweeps/${sw.id}/cancel`);
+  assert.equal(c.status, 200, c.text);
+  assert.equal(c.json.status, 'cancelled');
 });
 
 test('a replacement study on Slurm (horizon task, then the thresholds) equals the local one', { timeout: 300000 }, async () => {
