@@ -33,6 +33,20 @@ static int store_writable(phev_store *s, char *why, size_t n) {
     return !phev_store_degraded(why, n);
 }
 
+/* Slurm's side, null without it: trouble there does not degrade the service (the studies on
+ * Slurm wait, the local work goes on). */
+static json_t *slurm_health(const phev_server *srv) {
+    phev_slurm_exec *x = phev_queue_slurm(srv->queue);
+    if (!x) return json_null();
+    char error[256];
+    int held = phev_slurm_exec_health(x, error, sizeof error);
+    json_t *o = json_object();
+    json_object_set_new(o, "spool_root", json_string(phev_slurm_exec_spool_root(x)));
+    json_object_set_new(o, "studies", json_integer(held));
+    json_object_set_new(o, "error", error[0] ? json_string(error) : json_null());
+    return o;
+}
+
 void phev_h_healthz(phev_request *rq, phev_response *rs) {
     json_t *o = json_object();
     phev_store *s = phev_store_thread();
@@ -45,6 +59,7 @@ void phev_h_healthz(phev_request *rq, phev_response *rs) {
     json_object_set_new(o, "writable", json_boolean(writable));
     json_object_set_new(o, "store_error", why[0] ? json_string(why) : json_null());
     json_object_set_new(o, "workers", json_integer(phev_queue_workers(rq->srv->queue)));
+    json_object_set_new(o, "slurm", slurm_health(rq->srv));
     phev_reply_json(rs, strcmp(status, "ok") ? 503 : 200, o);
 }
 

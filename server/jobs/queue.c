@@ -209,6 +209,10 @@ int phev_queue_has_slurm(const phev_queue *q) {
     return q && q->slurm;
 }
 
+phev_slurm_exec *phev_queue_slurm(const phev_queue *q) {
+    return q ? q->slurm : NULL;
+}
+
 void phev_queue_notify(phev_queue *q) {
     if (!q) return;
     phev_slurm_exec_notify(q->slurm);

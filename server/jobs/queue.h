@@ -25,6 +25,8 @@ int phev_queue_start(int workers, phev_queue **out);
 void phev_queue_set_slurm(phev_queue *q, phev_slurm_exec *x);
 /* Whether the server can run studies on Slurm. */
 int phev_queue_has_slurm(const phev_queue *q);
+/* Its Slurm executor, or NULL. */
+phev_slurm_exec *phev_queue_slurm(const phev_queue *q);
 /* New work is in the store. */
 void phev_queue_notify(phev_queue *q);
 /* Makes the workers computing job (kind, id) stop it before their next simulated day, cycle

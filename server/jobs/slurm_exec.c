@@ -41,7 +41,15 @@ struct phev_slurm_exec {
     int woken;
     atomic_int stop;
     slurm_study *held;
+    char last_error[256]; /* the latest failed Slurm command, "" after one that worked; mu */
 };
+
+/* What /healthz says of Slurm: the latest look or submission's outcome. */
+static void note_outcome(phev_slurm_exec *x, const char *error) {
+    pthread_mutex_lock(&x->mu);
+    snprintf(x->last_error, sizeof x->last_error, "%s", error ? error : "");
+    pthread_mutex_unlock(&x->mu);
+}
 
 /* ------------------------------------------------------------------------------------------ */
 /* Writing to the store                                                                       */
@@ -474,6 +482,7 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
     if (phev_slurm_poll(st->w, &p, &err)) {
         /* the controller busy or restarting: look again later, and say so meanwhile */
         phev_exec_error_text(&err, st->poll_error, sizeof st->poll_error);
+        note_outcome(x, st->poll_error);
         if (!unsubmitted(st)) {
             st->submit_failing_since = 0.0;
         } else if (st->submit_failing_since == 0.0) {
@@ -490,6 +499,7 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
     }
     st->poll_error[0] = '\0';
     st->submit_failing_since = 0.0;
+    note_outcome(x, NULL);
     int rc_store, cancelled;
     if (import_done(x, s, st, &rc_store, &cancelled, &err)) {
         char msg[600];
@@ -592,8 +602,10 @@ static int check_site(phev_slurm_exec *x, phev_error *err) {
      * at once; studies wait for Slurm meanwhile (their looks are repeated) */
     int cpus;
     phev_error slurm = {{0}, {0}};
-    if (phev_slurm_partition_cpus(x->cfg.partition, 10.0, &cpus, &slurm))
+    if (phev_slurm_partition_cpus(x->cfg.partition, 10.0, &cpus, &slurm)) {
         fprintf(stderr, "phevlife serve: warning: Slurm: %s: %s\n", slurm.field, slurm.message);
+        phev_exec_error_text(&slurm, x->last_error, sizeof x->last_error);
+    }
     return 0;
 }
 
@@ -614,6 +626,19 @@ int phev_slurm_exec_start(const phev_slurm_site *site, phev_slurm_exec **out, ph
     x->started = 1;
     *out = x;
     return 0;
+}
+
+int phev_slurm_exec_health(phev_slurm_exec *x, char *error, size_t n) {
+    pthread_mutex_lock(&x->mu);
+    int held = 0;
+    for (slurm_study *st = x->held; st; st = st->link) held++;
+    snprintf(error, n, "%s", x->last_error);
+    pthread_mutex_unlock(&x->mu);
+    return held;
+}
+
+const char *phev_slurm_exec_spool_root(const phev_slurm_exec *x) {
+    return x->site.spool_root;
 }
 
 void phev_slurm_exec_notify(phev_slurm_exec *x) {

@@ -55,6 +55,10 @@ int phev_slurm_exec_holds(phev_slurm_exec *x, store_study_kind kind, int64_t id)
 /* The study's cancel request (already in the store) or deletion: its arrays are cancelled and
  * the executor lets go of it at its next look, which comes at once. */
 void phev_slurm_exec_halt(phev_slurm_exec *x, store_study_kind kind, int64_t id);
+/* The studies held now, with the latest failed Slurm command's error in `error` ("" when the
+ * latest worked). */
+int phev_slurm_exec_health(phev_slurm_exec *x, char *error, size_t n);
+const char *phev_slurm_exec_spool_root(const phev_slurm_exec *x);
 /* Stops the thread: every study held goes back to the queue, its arrays left running. */
 void phev_slurm_exec_stop(phev_slurm_exec *x);
 void phev_slurm_exec_free(phev_slurm_exec *x);

@@ -86,6 +86,8 @@ test('no Slurm: "executor": "slurm" is refused with 422 naming /executor; unknow
   const local = await post(srv, '/api/v1/sweeps', { ...DAY, strategies: ['cdcs'], axes: { h2: [2] }, executor: 'local' });
   assert.equal(local.executor, 'local');
   assert.equal(local.slurm, null);
+  assert.equal((await srv.get('/healthz')).json.slurm, null);
+  assert.deepEqual((await srv.get('/api/v1/presets')).json.executors, ['local']);
 });
 
 test('a 64-cell day sweep with bounds on Slurm equals the local sweep, cell by cell', { timeout: 300000 }, async () => {
@@ -116,6 +118,9 @@ test('a 64-cell day sweep with bounds on Slurm equals the local sweep, cell by c
     assert.doesNotMatch(readFileSync(join(s.spool, 'logs', f), 'utf8'), /Sanitizer|runtime error/, f);
   assert.equal(a.cells_done, 64);
   assert.ok(a.compute_s > 0);
+  const health = (await srv.get('/healthz')).json;
+  assert.equal(health.status, 'ok');
+  assert.deepEqual(health.slurm, { spool_root: srv.spool, studies: 0, error: null });
 });
 
 test('a task killed with scancel is resubmitted; the sweep ends with the local cells; the dashboard shows it', { timeout: 300000 }, async () => {
@@ -239,6 +244,10 @@ test('a submission sbatch refuses is retried at each look, shown in the record, 
   assert.equal(held.slurm.task_counts.unsubmitted, held.slurm.tasks);
   await new Promise((r) => setTimeout(r, 1500)); // not failed at once: a controller may come back
   assert.equal((await srv.get(`/api/v1/sweeps/${sw.id}`)).json.status, 'running');
+  const health = await srv.get('/healthz');
+  assert.equal(health.status, 200, 'Slurm trouble does not degrade the service');
+  assert.equal(health.json.slurm.studies, 1);
+  assert.match(health.json.slurm.error, /sbatch/);
   const c = await srv.post(`/api/v1/sweeps/${sw.id}/cancel`);
   assert.equal(c.status, 200, c.text);
   assert.equal(c.json.status, 'cancelled');
