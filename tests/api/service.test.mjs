@@ -19,7 +19,7 @@ after(async () => srv && srv.cleanup());
 test('GET /healthz needs no token and reports the workers', { timeout: 10000 }, async () => {
   const r = await srv.get('/healthz', { token: null });
   assert.equal(r.status, 200);
-  assert.deepEqual(r.json, { status: 'ok', database: true, writable: true, store_error: null, workers: 2 });
+  assert.deepEqual(r.json, { status: 'ok', database: true, writable: true, store_error: null, workers: 2, slurm: null });
 });
 
 test('token files are private and the dashboard URL carries the team token', async () => {
