@@ -34,6 +34,12 @@
 #define V_MASK_ADD(src, m, a, b) _mm512_mask_add_pd((src), (m), (a), (b))
 #define V_TRUNC(t) _mm512_cvttpd_epi64(t)
 #define V_FROM_INT(i) _mm512_cvtepi64_pd(i)
+/* min(t, N - 1e-9) truncates to the row of t held in [0, N - 1e-9] wherever t >= 0 (below N the
+ * two truncate alike), a negative t to a row <= 0, held at 0 as an integer: two short operations
+ * instead of the compare and the blend on the way to the table. */
+#define ROW_INDEX(unheld, held)                                                                    \
+    _mm512_max_epi64(_mm512_cvttpd_epi64(V_MIN((unheld), V_SET1(PHEV_LUT_N - 1e-9))),              \
+                     _mm512_setzero_si512())
 
 #include "ddp_kernel_x86.h"
 #define ROW_MIN(i) ((int)_mm512_reduce_min_epi64(i))
@@ -76,27 +82,26 @@ KERNEL_ATTR static inline void row_offsets(VI index, VM dis, long long charge_ro
 
 #define AT(base, off, q) ((const double *)((base) + (off)[q]))
 
-/* Lane q's four fields interpolated in place: value + f_q * difference, one 4-wide operation. */
-KERNEL_ATTR static inline __m256d lerp4(const char *base, const long long *off, const double *fs,
-                                        int q) {
-    const double *row = AT(base, off, q);
-    return _mm256_add_pd(_mm256_loadu_pd(row),
-                         _mm256_mul_pd(_mm256_broadcast_sd(&fs[q]), _mm256_loadu_pd(row + 4)));
+/* Lanes q and q + 4's four fields interpolated in place, value + f * difference, fq holding
+ * [f_q x 4 | f_q+4 x 4]. */
+KERNEL_ATTR static inline __m512d lerp_pair(const char *base, const long long *off, int q,
+                                            __m512d fq) {
+    const double *a = AT(base, off, q), *b = AT(base, off, q + 4);
+    __m512d value =
+        _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_loadu_pd(a)), _mm256_loadu_pd(b), 1);
+    __m512d diff = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_loadu_pd(a + 4)),
+                                      _mm256_loadu_pd(b + 4), 1);
+    return _mm512_add_pd(value, _mm512_mul_pd(fq, diff));
 }
 
-KERNEL_ATTR static inline __m512d pair(__m256d a, __m256d b) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(a), b, 1);
-}
-
-/* value + f * difference of the four fields of each lane's row */
+/* value + f * difference of the four fields of each lane's row (f's lanes broadcast in
+ * registers: through memory, their loads would wait for the store) */
 KERNEL_ATTR static inline void lerp_row(const char *base, const long long *off, VD f, VD *em,
                                         VD *res, VD *x, VD *cal) {
-    _Alignas(64) double fs[8];
-    _mm512_store_pd(fs, f);
-    TRANSPOSE4(pair(lerp4(base, off, fs, 0), lerp4(base, off, fs, 4)),
-               pair(lerp4(base, off, fs, 1), lerp4(base, off, fs, 5)),
-               pair(lerp4(base, off, fs, 2), lerp4(base, off, fs, 6)),
-               pair(lerp4(base, off, fs, 3), lerp4(base, off, fs, 7)), *em, *res, *x, *cal);
+    TRANSPOSE4(lerp_pair(base, off, 0, _mm512_permutex_pd(f, 0x00)),
+               lerp_pair(base, off, 1, _mm512_permutex_pd(f, 0x55)),
+               lerp_pair(base, off, 2, _mm512_permutex_pd(f, 0xaa)),
+               lerp_pair(base, off, 3, _mm512_permutex_pd(f, 0xff)), *em, *res, *x, *cal);
 }
 #define LERP_ROW(base, off, f, em, res, x, cal)                                                    \
     lerp_row((base), (off), (f), (em), (res), (x), (cal))

@@ -14,6 +14,12 @@
 
 #define MAX_VECTORS (PHEV_KERNEL_MAX_STATES / VW)
 
+/* The row (int)t of t = soc * N held in [0, N - 1e-9]; a path may compute it from the unheld t
+ * instead, the same row by a shorter way to the table. */
+#ifndef ROW_INDEX
+#define ROW_INDEX(unheld, held) V_TRUNC(held)
+#endif
+
 KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
                                   const double *soc0, int n, double *soc_end, double *wear_out,
                                   double *pen_out) {
@@ -49,6 +55,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     const long long charge_rows = (long long)sizeof tb->row[0];
     double all_floor, all_ceil; /* the bounds over every row */
     phev_kernel_limit_bounds(tb, 0, PHEV_LUT_N, &all_floor, &all_ceil);
+    _Alignas(64) long long addr[2][VW]; /* row offsets, from the first stage to the second */
     int pause = 0;
     while (pause < job->n_pauses && job->pauses[pause].at < k0) pause++;
     for (int k = k0; k < k1; k++) {
@@ -60,24 +67,32 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         const double p_hi = bus - pf_min, p_lo = bus - pf_max; /* every lane's p in between */
         const int safe = p_hi <= all_floor && p_lo >= all_ceil;
         const VD v_bus = V_SET1(bus), regen = V_SET1(job->regen_w[k]);
-        /* Each step is cut in two halves: the first (penalty, limits, the table row, up to the
-         * discriminant) mostly loads and shuffles, the second (square root, division, charge and
-         * wear) mostly waits for the divider. Vector v's first half runs beside vector v - 2's
-         * second half, handed over in registers (h_ the vector two back, g_ the one before), so
-         * the two kinds of work overlap and the second half's inputs are ready. */
+        /* Each step is cut in three stages: the first (penalty, limits, the table row's
+         * offsets) and the second (the row read, up to the discriminant) mostly load and
+         * shuffle, the third (square root, division, charge and wear) mostly waits for the
+         * divider. In iteration v the first stage steps vector v, the second vector v - 1 (its
+         * offsets through addr[(v - 1) & 1], its state in b_), the third vector v - 3 (handed
+         * over in registers: g_ from the second stage one iteration back, h_ two back). No
+         * stage waits on the one before it: the processor, which sees only so many instructions
+         * ahead, overlaps the chains of several vectors instead of waiting through one. */
+        VD b_s = zero, b_p = zero, b_f = zero;
+        VM b_dis = M_NONE;
         VD h_s = zero, h_w = zero, h_em = zero, h_disc = zero, h_two_p = zero, h_x = zero;
         VM h_dis = M_NONE;
         VD g_s = zero, g_w = zero, g_em = zero, g_disc = zero, g_two_p = zero, g_x = zero;
         VM g_dis = M_NONE;
-        int h_on = 0, g_on = 0; /* the vector in the second half is stepped */
-#pragma GCC unroll 2            /* two vectors per iteration, their independent work interleaved */
-        for (int v = 0; v <= nv + 1; v++) {
+        int b_on = 0, h_on = 0, g_on = 0; /* the vector in the stage is stepped */
+#pragma GCC unroll 2 /* two vectors per iteration, their independent work interleaved */
+        for (int v = 0; v <= nv + 2; v++) {
             VD n_s = zero, n_w = zero, n_em = zero, n_disc = zero, n_two_p = zero, n_x = zero;
             VM n_dis = M_NONE;
+            VD a_s = zero, a_p = zero, a_f = zero;
+            VM a_dis = M_NONE;
             /* a vector whose every state broke a limit is discarded: not stepped further */
-            int n_on = v < nv && !M_ALL(BAD[v]);
-            if (n_on) {
+            int a_on = v < nv && !M_ALL(BAD[v]);
+            if (a_on) {
                 const int o = v * VW;
+                long long *off = addr[v & 1];
                 VD s = V_LOAD(S + o);
                 VD p = V_SUB(v_bus, V_LOAD(PF + o)); /* bus_w[k] - p_fc */
                 /* if (soc < soc_min || soc > soc_max) pen += phev_soft_penalty(...) */
@@ -90,12 +105,11 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 }
                 /* phev_pack_row: t = soc * N held in [0, N - 1e-9], i = (int)t, f = t - i
                  * (max(t, 0) is the scalar's t <= 0 ? 0 : t for every finite t) */
-                VD t = V_MUL(s, n_lut);
-                t = V_MAX(t, zero);
+                const VD unheld = V_MUL(s, n_lut);
+                VD t = V_MAX(unheld, zero);
                 t = V_BLEND(V_GE(t, n_lut), t, lut_top);
-                VI row = V_TRUNC(t);
+                VI row = ROW_INDEX(unheld, t);
                 VD f = V_SUB(t, V_FROM_INT(row));
-                long long off[VW];
                 /* p_max = soc <= soc_hard_min ? 0 : LERP(p_dis_max); p_min likewise. Far from
                  * every limit (safe) and off the hard SOC limits, nothing below can trigger. */
                 VM at_min = M_NONE, at_max = M_NONE;
@@ -133,19 +147,32 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                     }
                 }
                 /* phev_pack_step_at: the discharging (p >= 0) or the charging row */
-                n_dis = V_GE(p, zero);
-                ROW_OFFSETS(row, n_dis, charge_rows, off);
+                a_dis = V_GE(p, zero);
+                ROW_OFFSETS(row, a_dis, charge_rows, off);
+                a_s = s;
+                a_p = p;
+                a_f = f;
+            }
+            int n_on = b_on;
+            if (b_on) { /* the second stage of vector v - 1 */
+                const int o = (v - 1) * VW;
                 VD res, cal;
-                LERP_ROW(rows, off, f, &n_em, &res, &n_x, &cal);
-                n_s = s;
+                LERP_ROW(rows, addr[(v - 1) & 1], b_f, &n_em, &res, &n_x, &cal);
+                n_s = b_s;
+                n_dis = b_dis;
                 n_w = V_ADD(V_LOAD(W + o), cal); /* *wear_cal += LERP(cal) */
                 /* disc = em * em - res * (4.0 * p_w), held at 0 (a no-op when charging, where
                  * p_w < 0 makes it exceed em * em) */
-                n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(res, V_MUL(four, p))), zero);
-                n_two_p = V_MUL(two, p);
+                n_disc = V_MAX(V_SUB(V_MUL(n_em, n_em), V_MUL(res, V_MUL(four, b_p))), zero);
+                n_two_p = V_MUL(two, b_p);
             }
-            if (v > 1 && h_on) { /* the second half of vector v - 2 */
-                const int o = (v - 2) * VW;
+            b_on = a_on;
+            b_s = a_s;
+            b_p = a_p;
+            b_f = a_f;
+            b_dis = a_dis;
+            if (h_on) { /* the third stage of vector v - 3 */
+                const int o = (v - 3) * VW;
                 /* i = 2.0 * p_w / (em + sqrt(disc)) */
                 VD i = V_DIV(h_two_p, V_ADD(h_em, V_SQRT(h_disc)));
                 VD dq_dis = i;
