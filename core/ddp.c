@@ -28,15 +28,17 @@ struct phev_dp {
     double *cost_to_go;           /* [stage + 1][prev][point] */
     double *schedule;             /* max_stages */
     int *i_lo, *i_hi;             /* per stage: grid points reachable from today's start */
+    atomic_int *bounds_done;      /* per stage: its two bounding tasks that have ended */
     double *trace_soc, *trace_wall, *trace_cal; /* terminal-cost charge trace */
     double state_seconds;
     /* workers */
     int n_threads;
     pthread_t *threads;
-    pthread_barrier_t start, ranges, done; /* ranges: the workers but the last, with the caller */
+    pthread_barrier_t start, done;
     int quit;
     atomic_int next_task;
-    atomic_int ranges_ready; /* the reachable ranges (what the tasks read) are computed */
+    atomic_int ranges_known; /* stages whose reachable range is known (what their tasks read) */
+    int widen;               /* grid points added to each side of every reachable range */
     /* the day's stepping problem */
     phev_kernel_fn kernel;
     phev_kernel_tables *tables;
@@ -139,8 +141,8 @@ static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1
 }
 
 /* All grid points of one (stage, level) task. */
-static void run_task(phev_dp *dp, int task) {
-    int s = task / dp->p.u_points, j = task % dp->p.u_points, k0, k1;
+static void run_task(phev_dp *dp, int s, int j) {
+    int k0, k1;
     stage_bounds(dp, s, dp->n_steps, &k0, &k1);
     for (int i = 0; i < dp->i_lo[s]; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
     for (int i = dp->i_hi[s] + 1; i < dp->p.soc_points; i++) dp->soc_end[cell(dp, s, j, i)] = NAN;
@@ -151,24 +153,27 @@ static void run_task(phev_dp *dp, int task) {
 }
 
 static void terminal_cost(phev_dp *dp);
+static void next_range(phev_dp *dp, int s);
 
 /* A worker's part of the day: the last worker first computes the terminal cost (a serial
  * charge simulation that would otherwise wait for the stage simulations), then every worker
- * takes the next (stage, level) task, the largest stages first. Which worker computes a task
- * does not change its result. */
+ * takes the next (stage, level) task, stage after stage, each stage's two bounding levels (u = 0
+ * and u = 1) first: whoever ends the second of them finds the next stage's reachable range from
+ * their end points, which the next stage's tasks wait for. Which worker computes a task does not
+ * change its result. */
 static void run_share(phev_dp *dp, int worker) {
-    int tasks = dp->n_stages * dp->p.u_points;
-    if (worker == dp->n_threads - 1) {
-        terminal_cost(dp);
-        /* the caller computed the reachable ranges meanwhile (a shorter chain than the charge) */
-        while (!atomic_load_explicit(&dp->ranges_ready, memory_order_acquire)) sched_yield();
-    } else if (worker > 0) {
-        pthread_barrier_wait(&dp->ranges);
-    }
+    int nu = dp->p.u_points, tasks = dp->n_stages * nu;
+    if (worker == dp->n_threads - 1) terminal_cost(dp);
     for (;;) {
         int t = atomic_fetch_add(&dp->next_task, 1);
         if (t >= tasks) break;
-        run_task(dp, tasks - 1 - t);
+        int s = t / nu, slot = t % nu, j = slot == 0 ? 0 : slot == 1 ? nu - 1 : slot - 1;
+        while (atomic_load_explicit(&dp->ranges_known, memory_order_acquire) <= s) sched_yield();
+        run_task(dp, s, j);
+        /* the second bounding task to end reads both ends (the other's through this order) */
+        if (slot < 2 &&
+            atomic_fetch_add_explicit(&dp->bounds_done[s], 1, memory_order_acq_rel) == 1)
+            next_range(dp, s);
     }
 }
 
@@ -202,8 +207,8 @@ static void *carve(char **cursor, size_t bytes) {
 static int alloc_all(phev_dp *dp) {
     size_t ns = (size_t)dp->p.soc_points, nu = (size_t)dp->p.u_points, st = (size_t)dp->max_stages;
     size_t cells = st * nu * ns, d = sizeof(double), trace = (PHEV_DAY_S + 1) * d;
-    size_t small =
-        (2 * ns + 2 * nu + 3 * nu * ns + 3 * st * nu + nu * nu + st) * d + 2 * st * sizeof(int);
+    size_t small = (2 * ns + 2 * nu + 3 * nu * ns + 3 * st * nu + nu * nu + st) * d +
+                   2 * st * sizeof(int) + st * sizeof(atomic_int);
     size_t bytes = sizeof *dp->tables + small + 3 * cells * d + (st + 1) * nu * ns * d + 3 * trace +
                    (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
     dp->block = aligned_alloc(64, (bytes + 63) / 64 * 64);
@@ -222,6 +227,7 @@ static int alloc_all(phev_dp *dp) {
     dp->schedule = carve(&at, st * d);
     dp->i_lo = carve(&at, st * sizeof(int));
     dp->i_hi = carve(&at, st * sizeof(int));
+    dp->bounds_done = carve(&at, st * sizeof(atomic_int));
     memset(dp->grid, 0, (size_t)(at - (char *)dp->grid)); /* the small ones, for tidiness */
     dp->soc_end = carve(&at, cells * d);
     dp->wear = carve(&at, cells * d);
@@ -255,7 +261,6 @@ int phev_dp_create(const phev_dp_params *p, int max_steps, phev_dp **out, phev_e
     dp->n_threads = p->threads;
     if (dp->n_threads > 1) {
         pthread_barrier_init(&dp->start, NULL, (unsigned)dp->n_threads);
-        if (dp->n_threads > 2) pthread_barrier_init(&dp->ranges, NULL, (unsigned)dp->n_threads - 1);
         pthread_barrier_init(&dp->done, NULL, (unsigned)dp->n_threads);
         dp->threads = calloc((size_t)dp->n_threads, sizeof *dp->threads);
         for (int t = 1; t < dp->n_threads; t++) {
@@ -276,7 +281,6 @@ void phev_dp_destroy(phev_dp *dp) {
         pthread_barrier_wait(&dp->start);
         for (int t = 1; t < dp->n_threads; t++) pthread_join(dp->threads[t], NULL);
         pthread_barrier_destroy(&dp->start);
-        if (dp->n_threads > 2) pthread_barrier_destroy(&dp->ranges);
         pthread_barrier_destroy(&dp->done);
         free(dp->threads);
     }
@@ -515,9 +519,10 @@ static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carr
 
 /* The grid points each stage can start from. The stage map is increasing in SOC and in u, so
  * every state reachable from the evaluated points of stage s lies between the image of the
- * lowest one under u = 0 and of the highest under u = 1; the next stage evaluates the grid
- * points bracketing that interval, so every interpolation reads evaluated points only. A broken
- * limit on either bounding path opens that side to the grid's edge. */
+ * lowest one under u = 0 and of the highest under u = 1 (two of the stage's own simulations);
+ * the next stage evaluates the grid points bracketing that interval, so every interpolation
+ * reads evaluated points only. A broken limit on either bounding path opens that side to the
+ * grid's edge. */
 static int grid_index(const phev_dp *dp, double soc, int round_up) {
     double t = (soc - dp->gmin) / dp->dx;
     t = round_up ? ceil(t - GRID_SNAP) : floor(t + GRID_SNAP);
@@ -525,31 +530,30 @@ static int grid_index(const phev_dp *dp, double soc, int round_up) {
     return t < 0 ? 0 : t > last ? last : (int)t;
 }
 
-static void reachable_range(phev_dp *dp, const phev_day_env *env, double soc0, int widen) {
-    int n_steps = env->demand->n_steps, last = dp->p.soc_points - 1;
-    int a = grid_index(dp, soc0, 0), b = grid_index(dp, soc0, 1);
-    for (int s = 0; s < dp->n_stages; s++) {
-        a = a - widen > 0 ? a - widen : 0;
-        b = b + widen < last ? b + widen : last;
-        dp->i_lo[s] = a;
-        dp->i_hi[s] = b;
-        int k0, k1;
-        stage_bounds(dp, s, n_steps, &k0, &k1);
-        /* the lowest point under u = 0 and the highest under u = 1, side by side */
-        double from[2] = {dp->grid[a], dp->grid[b]},
-               p_fc[2] = {dp->fc_bus_w[0], dp->fc_bus_w[dp->p.u_points - 1]};
-        double end[2], w[2], pn[2];
-        /* two chains: the scalar path's shorter latency per second beats a vector's width */
-        phev_kernel_scalar(&dp->job, k0, k1, p_fc, from, 2, end, w, pn);
-        a = isnan(end[0]) ? 0 : grid_index(dp, end[0], 0);
-        b = isnan(end[1]) ? last : grid_index(dp, end[1], 1);
-        if (a > b) a = b;
-    }
+/* Stage s's range: the points from a to b, widened by dp->widen on each side. */
+static void set_range(phev_dp *dp, int s, int a, int b) {
+    int last = dp->p.soc_points - 1;
+    dp->i_lo[s] = a - dp->widen > 0 ? a - dp->widen : 0;
+    dp->i_hi[s] = b + dp->widen < last ? b + dp->widen : last;
 }
 
-/* The backward solution for a day from `carry` on `pack`: grid and tables, reachable range
- * (widened by `widen` grid points on each side), stage simulations with the terminal cost, the
- * recursion. */
+/* Stage s + 1's range from the end points of stage s's bounding simulations, published to the
+ * tasks that wait for it. */
+static void next_range(phev_dp *dp, int s) {
+    if (s + 1 < dp->n_stages) {
+        int last = dp->p.soc_points - 1;
+        double lowest = dp->soc_end[cell(dp, s, 0, dp->i_lo[s])];
+        double highest = dp->soc_end[cell(dp, s, dp->p.u_points - 1, dp->i_hi[s])];
+        int a = isnan(lowest) ? 0 : grid_index(dp, lowest, 0);
+        int b = isnan(highest) ? last : grid_index(dp, highest, 1);
+        set_range(dp, s + 1, a > b ? b : a, b);
+    }
+    atomic_store_explicit(&dp->ranges_known, s + 2, memory_order_release);
+}
+
+/* The backward solution for a day from `carry` on `pack`: grid and tables, stage simulations
+ * on the reachable range (widened by `widen` grid points on each side) with the terminal cost,
+ * the recursion. */
 static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                   const phev_carry *carry, const phev_objective *obj, int widen) {
     phev_dp_timing *tm = &dp->timing;
@@ -560,14 +564,14 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     phev_kernel_tables_build(pack, dp->tables);
     phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     double t1 = now_ms();
-    /* the workers start (the last with the terminal cost) while this thread finds the ranges */
+    /* the first stage's range; each later one is found by the stage simulations before it */
+    dp->widen = widen;
+    set_range(dp, 0, grid_index(dp, carry->soc, 0), grid_index(dp, carry->soc, 1));
+    for (int s = 0; s < dp->n_stages; s++) atomic_store(&dp->bounds_done[s], 0);
     atomic_store(&dp->next_task, 0);
-    atomic_store(&dp->ranges_ready, 0);
-    if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
-    reachable_range(dp, env, carry->soc, widen);
-    atomic_store_explicit(&dp->ranges_ready, 1, memory_order_release);
-    if (dp->n_threads > 2) pthread_barrier_wait(&dp->ranges);
+    atomic_store(&dp->ranges_known, 1);
     double t2 = now_ms();
+    if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
     double t3 = now_ms();

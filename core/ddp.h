@@ -76,7 +76,8 @@ void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phe
 double phev_dp_state_seconds(const phev_dp *dp);
 
 /* Wall time of the last solved day's phases (for the benchmark): grid, levels and tables; the
- * reachable range; the stage simulations (every worker, the terminal cost included); the
+ * first stage's reachable range (each later stage's is found from the stage simulations before
+ * it, among them); the stage simulations (every worker, the terminal cost included); the
  * terminal cost alone (a charge simulation, on the last worker); the backward recursion; the
  * forward re-minimisation; the reported day's own simulation (drive and charge). */
 typedef struct {
