@@ -228,9 +228,23 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     out->soc_end_drive = soc;
 }
 
+static void charge_here(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
+                        double soc_end_drive, phev_charge_result *out) {
+    (void)ctx;
+    const phev_vehicle *v = env->vehicle;
+    phev_charge(&v->charger, &v->battery, pack, soc_end_drive, env->rest_s, out, NULL);
+}
+
 void phev_day_run(const phev_day_env *env, const phev_pack_day *pack, const phev_carry *carry,
                   const phev_strategy *s, const phev_objective *obj, phev_day_result *out,
                   phev_profile *profile) {
+    phev_day_run_charged(env, pack, carry, s, obj, out, profile, charge_here, NULL);
+}
+
+void phev_day_run_charged(const phev_day_env *env, const phev_pack_day *pack,
+                          const phev_carry *carry, const phev_strategy *s,
+                          const phev_objective *obj, phev_day_result *out, phev_profile *profile,
+                          phev_charge_fn charge, void *ctx) {
     const phev_vehicle *v = env->vehicle;
     const phev_prices *pr = env->prices;
     memset(out, 0, sizeof *out);
@@ -247,7 +261,7 @@ void phev_day_run(const phev_day_env *env, const phev_pack_day *pack, const phev
     out->shortfall_kwh += env->demand->motor_shortfall_j / J_PER_KWH;
 
     phev_charge_result ch;
-    phev_charge(&v->charger, &v->battery, pack, out->soc_end_drive, env->rest_s, &ch, NULL);
+    charge(ctx, env, pack, out->soc_end_drive, &ch);
     double storage_wear = (env->rest_s - ch.time_s) * phev_pack_calendar_rate(pack, ch.soc_end);
     double rest_wear = ch.wear_cal + storage_wear;
 

@@ -92,6 +92,18 @@ void phev_day_run(const phev_day_env *env, const phev_pack_day *pack, const phev
                   const phev_strategy *s, const phev_objective *obj, phev_day_result *out,
                   phev_profile *profile);
 
+/* The charge after the drive, from the SOC the drive ended at (phev_charge over env->rest_s):
+ * called once per day, it may hand over a charge simulated elsewhere meanwhile from that very
+ * SOC, which gives the same result. */
+typedef void (*phev_charge_fn)(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
+                               double soc_end_drive, phev_charge_result *out);
+
+/* phev_day_run with the charge after the drive from `charge`. */
+void phev_day_run_charged(const phev_day_env *env, const phev_pack_day *pack,
+                          const phev_carry *carry, const phev_strategy *s,
+                          const phev_objective *obj, phev_day_result *out, phev_profile *profile,
+                          phev_charge_fn charge, void *ctx);
+
 /* The carry state after a day. */
 phev_carry phev_day_next(const phev_carry *c, const phev_day_result *r);
 

@@ -36,6 +36,24 @@ struct phev_dp {
     pthread_t *threads;
     pthread_barrier_t start, done;
     int quit;
+    /* what the workers do between start and done: the stage simulations, or the day's charge
+     * on the last worker (WORK_AHEAD: after the forward pass's simulations) */
+    enum { WORK_SOLVE, WORK_CHARGE, WORK_AHEAD } work;
+    /* WORK_CHARGE: the last worker charges from the SOC the forward pass ends at, which the
+     * day's drive ends at too unless the drive must depart from the schedule */
+    double charge_from;
+    const phev_pack_day *charge_pack;
+    phev_charge_result charge;
+    /* WORK_AHEAD (during the recursion): the last worker first runs the forward pass's stage
+     * simulations along the previous day's choices (`guess`), from `ahead_start`, then the
+     * charge from where that path ends */
+    double ahead_start;
+    double *ahead_from;                   /* per stage: the SOC it was simulated from */
+    double *ahead_e, *ahead_w, *ahead_pn; /* [stage][level]: its results */
+    int *guess;                           /* per stage: the level chosen the day before */
+    int guess_stages;                     /* the stages of that day */
+    int repeated;           /* that day chose as the day before it: worth running ahead */
+    atomic_int ahead_ready; /* the stages ahead are simulated */
     atomic_int next_task;
     atomic_int ranges_known; /* stages whose reachable range is known (what their tasks read) */
     int widen;               /* grid points added to each side of every reachable range */
@@ -177,6 +195,8 @@ static void run_share(phev_dp *dp, int worker) {
     }
 }
 
+static double run_ahead(phev_dp *dp);
+
 typedef struct {
     phev_dp *dp;
     int worker;
@@ -185,11 +205,19 @@ typedef struct {
 static void *worker_main(void *arg) {
     worker_arg a = *(worker_arg *)arg;
     free(arg);
+    phev_dp *dp = a.dp;
     for (;;) {
-        pthread_barrier_wait(&a.dp->start);
-        if (a.dp->quit) return NULL;
-        run_share(a.dp, a.worker);
-        pthread_barrier_wait(&a.dp->done);
+        pthread_barrier_wait(&dp->start);
+        if (dp->quit) return NULL;
+        if (dp->work == WORK_SOLVE) {
+            run_share(dp, a.worker);
+        } else if (a.worker == dp->n_threads - 1) {
+            if (dp->work == WORK_AHEAD) dp->charge_from = run_ahead(dp);
+            const phev_vehicle *v = dp->env->vehicle;
+            phev_charge(&v->charger, &v->battery, dp->charge_pack, dp->charge_from, dp->env->rest_s,
+                        &dp->charge, NULL);
+        }
+        pthread_barrier_wait(&dp->done);
     }
 }
 
@@ -207,8 +235,8 @@ static void *carve(char **cursor, size_t bytes) {
 static int alloc_all(phev_dp *dp) {
     size_t ns = (size_t)dp->p.soc_points, nu = (size_t)dp->p.u_points, st = (size_t)dp->max_stages;
     size_t cells = st * nu * ns, d = sizeof(double), trace = (PHEV_DAY_S + 1) * d;
-    size_t small = (2 * ns + 2 * nu + 3 * nu * ns + 3 * st * nu + nu * nu + st) * d +
-                   2 * st * sizeof(int) + st * sizeof(atomic_int);
+    size_t small = (2 * ns + 2 * nu + 3 * nu * ns + 6 * st * nu + nu * nu + 2 * st) * d +
+                   3 * st * sizeof(int) + st * sizeof(atomic_int);
     size_t bytes = sizeof *dp->tables + small + 3 * cells * d + (st + 1) * nu * ns * d + 3 * trace +
                    (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
     dp->block = aligned_alloc(64, (bytes + 63) / 64 * 64);
@@ -228,6 +256,11 @@ static int alloc_all(phev_dp *dp) {
     dp->i_lo = carve(&at, st * sizeof(int));
     dp->i_hi = carve(&at, st * sizeof(int));
     dp->bounds_done = carve(&at, st * sizeof(atomic_int));
+    dp->ahead_from = carve(&at, st * d);
+    dp->ahead_e = carve(&at, st * nu * d);
+    dp->ahead_w = carve(&at, st * nu * d);
+    dp->ahead_pn = carve(&at, st * nu * d);
+    dp->guess = carve(&at, st * sizeof(int));
     memset(dp->grid, 0, (size_t)(at - (char *)dp->grid)); /* the small ones, for tidiness */
     dp->soc_end = carve(&at, cells * d);
     dp->wear = carve(&at, cells * d);
@@ -488,22 +521,63 @@ static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective 
     }
 }
 
-/* From the real initial state, re-minimise each stage with the exact model at the real SOC. */
-static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carry,
-                    const phev_objective *obj) {
-    int n_steps = env->demand->n_steps, prev = 0;
+/* The forward pass's simulations of stage s: every level from one SOC. */
+static void stage_from(phev_dp *dp, int s, double soc, double *e, double *w, double *pn) {
+    int k0, k1;
+    stage_bounds(dp, s, dp->n_steps, &k0, &k1);
+    double from[PHEV_DP_MAX_U_POINTS];
+    for (int j = 0; j < dp->p.u_points; j++) from[j] = soc;
+    dp->kernel(&dp->job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
+}
+
+/* WORK_AHEAD: the forward pass's stage simulations along the previous day's choices, which the
+ * lifetime's days (the same cycle on a pack a little older) mostly repeat; returns the SOC the
+ * path ends at. The forward pass uses a stage's results if it starts that stage from the very
+ * SOC they were simulated from. */
+static double run_ahead(phev_dp *dp) {
+    int nu = dp->p.u_points;
+    double soc = dp->ahead_start;
+    for (int s = 0; s < dp->n_stages; s++) {
+        double *e = &dp->ahead_e[(size_t)s * nu];
+        dp->ahead_from[s] = soc;
+        stage_from(dp, s, soc, e, &dp->ahead_w[(size_t)s * nu], &dp->ahead_pn[(size_t)s * nu]);
+        soc = isnan(e[dp->guess[s]]) ? soc : e[dp->guess[s]];
+    }
+    atomic_store_explicit(&dp->ahead_ready, 1, memory_order_release);
+    return soc;
+}
+
+static int same_bits(double a, double b) {
+    return memcmp(&a, &b, sizeof a) == 0;
+}
+
+/* From the real initial state, re-minimise each stage with the exact model at the real SOC
+ * (`ahead`: with the stages a worker simulated ahead where they start from that SOC); returns
+ * the SOC the schedule ends the drive at. */
+static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carry,
+                      const phev_objective *obj, int ahead) {
+    int n_steps = env->demand->n_steps, prev = 0, nu = dp->p.u_points;
+    int repeated = dp->n_stages == dp->guess_stages;
     double soc = carry->soc;
+    if (ahead)
+        while (!atomic_load_explicit(&dp->ahead_ready, memory_order_acquire)) sched_yield();
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
         if (pause_at(env->cycle, k0)) prev = 0;
         double best = INFINITY, best_soc = soc;
-        int best_j = dp->p.u_points - 1; /* nothing feasible: the most fuel-cell support */
-        double from[PHEV_DP_MAX_U_POINTS], e[PHEV_DP_MAX_U_POINTS], w[PHEV_DP_MAX_U_POINTS],
-            pn[PHEV_DP_MAX_U_POINTS];
-        for (int j = 0; j < dp->p.u_points; j++) from[j] = soc;
-        dp->kernel(&dp->job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
-        for (int j = 0; j < dp->p.u_points; j++) {
+        int best_j = nu - 1; /* nothing feasible: the most fuel-cell support */
+        double e_here[PHEV_DP_MAX_U_POINTS], w_here[PHEV_DP_MAX_U_POINTS],
+            pn_here[PHEV_DP_MAX_U_POINTS];
+        const double *e = e_here, *w = w_here, *pn = pn_here;
+        if (ahead && same_bits(dp->ahead_from[s], soc)) {
+            e = &dp->ahead_e[(size_t)s * nu];
+            w = &dp->ahead_w[(size_t)s * nu];
+            pn = &dp->ahead_pn[(size_t)s * nu];
+        } else {
+            stage_from(dp, s, soc, e_here, w_here, pn_here);
+        }
+        for (int j = 0; j < nu; j++) {
             double v = choice_value(dp, env, obj, s, prev, j, e[j], w[j], pn[j]);
             if (v < best) {
                 best = v;
@@ -512,9 +586,14 @@ static void forward(phev_dp *dp, const phev_day_env *env, const phev_carry *carr
             }
         }
         dp->schedule[s] = dp->u[best_j];
+        repeated = repeated && best_j == dp->guess[s];
+        dp->guess[s] = best_j;
         prev = best_j;
         soc = isnan(best_soc) ? soc : best_soc;
     }
+    dp->guess_stages = dp->n_stages;
+    dp->repeated = repeated;
+    return soc;
 }
 
 /* The grid points each stage can start from. The stage map is increasing in SOC and in u, so
@@ -555,7 +634,7 @@ static void next_range(phev_dp *dp, int s) {
  * on the reachable range (widened by `widen` grid points on each side) with the terminal cost,
  * the recursion. */
 static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
-                  const phev_carry *carry, const phev_objective *obj, int widen) {
+                  const phev_carry *carry, const phev_objective *obj, int widen, int ahead) {
     phev_dp_timing *tm = &dp->timing;
     double t0 = now_ms();
     prepare_day(dp, env, carry);
@@ -571,6 +650,7 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     atomic_store(&dp->next_task, 0);
     atomic_store(&dp->ranges_known, 1);
     double t2 = now_ms();
+    dp->work = WORK_SOLVE;
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
@@ -580,6 +660,13 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
         int k0, k1;
         stage_bounds(dp, s, dp->n_steps, &k0, &k1);
         dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
+    }
+    if (ahead) { /* the forward pass's simulations and the charge beside the recursion */
+        dp->work = WORK_AHEAD;
+        dp->ahead_start = carry->soc;
+        dp->charge_pack = pack;
+        atomic_store(&dp->ahead_ready, 0);
+        pthread_barrier_wait(&dp->start);
     }
     backward(dp, env, obj);
     tm->prepare_ms = t1 - t0;
@@ -606,6 +693,20 @@ static int anchor_changed(phev_dp *dp, const phev_day_env *env, const phev_carry
     return !same;
 }
 
+/* The day's charge (phev_charge_fn): the worker's, once it has ended, if the drive ended where
+ * the worker's charge began; otherwise simulated here. */
+static void take_charge(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
+                        double soc_end_drive, phev_charge_result *out) {
+    phev_dp *dp = ctx;
+    pthread_barrier_wait(&dp->done);
+    if (same_bits(soc_end_drive, dp->charge_from)) {
+        *out = dp->charge;
+        return;
+    }
+    const phev_vehicle *v = env->vehicle;
+    phev_charge(&v->charger, &v->battery, pack, soc_end_drive, env->rest_s, out, NULL);
+}
+
 int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
                 const phev_carry *carry, const phev_objective *obj, phev_day_result *out,
                 phev_profile *profile, phev_error *err) {
@@ -616,6 +717,7 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
     phev_dp_timing *tm = &dp->timing;
     memset(tm, 0, sizeof *tm);
     dp->n_steps = n_steps;
+    int ahead = 0;
     if (dp->p.reuse_tol > 0.0) {
         prepare_day(dp, env, carry); /* the grid the anchor's SOC is rounded to */
         phev_carry anchor;
@@ -623,7 +725,7 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
         if (dp->solved) {
             phev_pack_day_build(&env->vehicle->battery, anchor.delta_b, dp->anchor_pack);
             /* two more points each side: today's real states start up to half a cell away */
-            solve(dp, env, dp->anchor_pack, &anchor, obj, 2);
+            solve(dp, env, dp->anchor_pack, &anchor, obj, 2, 0);
             dp->have_anchor = 1;
             dp->anchor = anchor;
             dp->anchor_demand = env->demand;
@@ -638,17 +740,29 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
         phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     } else {
         dp->solved = 1;
-        solve(dp, env, pack, carry, obj, 0);
+        ahead = dp->n_threads > 1 && dp->repeated;
+        solve(dp, env, pack, carry, obj, 0, ahead);
     }
     double t4 = now_ms();
-    forward(dp, env, carry, obj);
+    double drive_end = forward(dp, env, carry, obj, ahead);
     double t5 = now_ms();
     phev_strategy s =
         phev_strategy_default(obj->battery_wear ? PHEV_STRATEGY_DDP : PHEV_STRATEGY_DDP_NODEG);
     s.decision_s = dp->p.decision_s;
     s.n_schedule = dp->n_stages;
     s.schedule = dp->schedule;
-    phev_day_run(env, pack, carry, &s, obj, out, profile);
+    if (dp->n_threads > 1) { /* the charge beside the drive, on a worker (begun ahead) */
+        if (!ahead) {
+            dp->env = env;
+            dp->work = WORK_CHARGE;
+            dp->charge_from = drive_end;
+            dp->charge_pack = pack;
+            pthread_barrier_wait(&dp->start);
+        }
+        phev_day_run_charged(env, pack, carry, &s, obj, out, profile, take_charge, dp);
+    } else {
+        phev_day_run(env, pack, carry, &s, obj, out, profile);
+    }
     tm->forward_ms = t5 - t4;
     tm->drive_ms = now_ms() - t5;
     double estimate = interp_ctg(dp, 0, 0, carry->soc);

@@ -79,7 +79,9 @@ double phev_dp_state_seconds(const phev_dp *dp);
  * first stage's reachable range (each later stage's is found from the stage simulations before
  * it, among them); the stage simulations (every worker, the terminal cost included); the
  * terminal cost alone (a charge simulation, on the last worker); the backward recursion; the
- * forward re-minimisation; the reported day's own simulation (drive and charge). */
+ * forward re-minimisation; the reported day's own simulation (drive and charge). On two threads
+ * or more a worker runs the day's charge beside the drive, and where a day repeats the previous
+ * day's choices also the forward pass's simulations beside the recursion (ddp.c, WORK_AHEAD). */
 typedef struct {
     double prepare_ms, reachable_ms, stages_ms, terminal_ms, backward_ms, forward_ms, drive_ms;
 } phev_dp_timing;

@@ -170,6 +170,15 @@ static void results_identical_for_any_thread_count(void **state) {
     three = ddp_day(f, p, 0.95);
     assert_days_identical(one, two);
     assert_days_identical(one, three);
+    /* a tank too small for the schedule: the drive departs from it (the stack is stopped), so it
+     * ends elsewhere than the charge a worker began beside it, which is then done again */
+    f->vehicle.fuelcell.h2_tank_kg = 0.05;
+    p.threads = 1;
+    one = ddp_day(f, p, 0.95);
+    p.threads = 2;
+    two = ddp_day(f, p, 0.95);
+    assert_true(one.curtailed_s > 0);
+    assert_days_identical(one, two);
     fixture_free(f);
 }
 
