@@ -55,6 +55,7 @@ static void defaults(phev_config *c) {
     c->executor = PHEV_EXECUTOR_LOCAL;
     c->slurm.max_array = PHEV_SPOOL_DEFAULT_MAX_ARRAY;
     c->slurm.retries = PHEV_SLURM_DEFAULT_RETRIES;
+    c->slurm.give_up_s = PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S;
 }
 
 static int bad(const char *opt, const char *msg) {
@@ -114,6 +115,7 @@ static void usage(void) {
         "                      [--executor local|slurm] [--slurm-spool DIR]\n"
         "                      [--slurm-partition P] [--slurm-account A] [--slurm-max-array 1000]\n"
         "                      [--slurm-extra \"SBATCH OPTIONS\"] [--slurm-retries 2]\n"
+        "                      [--slurm-give-up 600]\n"
         "Serves the REST API (/api/v1, documented at /api/v1/openapi.json) and the dashboard.\n"
         "With --slurm-spool (a directory the compute nodes share), sweeps and replacement\n"
         "studies may run as Slurm job arrays (\"executor\": \"slurm\" in the request, or every\n"
@@ -155,6 +157,8 @@ static int slurm_option(phev_config *c, const char *o, const char *v) {
         rc = parse_int_opt(o, v, 1, PHEV_SPOOL_MAX_TASKS, &c->slurm.max_array);
     } else if (!strcmp(o, "--slurm-retries")) {
         rc = parse_int_opt(o, v, 0, PHEV_SLURM_MAX_RETRIES, &c->slurm.retries);
+    } else if (!strcmp(o, "--slurm-give-up")) {
+        rc = parse_int_opt(o, v, 1, 86400, &c->slurm.give_up_s);
     } else {
         rc = bad(o, "unknown option (see phevlife --help)");
     }

@@ -487,11 +487,10 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
             st->submit_failing_since = 0.0;
         } else if (st->submit_failing_since == 0.0) {
             st->submit_failing_since = phev_exec_now_s();
-        } else if (phev_exec_now_s() - st->submit_failing_since >
-                   PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S) {
+        } else if (phev_exec_now_s() - st->submit_failing_since > x->site.give_up_s) {
             char why[400];
-            snprintf(why, sizeof why, "Slurm refused the submission for %.0f s: %s",
-                     PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S, st->poll_error);
+            snprintf(why, sizeof why, "Slurm refused the submission for %d s: %s",
+                     x->site.give_up_s, st->poll_error);
             return fail_study(x, s, st, why);
         }
         save_record(s, st);

@@ -13,8 +13,8 @@
  * running and the study queued; cancelling or deleting a study runs scancel of its arrays; a
  * task out of attempts fails the study with the task's Slurm state, exit code and stderr tail.
  * A submission or a look that fails (the controller down) is repeated at the next look, the
- * error shown in the record meanwhile; only a submission refused for
- * PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S fails the study.
+ * error shown in the record meanwhile; only a submission refused for the site's give_up_s fails
+ * the study.
  * The study's `slurm` record (its spool and task states) is rewritten whenever they change. */
 #ifndef PHEV_SLURM_EXEC_H
 #define PHEV_SLURM_EXEC_H
@@ -29,9 +29,9 @@
 #define PHEV_SLURM_EXEC_POLL_LATE_S 5.0
 /* Slurm's commands answer within this or count as failed (the look is repeated later). */
 #define PHEV_SLURM_EXEC_COMMAND_S 30.0
-/* A submission that sbatch keeps refusing this long fails the study: a controller restarting
- * answers again within it; an option the site refuses never does. */
-#define PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S 600.0
+/* A submission that sbatch keeps refusing this long fails the study (--slurm-give-up): a
+ * controller restarting answers again within it; an option the site refuses never does. */
+#define PHEV_SLURM_EXEC_SUBMIT_GIVE_UP_S 600
 
 /* What `phevlife serve` was told about the site. */
 typedef struct {
@@ -41,6 +41,7 @@ typedef struct {
     char extra[1024];                     /* further sbatch options, split at spaces */
     int max_array;                        /* tasks of one array at most */
     int retries;
+    int give_up_s; /* sbatch refusing a submission this long fails the study */
 } phev_slurm_site;
 
 typedef struct phev_slurm_exec phev_slurm_exec;

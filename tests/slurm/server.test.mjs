@@ -230,7 +230,7 @@ test('a batch of lifetime runs (every strategy over bank seeds) as one array equ
   assert.equal(done.slurm.task_counts.done, done.slurm.tasks);
 });
 
-test('a submission sbatch refuses is retried at each look, shown in the record, and can be cancelled', { timeout: 120000 }, async () => {
+test('a submission sbatch refuses is retried at each look, shown in the record, cancellable, and fails the study after --slurm-give-up', { timeout: 120000 }, async () => {
   const dir = tempDir('phevlife-spool-');
   mkdirSync(join(dir, 'spool'));
   const srv = new Server({ args: ['--slurm-spool', join(dir, 'spool'), '--slurm-partition', 'nope'] });
@@ -251,6 +251,17 @@ test('a submission sbatch refuses is retried at each look, shown in the record, 
   const c = await srv.post(`/api/v1/sweeps/${sw.id}/cancel`);
   assert.equal(c.status, 200, c.text);
   assert.equal(c.json.status, 'cancelled');
+  // refused for longer than --slurm-give-up: the study fails, saying why
+  const quick = new Server({ dir: srv.dir, args: ['--slurm-spool', join(dir, 'spool'), '--slurm-partition', 'nope', '--slurm-give-up', '2'] });
+  await srv.stop();
+  servers.push(quick);
+  await quick.start();
+  const doomed = await post(quick, '/api/v1/sweeps', { ...DAY, strategies: ['cdcs'], axes: { h2: [2, 3] }, executor: 'slurm' });
+  const failed = await waitFor('the refused study to fail', async () => {
+    const s = (await quick.get(`/api/v1/sweeps/${doomed.id}`)).json;
+    return s.status === 'failed' && s;
+  }, 60000, 200);
+  assert.match(failed.error, /Slurm refused the submission for 2 s: .*sbatch/);
 });
 
 test('a replacement study on Slurm (horizon task, then the thresholds) equals the local one', { timeout: 300000 }, async () => {
