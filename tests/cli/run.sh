@@ -485,6 +485,7 @@ expect_error "serve --slurm-partition without a spool" "^phevlife: --slurm-parti
 expect_error "serve --slurm-partition with a shell character" "^phevlife: --slurm-partition: must be 1 to 64" serve --slurm-spool "$TMP" --slurm-partition 'a;b'
 expect_error "serve --slurm-extra setting what phevlife sets" "^phevlife: --slurm-extra: " serve --slurm-spool "$TMP" --slurm-extra "--array=1-3"
 expect_error "serve --slurm-retries out of range" "^phevlife: --slurm-retries: must be an integer from 0 to 10" serve --slurm-spool "$TMP" --slurm-retries 11
+expect_error "serve --slurm-give-up of 0 s" "^phevlife: --slurm-give-up: must be an integer from 1 to 86400" serve --slurm-spool "$TMP" --slurm-give-up 0
 "$BIN" serve --slurm-spool "$TMP/no-such-dir" --port 0 --db "$TMP/serve2.db" >"$TMP/o" 2>"$TMP/e"
 [ $? -eq 1 ] && grep -q "^phevlife: --slurm-spool: '$TMP/no-such-dir': No such file or directory" "$TMP/e" \
     && ok "serve with a spool root that does not exist: exit 1 naming it" || fail "serve with a missing spool root" "$TMP/e"
