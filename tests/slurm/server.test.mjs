@@ -2,7 +2,8 @@
 // brings up (SLURM_CONF points at it): a 64-cell day sweep with its ratio bounds on Slurm equals
 // the same sweep on the worker threads cell by cell; a task killed with scancel is resubmitted
 // and the sweep still ends with the same cells; kill -9 of the server while tasks run, then a
-// restart: every cell stored once, the same cells; cancel and delete leave nothing in Slurm's
+// restart: every cell stored once, the same cells; a task out of attempts fails the study with
+// its stderr tail; cancel and delete leave nothing in Slurm's
 // queue; a batch of lifetime runs over bank seeds and a replacement study on Slurm equal the
 // local ones; a submission sbatch refuses is retried and shown, and cancellable; 422 for
 // "executor": "slurm" on a
@@ -12,7 +13,7 @@
 import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFile } from 'node:child_process';
-import { existsSync, mkdirSync, readdirSync, readFileSync } from 'node:fs';
+import { existsSync, mkdirSync, readdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { Server, waitFor, tempDir } from '../api/helpers.mjs';
 import { openBrowser, go } from '../browser/harness.mjs';
@@ -194,6 +195,28 @@ test('kill -9 of the server while tasks run, and again after an import, then res
   assert.equal(done.cells_done, 8);
   assert.deepStrictEqual(cells.map((c) => c.index), [0, 1, 2, 3, 4, 5, 6, 7]);
   assert.deepStrictEqual(cells, await cellsOf(srv, local.id));
+});
+
+test('a task out of attempts fails the study with its Slurm state, exit code and stderr tail', { timeout: 300000 }, async () => {
+  const dir = tempDir('phevlife-spool-');
+  mkdirSync(join(dir, 'spool'));
+  const srv = new Server({ args: ['--slurm-spool', join(dir, 'spool'), '--slurm-retries', '1'] });
+  servers.push(srv);
+  await srv.start();
+  const sw = await post(srv, '/api/v1/sweeps', { ...LIFE, executor: 'slurm' });
+  const running = await waitStudy(srv, '/api/v1/sweeps', sw.id, (s) => s.slurm && s.slurm.task_counts.running > 0, 120000);
+  // the tasks cannot write their results: every attempt ends without one
+  rmSync(join(running.slurm.spool, 'results'), { recursive: true });
+  writeFileSync(join(running.slurm.spool, 'results'), '');
+  const failed = await waitFor('the study to fail', async () => {
+    const s = (await srv.get(`/api/v1/sweeps/${sw.id}`)).json;
+    return s.status === 'failed' && s;
+  }, 240000, 250);
+  assert.match(failed.error, /^task \d+ \(array task \d+_\d+\) ended FAILED, exit code 1:0, after 2 attempts/);
+  assert.match(failed.error, /Not a directory/);
+  assert.match(failed.error, /stderr/);
+  assert.ok(failed.slurm.resubmissions >= 1);
+  await waitFor('nothing of it left in the queue', async () => (await queued(failed.slurm.arrays)) === 0, 30000, 200);
 });
 
 test('cancel and delete run scancel: nothing of the study is left in the queue', { timeout: 300000 }, async () => {
