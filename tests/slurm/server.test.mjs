@@ -1,14 +1,13 @@
 // The service's Slurm executor (issue 16) on the real one-node cluster that tests/slurm/run.sh
 // brings up (SLURM_CONF points at it): a 64-cell day sweep with its ratio bounds on Slurm equals
 // the same sweep on the worker threads cell by cell; a task killed with scancel is resubmitted
-// and the sweep still ends with the same cells; kill -9 of the server while tasks run, then a
-// restart: every cell stored once, the same cells; a task out of attempts fails the study with
-// its stderr tail; cancel and delete leave nothing in Slurm's
-// queue; a batch of lifetime runs over bank seeds and a replacement study on Slurm equal the
-// local ones; a submission sbatch refuses is retried and shown, and cancellable; 422 for
-// "executor": "slurm" on a
-// server without Slurm, and for an unknown executor; the dashboard shows the executor, the task
-// states and the resubmissions. Uses the API tests' helpers (every answer checked against
+// and the sweep still ends with the same cells, as the dashboard shows (executor, task states,
+// resubmissions); kill -9 of the server while tasks run, then a restart: every cell stored once,
+// the same cells; a task out of attempts fails the study with its stderr tail; cancel and delete
+// leave nothing in Slurm's queue; a batch of lifetime runs over bank seeds and a replacement
+// study on Slurm equal the local ones; a submission sbatch refuses is retried, shown, cancellable
+// and failed after --slurm-give-up; 422 for "executor": "slurm" on a server without Slurm, and
+// for an unknown executor. Uses the API tests' helpers (every answer checked against
 // server/openapi.json) and the browser tests' Chromium.
 import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
