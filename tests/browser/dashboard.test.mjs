@@ -112,6 +112,10 @@ test('a run created from the form is shown progressing live, then finished', asy
   await page.selectOption('#run-cycle', 'commute');
   await page.selectOption('#run-strategy', 'ddp');
   await page.fill('#run-max_days', '150');
+  // a fine grid: 150 days take seconds, so the page polls it running (the default grid's 150
+  // days take well under a second since issue 14)
+  await page.fill('#dp-soc_points', '401');
+  await page.fill('#dp-u_points', '21');
   await page.fill('#run-tags', 'browser, ddp');
   await page.check('#run-shared');
   await page.click('#run-submit');
