@@ -214,15 +214,6 @@ static json_t *study_spec(const phev_slurm_study *st) {
  * would refuse is refused here, before anything is submitted). */
 /* Tasks the partition runs side by side: --slurm-cpus, else its CPUs from sinfo, over the CPUs
  * a task asks for; 0 (unknown) when sinfo cannot tell. */
-static int tasks_at_once(const phev_slurm_args *a, int cpus_per_task) {
-    long cpus = a->cpus;
-    int found;
-    phev_error ignored;
-    if (!cpus && !phev_slurm_partition_cpus(a->partition, 20, &found, &ignored)) cpus = found;
-    long n = cpus / (cpus_per_task > 0 ? cpus_per_task : 1);
-    return cpus ? (int)(n > 0 ? n : 1) : 0;
-}
-
 static int build_job(const phev_slurm_args *a, const phev_slurm_study *st, int cpus_per_task,
                      phev_spool_job *job, phev_error *err) {
     memset(job, 0, sizeof *job); /* freed by the caller whatever happens */
@@ -232,7 +223,7 @@ static int build_job(const phev_slurm_args *a, const phev_slurm_study *st, int c
     int day = sweep && st->sweep->horizon == PHEV_HORIZON_DAY;
     phev_spool_layout layout;
     char id[PHEV_SPOOL_ID_LEN + 1];
-    int at_once = a->chunk ? 0 : tasks_at_once(a, cpus_per_task);
+    int at_once = a->chunk ? 0 : phev_slurm_tasks_at_once(a->partition, a->cpus, cpus_per_task, 20);
     if (phev_spool_plan(items, lead, day, a->chunk, a->max_array, at_once, st->jobs, &layout,
                         err) ||
         phev_spool_new_id(id, err))

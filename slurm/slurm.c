@@ -531,6 +531,16 @@ int phev_slurm_partition_cpus(const char *partition, double timeout_s, int *cpus
     return rc;
 }
 
+int phev_slurm_tasks_at_once(const char *partition, long cpus, int cpus_per_task,
+                             double timeout_s) {
+    int found;
+    phev_error ignored;
+    if (cpus <= 0)
+        cpus = phev_slurm_partition_cpus(partition, timeout_s, &found, &ignored) ? 0 : found;
+    long n = cpus / (cpus_per_task > 0 ? cpus_per_task : 1);
+    return cpus ? (int)(n > 0 ? n : 1) : 0;
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* Watching                                                                                   */
 

@@ -99,6 +99,10 @@ const char *phev_slurm_failure(const phev_slurm_watch *w);
 /* The CPUs of a partition (NULL: the default one) from `sinfo -h -o "%P %C"` (allocated/idle/
  * other/total: the total). */
 int phev_slurm_partition_cpus(const char *partition, double timeout_s, int *cpus, phev_error *err);
+/* Tasks of `cpus_per_task` CPUs the partition runs side by side: `cpus` when given (> 0), else
+ * the partition's CPUs from sinfo, over the CPUs per task (at least 1); 0 when unknown (sinfo
+ * cannot tell). */
+int phev_slurm_tasks_at_once(const char *partition, long cpus, int cpus_per_task, double timeout_s);
 /* DIR/task.sh: `exec BINARY task --spool DIR`, both paths quoted for /bin/sh. */
 int phev_slurm_write_script(const phev_spool_job *job, const phev_slurm_config *cfg,
                             phev_error *err);

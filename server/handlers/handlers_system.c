@@ -161,11 +161,12 @@ static json_t *strategy_names(void) {
 /* Where this server can compute a study, its default first. */
 static json_t *executors(const phev_server *srv) {
     json_t *a = json_array();
-    json_array_append_new(a, json_string(phev_executor_name(srv->cfg.executor)));
-    if (phev_queue_has_slurm(srv->queue) && srv->cfg.executor == PHEV_EXECUTOR_LOCAL)
-        json_array_append_new(a, json_string(phev_executor_name(PHEV_EXECUTOR_SLURM)));
-    if (srv->cfg.executor == PHEV_EXECUTOR_SLURM)
-        json_array_append_new(a, json_string(phev_executor_name(PHEV_EXECUTOR_LOCAL)));
+    phev_executor first = srv->cfg.executor;
+    json_array_append_new(a, json_string(phev_executor_name(first)));
+    if (phev_queue_has_slurm(srv->queue)) /* --executor slurm needs it too */
+        json_array_append_new(
+            a, json_string(phev_executor_name(first == PHEV_EXECUTOR_LOCAL ? PHEV_EXECUTOR_SLURM
+                                                                           : PHEV_EXECUTOR_LOCAL)));
     return a;
 }
 

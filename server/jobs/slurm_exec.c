@@ -156,16 +156,6 @@ static void study_free(slurm_study *st) {
     free(st);
 }
 
-/* Tasks the partition runs side by side, 0 when sinfo cannot tell. */
-static int tasks_at_once(const phev_slurm_exec *x, int cpus_per_task) {
-    int cpus = 0;
-    phev_error ignored;
-    if (phev_slurm_partition_cpus(x->cfg.partition, PHEV_SLURM_EXEC_COMMAND_S, &cpus, &ignored))
-        return 0;
-    int n = cpus / (cpus_per_task > 0 ? cpus_per_task : 1);
-    return cpus ? (n > 0 ? n : 1) : 0;
-}
-
 /* A new spool for the claim, DIR = ROOT/PUBLICID-SPOOLID: planned, written, recorded. */
 static int new_spool(phev_slurm_exec *x, phev_store *s, slurm_study *st, phev_error *err) {
     json_error_t jerr;
@@ -181,7 +171,8 @@ static int new_spool(phev_slurm_exec *x, phev_store *s, slurm_study *st, phev_er
         json_t *dp = json_object_get(snap, "dp");
         json_int_t threads = json_integer_value(json_object_get(dp, "threads"));
         x->cfg.cpus_per_task = threads > 0 ? (int)threads : 1;
-        int at_once = tasks_at_once(x, x->cfg.cpus_per_task);
+        int at_once = phev_slurm_tasks_at_once(x->cfg.partition, 0, x->cfg.cpus_per_task,
+                                               PHEV_SLURM_EXEC_COMMAND_S);
         st->has_job = 1;
         rc =
             phev_spool_job_planned(kind, id, snap, spec, x->site.max_array, at_once, &st->job, err);

@@ -240,16 +240,8 @@ int store_study_commit(phev_store *s, const store_study_batch *b, int *cancelled
     *cancelled = 0;
     if (!phev_job_can(PHEV_STATUS_RUNNING, b->status)) return STORE_ERROR;
     if (store_begin(s)) return STORE_ERROR;
-    int rc = STORE_OK;
-    sqlite3_stmt *st = q(s, Q_CANCEL_FLAG);
-    if (!st) rc = STORE_ERROR;
-    if (rc == STORE_OK) {
-        sqlite3_bind_int64(st, 1, b->id);
-        int r = sqlite3_step(st);
-        if (r == SQLITE_ROW) *cancelled = sqlite3_column_int(st, 0);
-        rc = r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
-        store_done(st);
-    }
+    sqlite3_stmt *st = NULL;
+    int rc = store_study_cancel_requested(s, b->id, cancelled);
     for (int i = 0; rc == STORE_OK && i < b->n; i++) {
         if (!(st = q(s, Q_ITEM_INSERT))) {
             rc = STORE_ERROR;
