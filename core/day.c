@@ -1,6 +1,7 @@
 #include "day.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -81,6 +82,7 @@ static double interval_square(const phev_day_env *env, const phev_objective *obj
  * same bits: -0 and +0 give differently signed powers). */
 typedef struct {
     double u_h2, h2, u_bus, bus;
+    double uv_from, uv_to, uv; /* the stack's wear in a second from command uv_from to uv_to */
 } fc_memo;
 
 static int same_bits(double a, double b) {
@@ -101,6 +103,17 @@ static double memo_bus(fc_memo *m, const phev_fuelcell *fc, double u) {
         m->bus = phev_fc_bus_w(fc, u);
     }
     return m->bus;
+}
+
+/* A function call a second would make the compiler keep every value of the loop in memory
+ * (every vector register is the callee's to overwrite). */
+static double memo_uv(fc_memo *m, const phev_fuelcell *fc, double u_prev, double u) {
+    if (!same_bits(u_prev, m->uv_from) || !same_bits(u, m->uv_to)) {
+        m->uv_from = u_prev;
+        m->uv_to = u;
+        m->uv = phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
+    }
+    return m->uv;
 }
 
 static double command_at(const phev_strategy *s, phev_rule_state *rs, int k, double soc,
@@ -163,9 +176,23 @@ static double enforce_limits(const phev_day_env *env, const phev_pack_day *pack,
     return u;
 }
 
+/* The SOC after second k: `next`, the second's own step, or, where the predicted path holds
+ * the same bits, the path's value. Taken from memory, it lets the processor (which predicts the
+ * branch and checks it once `next` is known) begin the next second without waiting for this
+ * one's square root and division. */
+static inline double settle(double next, const double *path, int k) {
+    if (!path) return next;
+    double predicted = path[k + 1];
+    uint64_t a, b;
+    memcpy(&a, &next, sizeof a);
+    memcpy(&b, &predicted, sizeof b);
+    if (__builtin_expect(a != b, 0)) return next;
+    return predicted;
+}
+
 static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev_carry *carry,
                   const phev_strategy *s, const phev_objective *obj, phev_day_result *out,
-                  phev_profile *prof, drive_sums *sum) {
+                  phev_profile *prof, drive_sums *sum, const double *path, phev_charging *beside) {
     const phev_vehicle *v = env->vehicle;
     const phev_fuelcell *fc = &v->fuelcell;
     const phev_battery *b = &v->battery;
@@ -173,7 +200,7 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     const phev_demand *d = env->demand;
     double soc = carry->soc, u_prev = 0.0;
     phev_rule_state rs = {0};
-    fc_memo memo = {NAN, 0.0, NAN, 0.0};
+    fc_memo memo = {NAN, 0.0, NAN, 0.0, NAN, NAN, 0.0};
     phev_row_cache row_cache = PHEV_ROW_CACHE_INIT;
     int next_pause = 0;
     out->soc_min = soc;
@@ -197,7 +224,7 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         const phev_lut_row *row = phev_pack_row_cached(pack, soc, &f, &row_cache);
         u = enforce_limits(env, pack, k, soc, row, f, u, &p_batt, &p_fc_bus, out);
         double h2 = memo_h2(&memo, fc, u, carry->delta_fc);
-        double uv = phev_fc_transition_uv(fc, u_prev, u) + phev_fc_time_uv_per_s(fc, u);
+        double uv = memo_uv(&memo, fc, u_prev, u);
         if (u_prev <= 0.0 && u > 0.0) out->fc_starts++;
         if (u > 0.0) sum->fc_on_s += 1.0;
         sum->phi_sum += PHEV_LERP(row, phi, f);
@@ -215,8 +242,9 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
         else
             out->battery_in_kwh += -p_batt / J_PER_KWH;
         out->fc_bus_kwh += p_fc_bus / J_PER_KWH;
-        soc = next;
-        out->soc_min = fmin(out->soc_min, soc);
+        soc = settle(next, path, k);
+        if (beside) phev_charging_step(beside);
+        out->soc_min = soc < out->soc_min ? soc : out->soc_min; /* fmin, without a call */
         u_prev = u;
         int last = k == d->n_steps - 1;
         profile_add(prof, k, u, soc, p_batt, p_fc_bus, last);
@@ -228,23 +256,16 @@ static void drive(const phev_day_env *env, const phev_pack_day *pack, const phev
     out->soc_end_drive = soc;
 }
 
-static void charge_here(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
-                        double soc_end_drive, phev_charge_result *out) {
-    (void)ctx;
-    const phev_vehicle *v = env->vehicle;
-    phev_charge(&v->charger, &v->battery, pack, soc_end_drive, env->rest_s, out, NULL);
-}
-
 void phev_day_run(const phev_day_env *env, const phev_pack_day *pack, const phev_carry *carry,
                   const phev_strategy *s, const phev_objective *obj, phev_day_result *out,
                   phev_profile *profile) {
-    phev_day_run_charged(env, pack, carry, s, obj, out, profile, charge_here, NULL);
+    static const phev_day_help alone = {NULL, NULL, NULL, NAN};
+    phev_day_run_helped(env, pack, carry, s, obj, out, profile, &alone);
 }
 
-void phev_day_run_charged(const phev_day_env *env, const phev_pack_day *pack,
-                          const phev_carry *carry, const phev_strategy *s,
-                          const phev_objective *obj, phev_day_result *out, phev_profile *profile,
-                          phev_charge_fn charge, void *ctx) {
+void phev_day_run_helped(const phev_day_env *env, const phev_pack_day *pack,
+                         const phev_carry *carry, const phev_strategy *s, const phev_objective *obj,
+                         phev_day_result *out, phev_profile *profile, const phev_day_help *help) {
     const phev_vehicle *v = env->vehicle;
     const phev_prices *pr = env->prices;
     memset(out, 0, sizeof *out);
@@ -256,12 +277,25 @@ void phev_day_run_charged(const phev_day_env *env, const phev_pack_day *pack,
     if (profile) profile->n = 0;
     drive_sums sum;
     memset(&sum, 0, sizeof sum);
-    drive(env, pack, carry, s, obj, out, profile, &sum);
+    phev_charging beside;
+    int stepping = !help->charge && !isnan(help->charge_from);
+    if (stepping)
+        phev_charging_begin(&beside, &v->charger, &v->battery, pack, help->charge_from, env->rest_s,
+                            NULL);
+    drive(env, pack, carry, s, obj, out, profile, &sum, help->soc_path, stepping ? &beside : NULL);
     out->infeasible_s += env->demand->motor_shortfall_s;
     out->shortfall_kwh += env->demand->motor_shortfall_j / J_PER_KWH;
 
     phev_charge_result ch;
-    charge(ctx, env, pack, out->soc_end_drive, &ch);
+    if (help->charge) {
+        help->charge(help->ctx, env, pack, out->soc_end_drive, &ch);
+    } else if (stepping && same_bits(out->soc_end_drive, help->charge_from)) {
+        while (phev_charging_step(&beside)) {
+        }
+        phev_charging_end(&beside, &ch);
+    } else {
+        phev_charge(&v->charger, &v->battery, pack, out->soc_end_drive, env->rest_s, &ch, NULL);
+    }
     double storage_wear = (env->rest_s - ch.time_s) * phev_pack_calendar_rate(pack, ch.soc_end);
     double rest_wear = ch.wear_cal + storage_wear;
 

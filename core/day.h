@@ -98,11 +98,25 @@ void phev_day_run(const phev_day_env *env, const phev_pack_day *pack, const phev
 typedef void (*phev_charge_fn)(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
                                double soc_end_drive, phev_charge_result *out);
 
-/* phev_day_run with the charge after the drive from `charge`. */
-void phev_day_run_charged(const phev_day_env *env, const phev_pack_day *pack,
-                          const phev_carry *carry, const phev_strategy *s,
-                          const phev_objective *obj, phev_day_result *out, phev_profile *profile,
-                          phev_charge_fn charge, void *ctx);
+/* What a caller that has already simulated the day's schedule can hand to the day's own
+ * simulation (phev_dp_day): each is used only where it gives the very bits that simulation
+ * would compute itself, so the result never depends on it. */
+typedef struct {
+    phev_charge_fn charge; /* NULL: the charge is simulated here */
+    void *ctx;
+    /* NULL, or the SOC the schedule predicts after each driving second k, at [k + 1]: a second
+     * whose own step gives those bits goes on from the value in memory, so the processor can
+     * start the next second before this one's chain of dependent operations has ended */
+    const double *soc_path;
+    /* with no `charge`: NAN, or the SOC the drive is predicted to end at, from which the charge
+     * is stepped second by second beside the drive (kept if the drive ends there) */
+    double charge_from;
+} phev_day_help;
+
+/* phev_day_run with that help. */
+void phev_day_run_helped(const phev_day_env *env, const phev_pack_day *pack,
+                         const phev_carry *carry, const phev_strategy *s, const phev_objective *obj,
+                         phev_day_result *out, phev_profile *profile, const phev_day_help *help);
 
 /* The carry state after a day. */
 phev_carry phev_day_next(const phev_carry *c, const phev_day_result *r);

@@ -30,6 +30,11 @@ struct phev_dp {
     int *i_lo, *i_hi;             /* per stage: grid points reachable from today's start */
     atomic_int *bounds_done;      /* per stage: its two bounding tasks that have ended */
     double *trace_soc, *trace_wall, *trace_cal; /* terminal-cost charge trace */
+    /* The forward pass's path: the SOC after each driving second along the schedule (path[k +
+     * 1]), copied from the stage simulations' traces ([second][level], `stride` levels a row),
+     * which the day's own simulation may go on from (day.h phev_day_help) */
+    double *path, *stage_trace;
+    int stride;
     double state_seconds;
     /* workers */
     int n_threads;
@@ -51,6 +56,7 @@ struct phev_dp {
     double *ahead_from;                   /* per stage: the SOC it was simulated from */
     double *ahead_e, *ahead_w, *ahead_pn; /* [stage][level]: its results */
     int *guess;                           /* per stage: the level chosen the day before */
+    double *ahead_path, *ahead_trace;     /* the path along `guess`, and the worker's trace */
     int guess_stages;                     /* the stages of that day */
     int repeated;           /* that day chose as the day before it: worth running ahead */
     atomic_int ahead_ready; /* the stages ahead are simulated */
@@ -150,6 +156,8 @@ void phev_dp_kernel_job(phev_kernel_job *job, const phev_day_env *env, const phe
     job->soc_max = b->soc_max;
     job->soft_weight = obj->soft_weight;
     job->soft_width = obj->soft_width;
+    job->trace = NULL;
+    job->trace_stride = 0;
 }
 
 static void stage_bounds(const phev_dp *dp, int s, int n_steps, int *k0, int *k1) {
@@ -237,8 +245,10 @@ static int alloc_all(phev_dp *dp) {
     size_t cells = st * nu * ns, d = sizeof(double), trace = (PHEV_DAY_S + 1) * d;
     size_t small = (2 * ns + 2 * nu + 3 * nu * ns + 6 * st * nu + nu * nu + 2 * st) * d +
                    3 * st * sizeof(int) + st * sizeof(atomic_int);
+    size_t stride = (nu + 7) / 8 * 8, steps = (size_t)dp->max_steps + 1;
+    size_t paths = (2 * steps + 2 * (size_t)dp->p.decision_s * stride) * d;
     size_t bytes = sizeof *dp->tables + small + 3 * cells * d + (st + 1) * nu * ns * d + 3 * trace +
-                   (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
+                   paths + (dp->p.reuse_tol > 0.0 ? sizeof *dp->anchor_pack : 0) + 64 * 32;
     dp->block = aligned_alloc(64, (bytes + 63) / 64 * 64);
     if (!dp->block) return -1;
     char *at = dp->block;
@@ -269,6 +279,11 @@ static int alloc_all(phev_dp *dp) {
     dp->trace_soc = carve(&at, trace);
     dp->trace_wall = carve(&at, trace);
     dp->trace_cal = carve(&at, trace);
+    dp->stride = (int)stride;
+    dp->path = carve(&at, steps * d);
+    dp->ahead_path = carve(&at, steps * d);
+    dp->stage_trace = carve(&at, (size_t)dp->p.decision_s * stride * d);
+    dp->ahead_trace = carve(&at, (size_t)dp->p.decision_s * stride * d);
     dp->anchor_pack = dp->p.reuse_tol > 0.0 ? carve(&at, sizeof *dp->anchor_pack) : NULL;
     return 0;
 }
@@ -521,13 +536,28 @@ static void backward(phev_dp *dp, const phev_day_env *env, const phev_objective 
     }
 }
 
-/* The forward pass's simulations of stage s: every level from one SOC. */
-static void stage_from(phev_dp *dp, int s, double soc, double *e, double *w, double *pn) {
+/* The forward pass's simulations of stage s: every level from one SOC, each second's SOC in
+ * `trace`. */
+static void stage_from(phev_dp *dp, int s, double soc, double *e, double *w, double *pn,
+                       double *trace) {
     int k0, k1;
     stage_bounds(dp, s, dp->n_steps, &k0, &k1);
     double from[PHEV_DP_MAX_U_POINTS];
     for (int j = 0; j < dp->p.u_points; j++) from[j] = soc;
-    dp->kernel(&dp->job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
+    phev_kernel_job job = dp->job;
+    job.trace = trace;
+    job.trace_stride = dp->stride;
+    dp->kernel(&job, k0, k1, dp->fc_bus_w, from, dp->p.u_points, e, w, pn);
+}
+
+/* Stage s's part of a path: level j's trace, or NAN (which no simulated second matches) where
+ * the level broke a limit and its trace may be incomplete. */
+static void path_from_trace(const phev_dp *dp, int s, const double *trace, int j, int feasible,
+                            double *path) {
+    int k0, k1;
+    stage_bounds(dp, s, dp->n_steps, &k0, &k1);
+    for (int k = k0; k < k1; k++)
+        path[k + 1] = feasible ? trace[(size_t)(k - k0) * (size_t)dp->stride + (size_t)j] : NAN;
 }
 
 /* WORK_AHEAD: the forward pass's stage simulations along the previous day's choices, which the
@@ -540,8 +570,11 @@ static double run_ahead(phev_dp *dp) {
     for (int s = 0; s < dp->n_stages; s++) {
         double *e = &dp->ahead_e[(size_t)s * nu];
         dp->ahead_from[s] = soc;
-        stage_from(dp, s, soc, e, &dp->ahead_w[(size_t)s * nu], &dp->ahead_pn[(size_t)s * nu]);
-        soc = isnan(e[dp->guess[s]]) ? soc : e[dp->guess[s]];
+        stage_from(dp, s, soc, e, &dp->ahead_w[(size_t)s * nu], &dp->ahead_pn[(size_t)s * nu],
+                   dp->ahead_trace);
+        int feasible = !isnan(e[dp->guess[s]]);
+        path_from_trace(dp, s, dp->ahead_trace, dp->guess[s], feasible, dp->ahead_path);
+        soc = feasible ? e[dp->guess[s]] : soc;
     }
     atomic_store_explicit(&dp->ahead_ready, 1, memory_order_release);
     return soc;
@@ -559,6 +592,7 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
     int n_steps = env->demand->n_steps, prev = 0, nu = dp->p.u_points;
     int repeated = dp->n_stages == dp->guess_stages;
     double soc = carry->soc;
+    dp->path[0] = soc;
     if (ahead)
         while (!atomic_load_explicit(&dp->ahead_ready, memory_order_acquire)) sched_yield();
     for (int s = 0; s < dp->n_stages; s++) {
@@ -570,12 +604,13 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
         double e_here[PHEV_DP_MAX_U_POINTS], w_here[PHEV_DP_MAX_U_POINTS],
             pn_here[PHEV_DP_MAX_U_POINTS];
         const double *e = e_here, *w = w_here, *pn = pn_here;
-        if (ahead && same_bits(dp->ahead_from[s], soc)) {
+        int from_ahead = ahead && same_bits(dp->ahead_from[s], soc);
+        if (from_ahead) {
             e = &dp->ahead_e[(size_t)s * nu];
             w = &dp->ahead_w[(size_t)s * nu];
             pn = &dp->ahead_pn[(size_t)s * nu];
         } else {
-            stage_from(dp, s, soc, e_here, w_here, pn_here);
+            stage_from(dp, s, soc, e_here, w_here, pn_here, dp->stage_trace);
         }
         for (int j = 0; j < nu; j++) {
             double v = choice_value(dp, env, obj, s, prev, j, e[j], w[j], pn[j]);
@@ -586,6 +621,12 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
             }
         }
         dp->schedule[s] = dp->u[best_j];
+        if (!from_ahead) /* ahead: the path along the guess, if that is the choice */
+            path_from_trace(dp, s, dp->stage_trace, best_j, !isnan(best_soc), dp->path);
+        else if (best_j == dp->guess[s])
+            memcpy(&dp->path[k0 + 1], &dp->ahead_path[k0 + 1], (size_t)(k1 - k0) * sizeof(double));
+        else
+            path_from_trace(dp, s, dp->stage_trace, best_j, 0, dp->path);
         repeated = repeated && best_j == dp->guess[s];
         dp->guess[s] = best_j;
         prev = best_j;
@@ -759,9 +800,11 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
             dp->charge_pack = pack;
             pthread_barrier_wait(&dp->start);
         }
-        phev_day_run_charged(env, pack, carry, &s, obj, out, profile, take_charge, dp);
+        phev_day_help help = {take_charge, dp, dp->path, NAN};
+        phev_day_run_helped(env, pack, carry, &s, obj, out, profile, &help);
     } else {
-        phev_day_run(env, pack, carry, &s, obj, out, profile);
+        phev_day_help help = {NULL, NULL, dp->path, drive_end};
+        phev_day_run_helped(env, pack, carry, &s, obj, out, profile, &help);
     }
     tm->forward_ms = t5 - t4;
     tm->drive_ms = now_ms() - t5;

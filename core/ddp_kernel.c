@@ -109,6 +109,9 @@ static void scalar_block(const phev_kernel_job *job, int k0, int k1, const doubl
             soc[q] = dp_second(pk, soc[q], bus - p_fc[q], regen, &wear[q], &bad[q]);
             alive -= bad[q] && !was_bad;
         }
+        if (job->trace)
+            for (int q = 0; q < n; q++)
+                job->trace[(size_t)(k - k0) * (size_t)job->trace_stride + (size_t)q] = soc[q];
     }
     for (int q = 0; q < n; q++) {
         bad[q] |= soc[q] < pk->soc_hard_min || soc[q] > pk->soc_hard_max;
@@ -120,9 +123,12 @@ static void scalar_block(const phev_kernel_job *job, int k0, int k1, const doubl
 
 void phev_kernel_scalar(const phev_kernel_job *job, int k0, int k1, const double *p_fc,
                         const double *soc0, int n, double *soc_end, double *wear, double *pen) {
-    for (int i = 0; i < n; i += BLOCK)
-        scalar_block(job, k0, k1, p_fc + i, soc0 + i, n - i < BLOCK ? n - i : BLOCK, soc_end + i,
+    for (int i = 0; i < n; i += BLOCK) {
+        phev_kernel_job part = *job;
+        if (part.trace) part.trace += i;
+        scalar_block(&part, k0, k1, p_fc + i, soc0 + i, n - i < BLOCK ? n - i : BLOCK, soc_end + i,
                      wear + i, pen + i);
+    }
 }
 
 #if !(defined(__GNUC__) && defined(__x86_64__))

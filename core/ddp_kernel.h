@@ -55,6 +55,11 @@ typedef struct {
     int n_pauses;
     double soc_min, soc_max;        /* soft window */
     double soft_weight, soft_width; /* soft penalty (day.h phev_soft_penalty) */
+    /* NULL, or where each state's SOC after each second goes: trace[(k - k0) * trace_stride +
+     * q], 64-byte aligned, trace_stride a multiple of 8 at least n (the padding lanes of a
+     * vector path are written too). The forward pass records its path with it (ddp.c). */
+    double *trace;
+    int trace_stride;
 } phev_kernel_job;
 
 /* Bounds on the limits over table rows first..last: no interpolated p_dis_max on them is below

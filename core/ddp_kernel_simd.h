@@ -35,8 +35,8 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
         S[q] = soc0[from];
         PF[q] = p_fc[from];
         W[q] = PN[q] = 0.0;
-        pf_min = fmin(pf_min, PF[q]);
-        pf_max = fmax(pf_max, PF[q]);
+        pf_min = PF[q] < pf_min ? PF[q] : pf_min; /* fmin and fmax (finite), without calls */
+        pf_max = PF[q] > pf_max ? PF[q] : pf_max;
     }
     for (int v = 0; v < nv; v++) BAD[v] = M_NONE;
     const VD zero = V_SET1(0.0), two = V_SET1(2.0), four = V_SET1(4.0);
@@ -49,6 +49,7 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
     const VD weight = V_SET1(job->soft_weight), width = V_SET1(job->soft_width);
     const VD pinf = V_SET1(INFINITY), ninf = V_SET1(-INFINITY);
     const int has_rate = pk->has_rate;
+    double *const trace = job->trace;
     /* every state inside the soft window is off the hard limits */
     const int soft_inside_hard = pk->soc_hard_min < job->soc_min && job->soc_max < pk->soc_hard_max;
     const char *rows = (const char *)tb->row, *lims = (const char *)tb->lim;
@@ -187,7 +188,9 @@ KERNEL_ATTR static void run_chunk(const phev_kernel_job *job, int k0, int k1, co
                 VD dq = V_BLEND(h_dis, V_MUL(h_x, i), dq_dis); /* charging: LERP(eps) * i */
                 /* *wear_cyc += i * LERP(phi) * inv_kmax_as, discharging only */
                 V_STORE(W + o, V_MASK_ADD(h_w, h_dis, h_w, V_MUL(V_MUL(i, h_x), inv_kmax)));
-                V_STORE(S + o, V_SUB(h_s, V_MUL(dq, inv_cap))); /* soc - dq * inv_cap */
+                const VD next = V_SUB(h_s, V_MUL(dq, inv_cap)); /* soc - dq * inv_cap */
+                V_STORE(S + o, next);
+                if (trace) V_STORE(trace + (size_t)(k - k0) * (size_t)job->trace_stride + o, next);
             }
             h_on = g_on;
             g_on = n_on;
@@ -228,6 +231,8 @@ KERNEL_ATTR void KERNEL_NAME(const phev_kernel_job *job, int k0, int k1, const d
                              double *pen) {
     for (int i = 0; i < n; i += PHEV_KERNEL_MAX_STATES) {
         int m = n - i < PHEV_KERNEL_MAX_STATES ? n - i : PHEV_KERNEL_MAX_STATES;
-        run_chunk(job, k0, k1, p_fc + i, soc0 + i, m, soc_end + i, wear + i, pen + i);
+        phev_kernel_job part = *job;
+        if (part.trace) part.trace += i;
+        run_chunk(&part, k0, k1, p_fc + i, soc0 + i, m, soc_end + i, wear + i, pen + i);
     }
 }

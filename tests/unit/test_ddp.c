@@ -196,7 +196,8 @@ static void quadratic_objective_is_minimised_too(void **state) {
     fixture_free(f);
 }
 
-/* The vector paths step exactly like the scalar one from any state: random SOCs (grid edges,
+/* The vector paths step exactly like the scalar one from any state, second by second (their
+ * recorded paths) and at the end: random SOCs (grid edges,
  * hard limits and beyond included), fuel-cell powers from none to beyond the demand (charging
  * at the pack's limit), stages across pauses, on both presets (lead-acid's rate-dependent
  * capacity too), every count of states. */
@@ -207,6 +208,9 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
     unsigned long long rng = 12345;
     enum { N = 300 };
     double soc0[N], p_fc[N], e0[N], w0[N], pn0[N], e1[N], w1[N], pn1[N];
+    enum { STRIDE = (N + 7) / 8 * 8, MAX_LEN = 50 + 11 * 150 };
+    double *trace0 = aligned_alloc(64, sizeof(double) * STRIDE * MAX_LEN);
+    double *trace1 = aligned_alloc(64, sizeof(double) * STRIDE * MAX_LEN);
     for (int c = 0; c < 3; c++) {
         fixture *f = fixture_new(cases[c][0], cases[c][1], 0);
         fixture_refresh(f, 0.4);
@@ -231,18 +235,33 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
             job.soc_max = wide ? f->pack.soc_hard_max : f->vehicle.battery.soc_max;
             int k0 = (int)(rng % (unsigned)steps), len = 50 + round * 150;
             int k1 = k0 + len > steps ? steps : k0 + len;
+            /* every other round records each second's SOC (the forward pass's path) */
+            int traced = round % 2;
+            job.trace = traced ? trace0 : NULL;
+            job.trace_stride = STRIDE;
             phev_kernel_scalar(&job, k0, k1, p_fc, soc0, n, e0, w0, pn0);
+            for (int q = 0; traced && q < n; q++) /* a state's last second is its end SOC */
+                if (!isnan(e0[q]))
+                    assert_memory_equal(&trace0[(k1 - k0 - 1) * STRIDE + q], &e0[q], 8);
             for (size_t k = 0; k < sizeof vector_kernels / sizeof vector_kernels[0]; k++) {
                 if (!phev_kernel_available(vector_kernels[k])) continue;
+                job.trace = traced ? trace1 : NULL;
                 phev_kernel_get(vector_kernels[k])(&job, k0, k1, p_fc, soc0, n, e1, w1, pn1);
                 assert_memory_equal(e0, e1, (size_t)n * sizeof *e0);
                 assert_memory_equal(w0, w1, (size_t)n * sizeof *w0);
                 assert_memory_equal(pn0, pn1, (size_t)n * sizeof *pn0);
+                for (int t = 0; traced && t < k1 - k0; t++) /* the states within the limits */
+                    for (int q = 0; q < n; q++)
+                        if (!isnan(e0[q]))
+                            assert_memory_equal(&trace0[t * STRIDE + q], &trace1[t * STRIDE + q],
+                                                8);
             }
         }
         free(tables);
         fixture_free(f);
     }
+    free(trace0);
+    free(trace1);
 }
 
 /* Cross-day reuse is an option: off, every day is solved; on, a day keeps the solution of its

@@ -146,6 +146,82 @@ static void charger_reaches_full_and_wall_exceeds_stored(void **state) {
     }
 }
 
+/* The help a day's simulation may take (day.h phev_day_help: a predicted SOC path, a charge
+ * stepped beside the drive from a predicted end) never changes its result: right, wrong by one
+ * unit in the last place, or wrong from the start, every field is bit for bit the day alone,
+ * for a schedule, a rule-based strategy and a day whose drive departs from its schedule (the
+ * pack's charge limit curtails the fuel cell). */
+static void help_never_changes_a_day(void **state) {
+    (void)state;
+    const char *presets[] = {"sedan-lfp", "lsv-leadacid"};
+    double sched[7] = {0.0, 0.25, 1.0, 0.5, 0.0, 0.75, 0.1};
+    int departed = 0;
+    for (int p = 0; p < 2; p++) {
+        fixture *f = fixture_new(presets[p], "udds", 0);
+        phev_strategy strategies[2] = {phev_strategy_default(PHEV_STRATEGY_SCHEDULE),
+                                       phev_strategy_default(PHEV_STRATEGY_CDCS)};
+        strategies[0].schedule = sched;
+        strategies[0].n_schedule = 7;
+        const double starts[] = {0.6, 0.94};
+        for (int k = 0; k < 2; k++)
+            for (int st = 0; st < 2; st++) {
+                phev_profile prof;
+                assert_int_equal(phev_profile_alloc(&prof, f->demand.n_steps, 1), 0);
+                phev_carry c = fresh_carry(f, starts[st]);
+                phev_day_result alone, helped;
+                phev_day_run(&f->env, &f->pack, &c, &strategies[k], &f->obj, &alone, &prof);
+                departed += k == 0 && alone.curtailed_s > 0;
+                int n = f->demand.n_steps;
+                double *path = malloc(((size_t)n + 1) * sizeof *path);
+                path[0] = c.soc;
+                for (int i = 0; i < n; i++) path[i + 1] = prof.soc[i];
+                double off = nextafter(alone.soc_end_drive, 1.0);
+                for (int variant = 0; variant < 4; variant++) {
+                    if (variant == 2) /* one second off by one ulp, halfway */
+                        path[n / 2] = nextafter(path[n / 2], 2.0);
+                    if (variant == 3)
+                        for (int i = 1; i <= n; i++) path[i] = 0.5;
+                    phev_day_help help = {NULL, NULL, path,
+                                          variant == 0 ? alone.soc_end_drive : off};
+                    if (variant == 1) help.soc_path = NULL;
+                    phev_day_run_helped(&f->env, &f->pack, &c, &strategies[k], &f->obj, &helped,
+                                        NULL, &help);
+                    assert_days_identical(alone, helped);
+                }
+                free(path);
+                phev_profile_free(&prof);
+            }
+        fixture_free(f);
+    }
+    assert_true(departed > 0);
+}
+
+/* phev_charging steps the very charge phev_charge computes, second by second. */
+static void a_stepped_charge_is_the_charge(void **state) {
+    (void)state;
+    fixture *f = fixture_new("sedan-lfp", "udds", 0);
+    const phev_battery *b = &f->vehicle.battery;
+    const double starts[] = {0.2, 0.7, 0.949};
+    for (int i = 0; i < 3; i++) {
+        phev_charge_result whole, stepped;
+        phev_charge(&f->vehicle.charger, b, &f->pack, starts[i], 86400, &whole, NULL);
+        phev_charging g;
+        phev_charging_begin(&g, &f->vehicle.charger, b, &f->pack, starts[i], 86400, NULL);
+        int seconds = 0;
+        while (phev_charging_step(&g)) seconds++;
+        assert_int_equal(phev_charging_step(&g), 0); /* ended stays ended */
+        phev_charging_end(&g, &stepped);
+        const double a[] = {whole.wall_j, whole.stored_j, whole.time_s, whole.wear_cal,
+                            whole.soc_end};
+        const double b2[] = {stepped.wall_j, stepped.stored_j, stepped.time_s, stepped.wear_cal,
+                             stepped.soc_end};
+        assert_memory_equal(a, b2, sizeof a); /* bit for bit (the struct's padding aside) */
+        assert_int_equal(whole.reached_full, stepped.reached_full);
+        assert_int_equal(seconds, (int)whole.time_s);
+    }
+    fixture_free(f);
+}
+
 /* model.md's rule as written (setting cdcs-literal): battery only down to soc_cs, then the raw
  * load while SOC <= soc_cs, so the SOC stays at soc_cs. */
 static void cdcs_literal_holds_its_soc(void **state) {
@@ -564,6 +640,8 @@ int main(void) {
         cmocka_unit_test(power_assist_covers_what_the_pack_cannot),
         cmocka_unit_test(sr_switches_as_specified),
         cmocka_unit_test(schedule_applies_what_it_is_given),
+        cmocka_unit_test(help_never_changes_a_day),
+        cmocka_unit_test(a_stepped_charge_is_the_charge),
         cmocka_unit_test(lifetime_stops_at_end_of_life),
         cmocka_unit_test(runs_are_bit_identical_and_resume_exactly),
         cmocka_unit_test(replacement_resets_the_pack_and_charges_forfeited_life),
