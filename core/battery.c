@@ -1,5 +1,6 @@
 #include "battery.h"
 
+#include <stdatomic.h>
 #include <string.h>
 
 int phev_battery_check(const phev_battery *b, phev_error *err) {
@@ -58,6 +59,13 @@ double phev_battery_energy_kwh(const phev_battery *b) {
     return phev_battery_capacity_ah(b) * (v / 100.0) * b->n_series / 1000.0;
 }
 
+/* The columns that change with the pack's age. */
+static void age_row(const phev_battery *b, double soc, double c_deg, double kmax,
+                    phev_lut_row *row) {
+    row->phi = phev_wear_phi_dod(&b->wear, c_deg, kmax, soc);
+    row->cal = phev_wear_calendar_rate(&b->wear, row->phi, soc, b->temp_c);
+}
+
 static void fill_row(const phev_battery *b, double soc, double c_deg, double kmax,
                      phev_lut_row *row) {
     double ns = b->n_series, np = b->n_parallel;
@@ -71,19 +79,33 @@ static void fill_row(const phev_battery *b, double soc, double c_deg, double kma
     row->p_dis_max = i_dis > 0.0 ? e * i_dis - row->r_dis * i_dis * i_dis : 0.0;
     double i_chg = fmax(-b->i_cell_charge_max_a * np, (e - ns * b->v_cell_max) / row->r_chg);
     row->p_chg_min = i_chg < 0.0 ? e * i_chg - row->r_chg * i_chg * i_chg : 0.0;
-    row->phi = phev_wear_phi_dod(&b->wear, c_deg, kmax, soc);
-    row->cal = phev_wear_calendar_rate(&b->wear, row->phi, soc, b->temp_c);
+    age_row(b, soc, c_deg, kmax, row);
 }
 
-void phev_pack_day_build(const phev_battery *b, double delta_b, phev_pack_day *out) {
+static void age_pack(const phev_battery *b, double delta_b, phev_pack_day *out, int whole) {
     double c_nom = phev_battery_capacity_ah(b);
     double c_deg = phev_wear_capacity_ah(&b->wear, c_nom, delta_b);
     double kmax = phev_wear_kmax_ah(&b->wear, c_nom);
-    for (int i = 0; i <= PHEV_LUT_N; i++)
-        fill_row(b, (double)i / PHEV_LUT_N, c_deg, kmax, &out->lut[i]);
+    for (int i = 0; i <= PHEV_LUT_N; i++) {
+        double soc = (double)i / PHEV_LUT_N;
+        if (whole)
+            fill_row(b, soc, c_deg, kmax, &out->lut[i]);
+        else
+            age_row(b, soc, c_deg, kmax, &out->lut[i]);
+    }
     out->capacity_ah = c_deg;
     out->inv_capacity_as = 1.0 / (c_deg * 3600.0);
     out->inv_kmax_as = 1.0 / (kmax * 3600.0);
+}
+
+void phev_pack_day_age(const phev_battery *b, double delta_b, phev_pack_day *p) {
+    age_pack(b, delta_b, p, 0);
+}
+
+void phev_pack_day_build(const phev_battery *b, double delta_b, phev_pack_day *out) {
+    static atomic_ulong builds;
+    age_pack(b, delta_b, out, 1);
+    out->fixed_id = atomic_fetch_add(&builds, 1) + 1;
     out->soc_hard_min = b->soc_hard_min;
     out->soc_hard_max = b->soc_hard_max;
     const phev_table *rc = &b->rate_capacity;

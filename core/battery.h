@@ -60,10 +60,19 @@ typedef struct {
     int has_rate;                         /* rate_capacity is not flat */
     double rate_scale;                    /* LUT index per A of pack current */
     double inv_rate[PHEV_RATE_LUT_N + 1]; /* 1 / f_C at pack current i / rate_scale */
+    /* Which build the columns that do not age (em, resistances, eps, limits, rates) are from:
+     * a number no other phev_pack_day_build gives, kept by phev_pack_day_age, so that tables
+     * derived from a pack can be aged instead of rebuilt (ddp.c) */
+    unsigned long fixed_id;
 } phev_pack_day;
 
 /* Tabulates the pack for a day with degradation delta_b (frozen within the day). */
 void phev_pack_day_build(const phev_battery *b, double delta_b, phev_pack_day *out);
+
+/* A pack built by phev_pack_day_build for the same battery, re-tabulated for degradation
+ * delta_b: only the capacity, phi_dod and the calendar wear depend on it, so a lifetime's days
+ * compute the rest once. The same bits as phev_pack_day_build(b, delta_b, p). */
+void phev_pack_day_age(const phev_battery *b, double delta_b, phev_pack_day *p);
 
 static inline const phev_lut_row *phev_pack_row(const phev_pack_day *p, double soc, double *f) {
     double t = soc * PHEV_LUT_N;

@@ -253,6 +253,7 @@ static int alloc_all(phev_dp *dp) {
     if (!dp->block) return -1;
     char *at = dp->block;
     dp->tables = carve(&at, sizeof *dp->tables);
+    dp->tables->fixed_id = 0; /* built from no pack yet */
     dp->grid = carve(&at, ns * d);
     dp->fc_bus_w = carve(&at, nu * d);
     dp->u = carve(&at, nu * d);
@@ -681,7 +682,7 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     prepare_day(dp, env, carry);
     dp->env = env;
     dp->obj = obj;
-    phev_kernel_tables_build(pack, dp->tables);
+    phev_kernel_tables_refresh(pack, dp->tables);
     phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     double t1 = now_ms();
     /* the first stage's range; each later one is found by the stage simulations before it */
@@ -777,7 +778,7 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
         }
         /* the forward pass is today's: today's money per level, today's pack */
         prepare_day(dp, env, carry);
-        phev_kernel_tables_build(pack, dp->tables);
+        phev_kernel_tables_refresh(pack, dp->tables);
         phev_dp_kernel_job(&dp->job, env, pack, dp->tables, obj);
     } else {
         dp->solved = 1;

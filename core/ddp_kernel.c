@@ -20,7 +20,26 @@ static double ceil_bound(double v) {
     return v < 0.0 ? v * (1.0 - LIMIT_MARGIN) : 0.0;
 }
 
+/* Row i's aging columns and their differences to the next row, the very ones PHEV_LERP forms. */
+static void age_rows(const phev_pack_day *pack, phev_kernel_tables *t, int i) {
+    const phev_lut_row *r = &pack->lut[i], *n = i < PHEV_LUT_N ? r + 1 : r;
+    double *d = t->row[0][i], *c = t->row[1][i];
+    d[PHEV_KROW_X] = r->phi;
+    d[PHEV_KROW_CAL] = c[PHEV_KROW_CAL] = r->cal;
+    d[4 + PHEV_KROW_X] = n->phi - r->phi;
+    d[4 + PHEV_KROW_CAL] = c[4 + PHEV_KROW_CAL] = n->cal - r->cal;
+}
+
+void phev_kernel_tables_refresh(const phev_pack_day *pack, phev_kernel_tables *t) {
+    if (!t->fixed_id || t->fixed_id != pack->fixed_id) {
+        phev_kernel_tables_build(pack, t);
+        return;
+    }
+    for (int i = 0; i <= PHEV_LUT_N; i++) age_rows(pack, t, i);
+}
+
 void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) {
+    t->fixed_id = pack->fixed_id;
     for (int i = 0; i <= PHEV_LUT_N; i++) {
         t->dis_floor[0][i] = floor_bound(pack->lut[i].p_dis_max);
         t->chg_ceil[0][i] = ceil_bound(pack->lut[i].p_chg_min);

@@ -44,6 +44,7 @@ typedef struct {
      * powers all lie between the bounds of the rows its states read needs no limit lookups. */
     double dis_floor[PHEV_KERNEL_LEVELS][PHEV_LUT_N + 1];
     double chg_ceil[PHEV_KERNEL_LEVELS][PHEV_LUT_N + 1];
+    unsigned long fixed_id; /* the pack build these are from (battery.h), 0 for none */
 } phev_kernel_tables;
 
 /* One day's stepping problem. */
@@ -77,6 +78,11 @@ static inline void phev_kernel_limit_bounds(const phev_kernel_tables *t, int fir
 #define PHEV_KERNEL_MAX_STATES 1024
 
 void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t);
+
+/* The same tables, rewriting only the columns that age (phi_dod and the calendar wear) where
+ * `t` was built from an earlier age of the same pack build (pack->fixed_id), as a lifetime's
+ * days are: bit for bit phev_kernel_tables_build's. */
+void phev_kernel_tables_refresh(const phev_pack_day *pack, phev_kernel_tables *t);
 
 /* Steps k0..k1-1 from n states (soc0[q], fuel-cell bus power p_fc[q], finite); out: the end
  * SOC, the battery wear (cycling and calendar) and the soft penalty, all three NAN where a hard

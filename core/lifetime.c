@@ -11,6 +11,7 @@ struct phev_run {
     int ended;
     phev_dp *dp;
     phev_pack_day *pack;
+    int pack_built; /* pack holds the battery's columns that do not age */
     phev_cycle bank_cycle;
     phev_demand demand;            /* owned: a bank day's, or the fixed cycle's when not given */
     const phev_demand *day_demand; /* the demand days are driven with */
@@ -166,7 +167,11 @@ int phev_run_next(phev_run *r, phev_day_result *out, phev_profile *profile, phev
     if (phev_day_env_init(&env, r->spec.vehicle, r->spec.prices, cycle, r->day_demand, err))
         return -1;
     double t0 = now_ms();
-    phev_pack_day_build(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
+    if (r->pack_built) /* what does not age was tabulated on the run's first day */
+        phev_pack_day_age(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
+    else
+        phev_pack_day_build(&r->spec.vehicle->battery, r->carry.state.delta_b, r->pack);
+    r->pack_built = 1;
     phev_objective obj = r->spec.objective;
     if (is_dp(r->spec.strategy.kind)) {
         obj.battery_wear = r->spec.strategy.kind == PHEV_STRATEGY_DDP;

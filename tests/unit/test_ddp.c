@@ -4,6 +4,7 @@
 #include "fixture.h"
 
 #include <math.h>
+#include <stddef.h>
 
 typedef struct {
     double objective;
@@ -264,6 +265,51 @@ static void vector_paths_step_exactly_like_the_scalar_one(void **state) {
     free(trace1);
 }
 
+/* What a lifetime computes once is what a day would compute: a pack aged from an earlier
+ * age is the pack built at the new one, and kernel tables refreshed for it are the tables
+ * built from it, bit for bit, on both presets; tables from another build are rebuilt whole. */
+static void aged_tables_are_built_tables(void **state) {
+    (void)state;
+    const char *presets[] = {"sedan-lfp", "lsv-leadacid"};
+    phev_pack_day *built = malloc(sizeof *built), *aged = malloc(sizeof *aged);
+    phev_kernel_tables *t_built = aligned_alloc(64, sizeof *t_built);
+    phev_kernel_tables *t_aged = aligned_alloc(64, sizeof *t_aged);
+    for (int p = 0; p < 2; p++) {
+        fixture *f = fixture_new(presets[p], "udds", 0);
+        const phev_battery *b = &f->vehicle.battery;
+        phev_pack_day_build(b, 0.0, aged);
+        t_aged->fixed_id = 0;
+        phev_kernel_tables_refresh(aged, t_aged); /* no build yet: a whole one */
+        const double ages[] = {0.013, 0.4, 0.95, 0.2};
+        for (int i = 0; i < 4; i++) {
+            phev_pack_day_age(b, ages[i], aged);
+            phev_kernel_tables_refresh(aged, t_aged);
+            phev_pack_day_build(b, ages[i], built);
+            assert_true(built->fixed_id != aged->fixed_id);
+            assert_memory_equal(built->lut, aged->lut, sizeof built->lut);
+            assert_memory_equal(built->inv_rate, aged->inv_rate, sizeof built->inv_rate);
+            const double a[] = {built->inv_capacity_as, built->inv_kmax_as,  built->capacity_ah,
+                                built->soc_hard_min,    built->soc_hard_max, built->rate_scale};
+            const double z[] = {aged->inv_capacity_as, aged->inv_kmax_as,  aged->capacity_ah,
+                                aged->soc_hard_min,    aged->soc_hard_max, aged->rate_scale};
+            assert_memory_equal(a, z, sizeof a);
+            assert_int_equal(built->has_rate, aged->has_rate);
+            phev_kernel_tables_build(built, t_built);
+            /* everything but the build they come from */
+            assert_memory_equal(t_built, t_aged, offsetof(phev_kernel_tables, fixed_id));
+            /* tables refreshed for another build of the pack: rebuilt whole */
+            phev_kernel_tables_refresh(built, t_aged);
+            assert_memory_equal(t_built, t_aged, offsetof(phev_kernel_tables, fixed_id));
+            assert_true(t_aged->fixed_id == built->fixed_id);
+        }
+        fixture_free(f);
+    }
+    free(built);
+    free(aged);
+    free(t_built);
+    free(t_aged);
+}
+
 /* Cross-day reuse is an option: off, every day is solved; on, a day keeps the solution of its
  * anchor (its state rounded), so it solves fewer days, stays close to the exact days, computes
  * the exact first day (anchor = the state itself), and resumes bit-identically on any day. */
@@ -342,6 +388,7 @@ int main(void) {
         cmocka_unit_test(results_identical_for_any_thread_count),
         cmocka_unit_test(quadratic_objective_is_minimised_too),
         cmocka_unit_test(vector_paths_step_exactly_like_the_scalar_one),
+        cmocka_unit_test(aged_tables_are_built_tables),
         cmocka_unit_test(cross_day_reuse_is_close_and_resumes_exactly),
         cmocka_unit_test(grids_beyond_the_limits_are_refused),
     };
