@@ -42,24 +42,27 @@ struct phev_dp {
     pthread_barrier_t start, done;
     int quit;
     /* what the workers do between start and done: the stage simulations, or the day's charge
-     * on the last worker (WORK_AHEAD: after the forward pass's simulations) */
-    enum { WORK_SOLVE, WORK_CHARGE, WORK_AHEAD } work;
+     * on the last worker */
+    enum { WORK_SOLVE, WORK_CHARGE } work;
     /* WORK_CHARGE: the last worker charges from the SOC the forward pass ends at, which the
      * day's drive ends at too unless the drive must depart from the schedule */
     double charge_from;
     const phev_pack_day *charge_pack;
     phev_charge_result charge;
-    /* WORK_AHEAD (during the recursion): the last worker first runs the forward pass's stage
-     * simulations along the previous day's choices (`guess`), from `ahead_start`, then the
-     * charge from where that path ends */
+    int charge_pending; /* a WORK_CHARGE is under way: its end is still to be waited for */
+    /* `ahead` (WORK_SOLVE, where the previous day repeated the one before): the last worker,
+     * beside the other workers' stage simulations, also runs the forward pass's stage
+     * simulations along the previous day's choices (`guess`) from `ahead_start`, then the
+     * day's charge from where that path ends (charge_from), both independent of the
+     * recursion: the forward pass and the drive then find them done */
+    int ahead;
     double ahead_start;
     double *ahead_from;                   /* per stage: the SOC it was simulated from */
     double *ahead_e, *ahead_w, *ahead_pn; /* [stage][level]: its results */
     int *guess;                           /* per stage: the level chosen the day before */
     double *ahead_path, *ahead_trace;     /* the path along `guess`, and the worker's trace */
     int guess_stages;                     /* the stages of that day */
-    int repeated;           /* that day chose as the day before it: worth running ahead */
-    atomic_int ahead_ready; /* the stages ahead are simulated */
+    int repeated; /* that day chose as the day before it: worth running ahead */
     atomic_int next_task;
     atomic_int ranges_known; /* stages whose reachable range is known (what their tasks read) */
     int widen;               /* grid points added to each side of every reachable range */
@@ -181,15 +184,28 @@ static void run_task(phev_dp *dp, int s, int j) {
 static void terminal_cost(phev_dp *dp);
 static void next_range(phev_dp *dp, int s);
 
-/* A worker's part of the day: the last worker first computes the terminal cost (a serial
- * charge simulation that would otherwise wait for the stage simulations), then every worker
- * takes the next (stage, level) task, stage after stage, each stage's two bounding levels (u = 0
- * and u = 1) first: whoever ends the second of them finds the next stage's reachable range from
- * their end points, which the next stage's tasks wait for. Which worker computes a task does not
- * change its result. */
+static double run_ahead(phev_dp *dp);
+
+/* The last worker's serial work of a day before its stage tasks, chains of dependent steps that
+ * the other workers' tasks run beside: the terminal cost (a charge simulation), and `ahead` the
+ * forward pass's simulations along yesterday's choices and the day's charge after them. */
+static void serial_share(phev_dp *dp) {
+    terminal_cost(dp);
+    if (!dp->ahead) return;
+    dp->charge_from = run_ahead(dp);
+    const phev_vehicle *v = dp->env->vehicle;
+    phev_charge(&v->charger, &v->battery, dp->charge_pack, dp->charge_from, dp->env->rest_s,
+                &dp->charge, NULL);
+}
+
+/* A worker's part of the day: the last worker first does its serial share (serial_share), then
+ * every worker takes the next (stage, level) task, stage after stage, each stage's two bounding
+ * levels (u = 0 and u = 1) first: whoever ends the second of them finds the next stage's reachable
+ * range from their end points, which the next stage's tasks wait for. Which worker computes a task
+ * does not change its result. */
 static void run_share(phev_dp *dp, int worker) {
     int nu = dp->p.u_points, tasks = dp->n_stages * nu;
-    if (worker == dp->n_threads - 1) terminal_cost(dp);
+    if (worker == dp->n_threads - 1) serial_share(dp);
     for (;;) {
         int t = atomic_fetch_add(&dp->next_task, 1);
         if (t >= tasks) break;
@@ -202,8 +218,6 @@ static void run_share(phev_dp *dp, int worker) {
             next_range(dp, s);
     }
 }
-
-static double run_ahead(phev_dp *dp);
 
 typedef struct {
     phev_dp *dp;
@@ -220,7 +234,6 @@ static void *worker_main(void *arg) {
         if (dp->work == WORK_SOLVE) {
             run_share(dp, a.worker);
         } else if (a.worker == dp->n_threads - 1) {
-            if (dp->work == WORK_AHEAD) dp->charge_from = run_ahead(dp);
             const phev_vehicle *v = dp->env->vehicle;
             phev_charge(&v->charger, &v->battery, dp->charge_pack, dp->charge_from, dp->env->rest_s,
                         &dp->charge, NULL);
@@ -561,7 +574,7 @@ static void path_from_trace(const phev_dp *dp, int s, const double *trace, int j
         path[k + 1] = feasible ? trace[(size_t)(k - k0) * (size_t)dp->stride + (size_t)j] : NAN;
 }
 
-/* WORK_AHEAD: the forward pass's stage simulations along the previous day's choices, which the
+/* `ahead`: the forward pass's stage simulations along the previous day's choices, which the
  * lifetime's days (the same cycle on a pack a little older) mostly repeat; returns the SOC the
  * path ends at. The forward pass uses a stage's results if it starts that stage from the very
  * SOC they were simulated from. */
@@ -577,7 +590,6 @@ static double run_ahead(phev_dp *dp) {
         path_from_trace(dp, s, dp->ahead_trace, dp->guess[s], feasible, dp->ahead_path);
         soc = feasible ? e[dp->guess[s]] : soc;
     }
-    atomic_store_explicit(&dp->ahead_ready, 1, memory_order_release);
     return soc;
 }
 
@@ -594,8 +606,6 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
     int repeated = dp->n_stages == dp->guess_stages;
     double soc = carry->soc;
     dp->path[0] = soc;
-    if (ahead)
-        while (!atomic_load_explicit(&dp->ahead_ready, memory_order_acquire)) sched_yield();
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
         stage_bounds(dp, s, n_steps, &k0, &k1);
@@ -607,6 +617,7 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
         const double *e = e_here, *w = w_here, *pn = pn_here;
         int from_ahead = ahead && same_bits(dp->ahead_from[s], soc);
         if (from_ahead) {
+            dp->timing.stages_ahead++;
             e = &dp->ahead_e[(size_t)s * nu];
             w = &dp->ahead_w[(size_t)s * nu];
             pn = &dp->ahead_pn[(size_t)s * nu];
@@ -693,6 +704,9 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     atomic_store(&dp->ranges_known, 1);
     double t2 = now_ms();
     dp->work = WORK_SOLVE;
+    dp->ahead = ahead;
+    dp->ahead_start = carry->soc;
+    dp->charge_pack = pack;
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->start);
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
@@ -702,13 +716,6 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
         int k0, k1;
         stage_bounds(dp, s, dp->n_steps, &k0, &k1);
         dp->state_seconds += (double)(k1 - k0) * dp->p.u_points * (dp->i_hi[s] - dp->i_lo[s] + 1);
-    }
-    if (ahead) { /* the forward pass's simulations and the charge beside the recursion */
-        dp->work = WORK_AHEAD;
-        dp->ahead_start = carry->soc;
-        dp->charge_pack = pack;
-        atomic_store(&dp->ahead_ready, 0);
-        pthread_barrier_wait(&dp->start);
     }
     backward(dp, env, obj);
     tm->prepare_ms = t1 - t0;
@@ -740,7 +747,12 @@ static int anchor_changed(phev_dp *dp, const phev_day_env *env, const phev_carry
 static void take_charge(void *ctx, const phev_day_env *env, const phev_pack_day *pack,
                         double soc_end_drive, phev_charge_result *out) {
     phev_dp *dp = ctx;
-    pthread_barrier_wait(&dp->done);
+    if (dp->charge_pending) {
+        double t0 = now_ms();
+        pthread_barrier_wait(&dp->done);
+        dp->timing.charge_wait_ms = now_ms() - t0;
+        dp->charge_pending = 0;
+    }
     if (same_bits(soc_end_drive, dp->charge_from)) {
         *out = dp->charge;
         return;
@@ -797,6 +809,7 @@ int phev_dp_day(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pack,
         if (!ahead) {
             dp->env = env;
             dp->work = WORK_CHARGE;
+            dp->charge_pending = 1;
             dp->charge_from = drive_end;
             dp->charge_pack = pack;
             pthread_barrier_wait(&dp->start);

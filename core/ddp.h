@@ -80,10 +80,16 @@ double phev_dp_state_seconds(const phev_dp *dp);
  * it, among them); the stage simulations (every worker, the terminal cost included); the
  * terminal cost alone (a charge simulation, on the last worker); the backward recursion; the
  * forward re-minimisation; the reported day's own simulation (drive and charge). On two threads
- * or more a worker runs the day's charge beside the drive, and where a day repeats the previous
- * day's choices also the forward pass's simulations beside the recursion (ddp.c, WORK_AHEAD). */
+ * or more a worker runs the day's charge beside the drive, or, where a day repeats the previous
+ * day's choices, the forward pass's simulations along them and the charge after them beside the
+ * other workers' stage simulations (ddp.c, `ahead`); on one thread the charge is stepped beside
+ * the drive. */
 typedef struct {
     double prepare_ms, reachable_ms, stages_ms, terminal_ms, backward_ms, forward_ms, drive_ms;
+    /* two threads or more: the drive's wait for the worker's charge, and the stages the
+     * forward pass took from the worker's simulations ahead */
+    double charge_wait_ms;
+    int stages_ahead;
 } phev_dp_timing;
 const phev_dp_timing *phev_dp_last_timing(const phev_dp *dp);
 
