@@ -50,11 +50,11 @@ struct phev_dp {
     const phev_pack_day *charge_pack;
     phev_charge_result charge;
     int charge_pending; /* a WORK_CHARGE is under way: its end is still to be waited for */
-    /* `ahead` (WORK_SOLVE, where the previous day repeated the one before): the last worker,
-     * beside the other workers' stage simulations, also runs the forward pass's stage
-     * simulations along the previous day's choices (`guess`) from `ahead_start`, then the
-     * day's charge from where that path ends (charge_from), both independent of the
-     * recursion: the forward pass and the drive then find them done */
+    /* `ahead` (where the previous day repeated the one before): the last worker, beside the
+     * other workers' stage simulations, also runs the forward pass's stage simulations along
+     * the previous day's choices (`guess`) from `ahead_start`, which need nothing from the
+     * recursion, and then, beside the recursion (which has one thread), the day's charge from
+     * where that path ends: the forward pass and the drive find both done */
     int ahead;
     double ahead_start;
     double *ahead_from;                   /* per stage: the SOC it was simulated from */
@@ -188,14 +188,10 @@ static double run_ahead(phev_dp *dp);
 
 /* The last worker's serial work of a day before its stage tasks, chains of dependent steps that
  * the other workers' tasks run beside: the terminal cost (a charge simulation), and `ahead` the
- * forward pass's simulations along yesterday's choices and the day's charge after them. */
+ * forward pass's simulations along yesterday's choices. */
 static void serial_share(phev_dp *dp) {
     terminal_cost(dp);
-    if (!dp->ahead) return;
-    dp->charge_from = run_ahead(dp);
-    const phev_vehicle *v = dp->env->vehicle;
-    phev_charge(&v->charger, &v->battery, dp->charge_pack, dp->charge_from, dp->env->rest_s,
-                &dp->charge, NULL);
+    if (dp->ahead) dp->charge_from = run_ahead(dp);
 }
 
 /* A worker's part of the day: the last worker first does its serial share (serial_share), then
@@ -711,6 +707,11 @@ static void solve(phev_dp *dp, const phev_day_env *env, const phev_pack_day *pac
     run_share(dp, 0);
     if (dp->n_threads > 1) pthread_barrier_wait(&dp->done);
     double t3 = now_ms();
+    if (ahead) { /* the charge from where the path ahead ends, beside the recursion */
+        dp->work = WORK_CHARGE;
+        dp->charge_pending = 1;
+        pthread_barrier_wait(&dp->start);
+    }
     dp->state_seconds = 0.0;
     for (int s = 0; s < dp->n_stages; s++) {
         int k0, k1;
