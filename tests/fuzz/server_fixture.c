@@ -82,11 +82,12 @@ static json_t *answer(const char *method, const char *path, const char *const *a
     return j;
 }
 
-void fuzz_request(const char *method, const char *path, const char *const *args,
-                  const char *const *headers, const char *body, size_t body_len) {
+int fuzz_request(const char *method, const char *path, const char *const *args,
+                 const char *const *headers, const char *body, size_t body_len) {
     int status;
     json_decref(answer(method, path, args, headers, body, body_len, &status));
     fuzz_server_tick();
+    return status;
 }
 
 /* POSTs a body with the team token; the id of what it made. */

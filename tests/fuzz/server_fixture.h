@@ -27,8 +27,8 @@ void fuzz_server_tick(void);
 
 /* One request: method, path (decoded), NUL-terminated key/value pairs of query arguments and
  * headers, and the body. The response is checked (a status, a problem document whose members
- * are all there) and freed. */
-void fuzz_request(const char *method, const char *path, const char *const *args,
-                  const char *const *headers, const char *body, size_t body_len);
+ * are all there) and freed; returns its status. */
+int fuzz_request(const char *method, const char *path, const char *const *args,
+                 const char *const *headers, const char *body, size_t body_len);
 
 #endif
