@@ -465,6 +465,19 @@ static void block_signals(void) {
     signal(SIGPIPE, SIG_IGN);
 }
 
+/* Slurm studies of an earlier server stay queued until a server with Slurm takes them up: say
+ * so, rather than leave them waiting unexplained. */
+static void warn_slurm_waiting(void) {
+    int n = 0;
+    if (store_studies_waiting(phev_store_thread(), PHEV_EXECUTOR_SLURM, &n) != STORE_OK || !n)
+        return;
+    fprintf(stderr,
+            "phevlife serve: warning: %d Slurm stud%s queued or running: without --slurm-spool "
+            "this server does not compute %s; start it with --slurm-spool DIR (the spool root "
+            "%s used before) or cancel them\n",
+            n, n == 1 ? "y is" : "ies are", n == 1 ? "it" : "them", n == 1 ? "it" : "they");
+}
+
 /* The Slurm executor, its spool root made absolute (tasks on other nodes read it). */
 static int start_slurm(phev_server *srv) {
     phev_slurm_site *site = &srv->cfg.slurm;
@@ -495,6 +508,7 @@ static int start(phev_server *srv, struct MHD_Daemon **d) {
     if (phev_queue_start(srv->cfg.workers, &srv->queue))
         return fprintf(stderr, "phevlife serve: cannot start the workers\n"), -1;
     if (srv->cfg.has_slurm && start_slurm(srv)) return -1;
+    if (!srv->cfg.has_slurm) warn_slurm_waiting();
     if (phev_http_start(srv, d)) return -1;
     announce(srv, token); /* always: tests and scripts read the port from it */
     return 0;

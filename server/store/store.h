@@ -246,6 +246,9 @@ int store_study_cancel_requested(phev_store *s, int64_t id, int *requested);
 /* A running study's Slurm record (its spool and task states, JSON text); STORE_NOT_FOUND when
  * it is gone or no longer running. */
 int store_study_set_slurm(phev_store *s, int64_t id, const char *slurm);
+/* Studies of an executor that are queued or running (a server without Slurm warns of those
+ * that wait for one). */
+int store_studies_waiting(phev_store *s, phev_executor executor, int *count);
 
 typedef struct {
     store_study_kind kind;

@@ -21,6 +21,7 @@ enum {
     Q_ITEM,
     Q_ITEM_INDICES,
     Q_SET_SLURM,
+    Q_WAITING,
     Q_N
 };
 
@@ -60,6 +61,7 @@ static const char *const sql_text[Q_N] = {
     [Q_ITEM] = "SELECT idx, body FROM study_items WHERE study_id = ?1 AND idx = ?2",
     [Q_ITEM_INDICES] = "SELECT idx, NULL FROM study_items WHERE study_id = ?1",
     [Q_SET_SLURM] = "UPDATE studies SET slurm = ?2 WHERE id = ?1 AND status = ?3",
+    [Q_WAITING] = "SELECT count(*) FROM studies WHERE executor = ?1 AND status IN (?2, ?3)",
 };
 
 static sqlite3_stmt *q(phev_store *s, int id) {
@@ -290,4 +292,17 @@ int store_study_cancel_requested(phev_store *s, int64_t id, int *requested) {
     if (r == SQLITE_ROW) *requested = sqlite3_column_int(st, 0);
     store_done(st);
     return r == SQLITE_ROW ? STORE_OK : r == SQLITE_DONE ? STORE_NOT_FOUND : STORE_ERROR;
+}
+
+int store_studies_waiting(phev_store *s, phev_executor executor, int *count) {
+    *count = 0;
+    sqlite3_stmt *st = q(s, Q_WAITING);
+    if (!st) return STORE_ERROR;
+    store_bind_text(st, 1, phev_executor_name(executor));
+    store_bind_status(st, 2, PHEV_STATUS_QUEUED);
+    store_bind_status(st, 3, PHEV_STATUS_RUNNING);
+    int r = sqlite3_step(st);
+    if (r == SQLITE_ROW) *count = sqlite3_column_int(st, 0);
+    store_done(st);
+    return r == SQLITE_ROW ? STORE_OK : STORE_ERROR;
 }

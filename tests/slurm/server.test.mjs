@@ -196,6 +196,31 @@ test('kill -9 of the server while tasks run, and again after an import, then res
   assert.deepStrictEqual(cells, await cellsOf(srv, local.id));
 });
 
+test('a server started without --slurm-spool over Slurm studies says they wait for one; they stay queued and can be cancelled', { timeout: 300000 }, async () => {
+  const dir = tempDir();
+  let srv = await slurmServer(dir);
+  const sw = await post(srv, '/api/v1/sweeps', { ...LIFE, executor: 'slurm' });
+  await srv.kill9();
+  srv = new Server({ dir });
+  servers.push(srv);
+  await srv.start();
+  assert.match(srv.err, /warning: 1 Slurm study is queued or running: without --slurm-spool this server does not compute it/);
+  const held = (await srv.get(`/api/v1/sweeps/${sw.id}`)).json;
+  assert.ok(['queued', 'running'].includes(held.status), held.status);
+  assert.equal(held.executor, 'slurm');
+  const cancel = await srv.post(`/api/v1/sweeps/${sw.id}/cancel`, {});
+  assert.ok([200, 202].includes(cancel.status), cancel.text);
+  await waitStudy(srv, '/api/v1/sweeps', sw.id, (s) => s.status === 'cancelled', 20000);
+  // a server over nothing waiting says nothing
+  await srv.stop();
+  srv = new Server({ dir });
+  servers.push(srv);
+  await srv.start();
+  assert.doesNotMatch(srv.err, /Slurm stud/);
+  // this server has no Slurm to cancel with: what the first one submitted goes here
+  for (const a of (held.slurm && held.slurm.arrays) || []) await run('scancel', [String(a)]);
+});
+
 test('a task out of attempts fails the study with its Slurm state, exit code and stderr tail', { timeout: 300000 }, async () => {
   const dir = tempDir('phevlife-spool-');
   mkdirSync(join(dir, 'spool'));
