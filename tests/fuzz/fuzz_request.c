@@ -10,6 +10,7 @@
  * fixture's ids and tokens. */
 #include <ctype.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -50,9 +51,35 @@ static char *line(char **p) {
     return start;
 }
 
+/* A request the fixture's resources answer with 200: the harness checks at start-up that such
+ * requests pass every check in front of their handlers (the body harnesses once did not). */
+static void expect_ok(const char *path, const char *const *args) {
+    size_t n;
+    char *target = fuzz_expand(path, strlen(path), &n), *token = fuzz_expand("{token}", 7, &n);
+    char auth[128];
+    snprintf(auth, sizeof auth, "Bearer %s", token);
+    const char *headers[] = {"Authorization", auth, NULL};
+    int status = fuzz_request("GET", target, args, headers, "", 0);
+    if (status != 200) {
+        fprintf(stderr,
+                "fuzz_request: GET %s answered %d, not 200: the inputs would not reach "
+                "the handlers\n",
+                target, status);
+        abort();
+    }
+    free(target);
+    free(token);
+}
+
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
     (void)argc, (void)argv;
     fuzz_server_init();
+    const char *limit[] = {"limit", "1", NULL}, *days[] = {"from", "1", "to", "2", NULL};
+    expect_ok("/api/v1/runs/{run}", NULL);
+    expect_ok("/api/v1/runs", limit);
+    expect_ok("/api/v1/runs/{run}/days", days);
+    expect_ok("/api/v1/sweeps/{sweep}/cells", NULL);
+    expect_ok("/api/v1/banks/{bank}", NULL);
     return 0;
 }
 
