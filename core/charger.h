@@ -46,7 +46,8 @@ double phev_charger_wall_for_dc(const phev_charger *c, double p_dc);
 /* The same charge one second at a time, so that a caller can step it beside other work (the
  * day's drive does, day.c): a charge's seconds are one chain of dependent operations that leaves
  * most of the processor idle. phev_charge is phev_charging_begin, phev_charging_step until it
- * returns 0, and phev_charging_end. Inline, so that the state lives in registers. */
+ * returns 0, and phev_charging_end, defined here so that phev_charge's loop keeps the state in
+ * registers. */
 typedef struct {
     const phev_charger *c;
     const phev_battery *b;
