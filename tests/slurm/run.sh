@@ -176,7 +176,7 @@ fi
 # --- the service's Slurm executor (tests/slurm/server.test.mjs, Node's test runner)
 if (cd "$HERE/../.." && timeout 900 node --test --test-reporter=tap tests/slurm/server.test.mjs) \
     >server.tap 2>&1; then
-    ok "the service on Slurm: $(sed -n 's/^# pass //p' server.tap) API tests (64-cell sweep = local, scancel, kill -9, cancel/delete, replacement study, 422)"
+    ok "the service on Slurm: $(sed -n 's/^# pass //p' server.tap) API tests (64-cell sweep = local, scancel, kill -9, cancel/delete, replacement study, 422, a restart without Slurm)"
 else
     grep -E "^not ok|error:|expected|actual" server.tap >server.fail
     fail "the service on Slurm ($(sed -n 's/^# fail //p' server.tap) failed)" server.fail
