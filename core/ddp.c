@@ -633,8 +633,8 @@ static double forward(phev_dp *dp, const phev_day_env *env, const phev_carry *ca
             path_from_trace(dp, s, dp->stage_trace, best_j, !isnan(best_soc), dp->path);
         else if (best_j == dp->guess[s])
             memcpy(&dp->path[k0 + 1], &dp->ahead_path[k0 + 1], (size_t)(k1 - k0) * sizeof(double));
-        else
-            path_from_trace(dp, s, dp->stage_trace, best_j, 0, dp->path);
+        else /* a level the worker's path did not follow: no trace of it */
+            path_from_trace(dp, s, NULL, best_j, 0, dp->path);
         repeated = repeated && best_j == dp->guess[s];
         dp->guess[s] = best_j;
         prev = best_j;

@@ -58,16 +58,13 @@ void phev_kernel_tables_build(const phev_pack_day *pack, phev_kernel_tables *t) 
         d[PHEV_KROW_EM] = c[PHEV_KROW_EM] = r->em;
         d[PHEV_KROW_R] = r->r_dis;
         c[PHEV_KROW_R] = r->r_chg;
-        d[PHEV_KROW_X] = r->phi;
         c[PHEV_KROW_X] = r->eps;
-        d[PHEV_KROW_CAL] = c[PHEV_KROW_CAL] = r->cal;
         /* the very differences PHEV_LERP forms */
         d[4 + PHEV_KROW_EM] = c[4 + PHEV_KROW_EM] = n->em - r->em;
         d[4 + PHEV_KROW_R] = n->r_dis - r->r_dis;
         c[4 + PHEV_KROW_R] = n->r_chg - r->r_chg;
-        d[4 + PHEV_KROW_X] = n->phi - r->phi;
         c[4 + PHEV_KROW_X] = n->eps - r->eps;
-        d[4 + PHEV_KROW_CAL] = c[4 + PHEV_KROW_CAL] = n->cal - r->cal;
+        age_rows(pack, t, i); /* phi_dod and the calendar wear */
         l[0] = r->p_dis_max;
         l[1] = r->p_chg_min;
         l[2] = n->p_dis_max - r->p_dis_max;
