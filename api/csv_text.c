@@ -10,21 +10,7 @@
 /* Text                                                                                       */
 
 void phev_csv_put(phev_csv_text *t, const char *s, size_t n) {
-    if (t->failed) return;
-    if (t->len + n + 1 > t->cap) {
-        size_t cap = t->cap ? t->cap : 65536;
-        while (cap < t->len + n + 1) cap *= 2;
-        char *grown = realloc(t->buf, cap);
-        if (!grown) {
-            t->failed = 1;
-            return;
-        }
-        t->buf = grown;
-        t->cap = cap;
-    }
-    memcpy(t->buf + t->len, s, n);
-    t->len += n;
-    t->buf[t->len] = '\0';
+    phev_buffer_put(&t->text, s, n);
 }
 
 /* The end of a row: CRLF as RFC 4180 says, LF when the text was asked to end its lines so. */
@@ -36,8 +22,7 @@ static void put_eol(phev_csv_text *t) {
 }
 
 void phev_csv_free(phev_csv_text *t) {
-    free(t->buf);
-    memset(t, 0, sizeof *t);
+    phev_buffer_free(&t->text);
 }
 
 /* Whether a spreadsheet would read the text as a formula (a run's name is another team's text
@@ -84,7 +69,7 @@ static void put_value(phev_csv_text *t, const json_t *v) {
     default: {
         char *s = json_dumps(v, JSON_ENCODE_ANY | PHEV_JSON_FLAGS);
         if (!s) {
-            t->failed = 1;
+            t->text.failed = 1;
             return;
         }
         put_text(t, s, strlen(s));
@@ -221,7 +206,7 @@ static void put_member(phev_csv_text *t, const text_member *m) {
     if (m->kind != '"' || !m->escaped) return put_text(t, m->value, m->value_len);
     /* a string with escapes: decoded by jansson */
     json_t *v = json_loadb(m->value - 1, m->value_len + 2, JSON_DECODE_ANY, NULL);
-    if (!v) t->failed = 1;
+    if (!v) t->text.failed = 1;
     put_value(t, v);
     json_decref(v);
 }

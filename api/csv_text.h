@@ -9,11 +9,11 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "buffer.h"
+
 typedef struct {
-    char *buf;
-    size_t len, cap;
-    int failed; /* out of memory: the text is incomplete */
-    int lf;     /* rows end in LF (a terminal's, a script's) instead of RFC 4180's CRLF */
+    phev_buffer text; /* text.failed: out of memory, the text is incomplete */
+    int lf;           /* rows end in LF (a terminal's, a script's) instead of RFC 4180's CRLF */
 } phev_csv_text;
 
 void phev_csv_free(phev_csv_text *t);

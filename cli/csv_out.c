@@ -3,7 +3,7 @@
 #include "csv_text.h"
 
 static void flush(FILE *f, phev_csv_text *t) {
-    if (t->buf) fwrite(t->buf, 1, t->len, f);
+    if (t->text.data) fwrite(t->text.data, 1, t->text.len, f);
     phev_csv_free(t);
 }
 

@@ -1,6 +1,8 @@
 #define _GNU_SOURCE /* pipe2 */
 #include "command.h"
 
+#include "buffer.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -15,25 +17,11 @@
 
 extern char **environ;
 
-typedef struct {
-    char *data;
-    size_t len, cap;
-} buffer;
-
-static int buffer_add(buffer *b, const char *s, size_t n) {
+/* Output past the limit is dropped, not an error: a runaway command's first megabytes say
+ * enough. */
+static int keep(phev_buffer *b, const char *s, size_t n) {
     if (b->len + n > PHEV_COMMAND_MAX_OUTPUT) n = PHEV_COMMAND_MAX_OUTPUT - b->len;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->len + n + 1) cap *= 2;
-        char *d = realloc(b->data, cap);
-        if (!d) return -1;
-        b->data = d;
-        b->cap = cap;
-    }
-    memcpy(b->data + b->len, s, n);
-    b->len += n;
-    b->data[b->len] = '\0';
-    return 0;
+    return phev_buffer_put(b, s, n);
 }
 
 static double now_s(void) {
@@ -43,9 +31,9 @@ static double now_s(void) {
 }
 
 /* Reads both pipes until they close or the deadline passes; 1 on timeout. */
-static int drain(int fd_out, int fd_err, buffer *out, buffer *err, double deadline) {
+static int drain(int fd_out, int fd_err, phev_buffer *out, phev_buffer *err, double deadline) {
     struct pollfd p[2] = {{fd_out, POLLIN, 0}, {fd_err, POLLIN, 0}};
-    buffer *dst[2] = {out, err};
+    phev_buffer *dst[2] = {out, err};
     int open_fds = 2;
     while (open_fds > 0) {
         double left = deadline - now_s();
@@ -61,7 +49,7 @@ static int drain(int fd_out, int fd_err, buffer *out, buffer *err, double deadli
             if (n <= 0) {
                 p[i].fd = -1;
                 open_fds--;
-            } else if (buffer_add(dst[i], chunk, (size_t)n)) {
+            } else if (keep(dst[i], chunk, (size_t)n)) {
                 return 1;
             }
         }
@@ -112,7 +100,7 @@ int phev_command_run(char *const argv[], double timeout_s, phev_command_result *
     int rc = spawn(argv, out_p[1], err_p[1], &pid, err);
     close(out_p[1]);
     close(err_p[1]);
-    buffer out = {0}, errb = {0};
+    phev_buffer out = {0}, errb = {0};
     if (!rc) {
         double deadline = now_s() + timeout_s;
         r->timed_out = drain(out_p[0], err_p[0], &out, &errb, deadline);
@@ -123,7 +111,7 @@ int phev_command_run(char *const argv[], double timeout_s, phev_command_result *
     }
     close(out_p[0]);
     close(err_p[0]);
-    if (!rc && (buffer_add(&out, "", 0) || buffer_add(&errb, "", 0)))
+    if (!rc && (phev_buffer_put(&out, "", 0) || phev_buffer_put(&errb, "", 0)))
         rc = phev_fail(err, argv[0], "out of memory for the output of '%s'", argv[0]);
     r->out = out.data;
     r->err = errb.data;

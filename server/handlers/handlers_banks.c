@@ -336,7 +336,7 @@ static void reply_cycle_csv(phev_request *rq, phev_response *rs, const phev_cycl
         free(buf);
         return phev_reply_problem(rs, 500, NULL, "cannot write the CSV");
     }
-    phev_csv_text t = {.buf = buf, .len = len, .cap = len};
+    phev_csv_text t = {.text = {.data = buf, .len = len, .cap = len}};
     char name[128];
     snprintf(name, sizeof name, "bank-%s-cycle-%lld.csv", rq->params[0], index);
     phev_reply_csv(rs, &t, name);

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "buffer.h"
 #include "csv.h"
 #include "day_json.h"
 #include "days_stream.h"
@@ -273,10 +274,8 @@ void phev_h_run_delete(phev_request *rq, phev_response *rs) {
 /* ------------------------------------------------------------------------------------------ */
 /* Days                                                                                       */
 
-/* A day with its profile is assembled in the CSV writer's growing text (api/csv_text.h). */
-typedef phev_csv_text text;
-static void puts_(text *t, const char *s) {
-    phev_csv_put(t, s, strlen(s));
+static void puts_(phev_buffer *b, const char *s) {
+    phev_buffer_put(b, s, strlen(s));
 }
 
 /* The field names of a day object, as phev_day_to_json writes them. */
@@ -391,7 +390,7 @@ void phev_h_run_days(phev_request *rq, phev_response *rs) {
 }
 
 typedef struct {
-    text out;
+    phev_buffer out; /* the day's JSON, its profile member last */
     int found;
 } day_ctx;
 
@@ -400,17 +399,20 @@ static void on_one_day(void *ctx, int day, const char *body, size_t len, const c
     (void)day;
     day_ctx *c = ctx;
     c->found = 1;
-    if (!profile || len < 2) return phev_csv_put(&c->out, body, len);
-    phev_csv_put(&c->out, body, len - 1);
+    if (!profile || len < 2) {
+        phev_buffer_put(&c->out, body, len);
+        return;
+    }
+    phev_buffer_put(&c->out, body, len - 1);
     puts_(&c->out, ",\"profile\":");
     puts_(&c->out, profile);
-    phev_csv_put(&c->out, "}", 1);
+    phev_buffer_put(&c->out, "}", 1);
 }
 
 /* The day's profile as CSV: one row per decision interval. */
 static void reply_profile_csv(phev_request *rq, phev_response *rs, day_ctx *c, long long d) {
-    json_t *day = json_loadb(c->out.buf, c->out.len, 0, NULL);
-    free(c->out.buf);
+    json_t *day = json_loadb(c->out.data, c->out.len, 0, NULL);
+    phev_buffer_free(&c->out);
     const json_t *profile = json_object_get(day, "profile");
     char name[128];
     snprintf(name, sizeof name, "run-%s-day-%lld-profile.csv", rq->params[0], d);
@@ -437,12 +439,12 @@ void phev_h_run_day(phev_request *rq, phev_response *rs) {
     memset(&c, 0, sizeof c);
     int rc = store_days(phev_store_thread(), id, (int)d, (int)d, 1, on_one_day, &c);
     if (rc != STORE_OK || c.out.failed) {
-        free(c.out.buf);
+        phev_buffer_free(&c.out);
         return phev_reply_store_error(rs);
     }
     if (!c.found) return phev_reply_problem(rs, 404, NULL, "day %lld is not stored", d);
     if (csv) return reply_profile_csv(rq, rs, &c, d);
-    phev_reply_raw(rs, 200, "application/json", c.out.buf, c.out.len);
+    phev_reply_raw(rs, 200, "application/json", c.out.data, c.out.len);
 }
 
 /* ------------------------------------------------------------------------------------------ */

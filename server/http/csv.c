@@ -56,11 +56,11 @@ static void attach(phev_response *rs, const char *filename) {
 }
 
 void phev_reply_csv(phev_response *rs, phev_csv_text *t, const char *filename) {
-    if (t->failed) {
+    if (t->text.failed) {
         phev_csv_free(t);
         return phev_reply_problem(rs, 500, NULL, "out of memory writing the CSV");
     }
-    phev_reply_raw(rs, 200, PHEV_CSV_TYPE, t->buf ? t->buf : strdup(""), t->len);
+    phev_reply_raw(rs, 200, PHEV_CSV_TYPE, t->text.data ? t->text.data : strdup(""), t->text.len);
     memset(t, 0, sizeof *t);
     attach(rs, filename);
 }
@@ -99,15 +99,15 @@ typedef struct {
 
 static long stream_read(void *cls, char *buf, size_t max) {
     csv_stream *s = cls;
-    while (s->sent == s->page.len && !s->last) {
-        s->page.len = s->sent = 0;
+    while (s->sent == s->page.text.len && !s->last) {
+        s->page.text.len = s->sent = 0;
         int rc = s->next(s->ctx, &s->page);
-        if (rc < 0 || s->page.failed) return -1;
+        if (rc < 0 || s->page.text.failed) return -1;
         s->last = rc == 0;
     }
-    size_t n = s->page.len - s->sent;
+    size_t n = s->page.text.len - s->sent;
     if (n > max) n = max;
-    memcpy(buf, s->page.buf + s->sent, n);
+    memcpy(buf, s->page.text.data + s->sent, n);
     s->sent += n;
     return (long)n;
 }

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "auth.h"
+#include "buffer.h"
 #include "day_json.h"
 #include "metrics.h"
 #include "routes.h"
@@ -38,8 +39,7 @@
 /* One request's state across the calls MHD makes while the body arrives. */
 typedef struct {
     double t0;
-    char *body;
-    size_t len, cap;
+    phev_buffer body;
     int too_large;
 } request_state;
 
@@ -597,21 +597,15 @@ static int add_length(void *ctx, const char *key, const char *value) {
 
 /* A streamed body read whole into rs->body (answers made without a connection). */
 static void drain_stream(phev_response *rs) {
-    size_t cap = 0;
-    char *buf = NULL;
+    phev_buffer b = {0};
     long n = 1;
-    while (n > 0) {
-        if (rs->len + 4096 > cap) {
-            cap = cap ? 2 * cap : 65536;
-            char *grown = realloc(buf, cap);
-            if (!grown) break;
-            buf = grown;
-        }
-        n = rs->stream(rs->stream_ctx, buf + rs->len, cap - rs->len);
-        if (n > 0) rs->len += (size_t)n;
+    while (n > 0 && !phev_buffer_reserve(&b, 65536)) {
+        n = rs->stream(rs->stream_ctx, b.data + b.len, b.cap - b.len - 1);
+        if (n > 0) b.len += (size_t)n;
     }
     clear_stream(rs);
-    rs->body = buf;
+    rs->body = b.data;
+    rs->len = b.len;
     if (n != 0) phev_reply_problem(rs, 500, NULL, "the streamed answer failed");
 }
 
@@ -849,8 +843,8 @@ static enum MHD_Result respond(struct MHD_Connection *c, phev_server *srv, const
                                const char *method, request_state *st) {
     phev_request rq;
     request_init(&rq, srv, c, url, method);
-    rq.body = st->body ? st->body : "";
-    rq.body_len = st->len;
+    rq.body = st->body.data ? st->body.data : "";
+    rq.body_len = st->body.len;
     phev_response rs;
     memset(&rs, 0, sizeof rs);
     rs.fd = -1;
@@ -862,27 +856,12 @@ static enum MHD_Result respond(struct MHD_Connection *c, phev_server *srv, const
 /* Appends a piece of the body; past max_body it only counts, so that the 413 goes out after the
  * client finished sending (answering mid-upload makes many clients report a broken pipe). */
 static void take_body(request_state *st, const char *data, size_t n, size_t max) {
-    if (st->too_large || st->len + n > max) {
+    if (st->too_large || st->body.len + n > max) {
         st->too_large = 1;
-        free(st->body);
-        st->body = NULL;
-        st->len = st->cap = 0;
+        phev_buffer_free(&st->body);
         return;
     }
-    if (st->len + n + 1 > st->cap) {
-        size_t cap = st->cap ? st->cap : 4096;
-        while (cap < st->len + n + 1) cap *= 2;
-        char *grown = realloc(st->body, cap);
-        if (!grown) {
-            st->too_large = 1;
-            return;
-        }
-        st->body = grown;
-        st->cap = cap;
-    }
-    memcpy(st->body + st->len, data, n);
-    st->len += n;
-    st->body[st->len] = '\0';
+    if (phev_buffer_put(&st->body, data, n)) st->too_large = 1;
 }
 
 /* The headers are in: the framing checks, then the longer timeout for the body and the answer.
@@ -940,7 +919,7 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
         MHD_set_connection_option(c, MHD_CONNECTION_OPTION_TIMEOUT,
                                   (unsigned)srv->cfg.header_timeout_s);
     if (!st) return;
-    free(st->body);
+    phev_buffer_free(&st->body);
     free(st);
     *con_cls = NULL;
 }

@@ -1,5 +1,7 @@
 #include "metrics.h"
 
+#include "buffer.h"
+
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -65,98 +67,81 @@ void phev_metrics_runs_finished(phev_job_status status) {
     pthread_mutex_unlock(&g_mu);
 }
 
-typedef struct {
-    char *buf;
-    size_t len, cap;
-} text;
-
-static void add(text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void add(text *t, const char *fmt, ...) {
-    for (;;) {
-        va_list ap;
-        va_start(ap, fmt);
-        int n = vsnprintf(t->buf ? t->buf + t->len : NULL, t->buf ? t->cap - t->len : 0, fmt, ap);
-        va_end(ap);
-        if (n < 0) return;
-        if (t->buf && t->len + (size_t)n < t->cap) {
-            t->len += (size_t)n;
-            return;
-        }
-        size_t cap = t->cap ? t->cap * 2 : 8192;
-        while (cap < t->len + (size_t)n + 1) cap *= 2;
-        char *grown = realloc(t->buf, cap);
-        if (!grown) return;
-        t->buf = grown;
-        t->cap = cap;
-    }
-}
-
-static void render_store(text *t, phev_store *s) {
+static void render_store(phev_buffer *t, phev_store *s) {
     store_counts c;
     if (!s || store_counts_get(s, &c) != STORE_OK) return;
-    add(t, "# HELP phevlife_runs Runs in the store by status.\n# TYPE phevlife_runs gauge\n");
+    phev_buffer_printf(
+        t, "# HELP phevlife_runs Runs in the store by status.\n# TYPE phevlife_runs gauge\n");
     for (int i = 0; i < PHEV_STATUS_N; i++)
-        add(t, "phevlife_runs{status=\"%s\"} %ld\n", phev_status_name((phev_job_status)i),
-            c.runs[i]);
-    add(t,
-        "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
-        "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
-        c.runs[PHEV_STATUS_QUEUED] + c.banks[PHEV_STATUS_QUEUED]);
-    add(t,
-        "# HELP phevlife_banks_generating Banks being generated.\n"
-        "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
-        c.banks[PHEV_STATUS_RUNNING]);
-    add(t,
-        "# HELP phevlife_stored_days Days stored over all runs.\n"
-        "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
-        c.days);
-    add(t, "# HELP phevlife_teams Teams.\n# TYPE phevlife_teams gauge\nphevlife_teams %ld\n",
+        phev_buffer_printf(t, "phevlife_runs{status=\"%s\"} %ld\n",
+                           phev_status_name((phev_job_status)i), c.runs[i]);
+    phev_buffer_printf(t,
+                       "# HELP phevlife_queue_length Runs and banks waiting for a worker.\n"
+                       "# TYPE phevlife_queue_length gauge\nphevlife_queue_length %ld\n",
+                       c.runs[PHEV_STATUS_QUEUED] + c.banks[PHEV_STATUS_QUEUED]);
+    phev_buffer_printf(t,
+                       "# HELP phevlife_banks_generating Banks being generated.\n"
+                       "# TYPE phevlife_banks_generating gauge\nphevlife_banks_generating %ld\n",
+                       c.banks[PHEV_STATUS_RUNNING]);
+    phev_buffer_printf(t,
+                       "# HELP phevlife_stored_days Days stored over all runs.\n"
+                       "# TYPE phevlife_stored_days gauge\nphevlife_stored_days %ld\n",
+                       c.days);
+    phev_buffer_printf(
+        t, "# HELP phevlife_teams Teams.\n# TYPE phevlife_teams gauge\nphevlife_teams %ld\n",
         c.teams);
 }
 
-static void render_requests(text *t) {
-    add(t, "# HELP phevlife_http_requests_total HTTP requests by route, method and status.\n"
+static void render_requests(phev_buffer *t) {
+    phev_buffer_printf(
+        t, "# HELP phevlife_http_requests_total HTTP requests by route, method and status.\n"
            "# TYPE phevlife_http_requests_total counter\n");
     for (int i = 0; i < g_n_series; i++)
-        add(t, "phevlife_http_requests_total{route=\"%s\",method=\"%s\",code=\"%d\"} %ld\n",
+        phev_buffer_printf(
+            t, "phevlife_http_requests_total{route=\"%s\",method=\"%s\",code=\"%d\"} %ld\n",
             g_series[i].route, g_series[i].method, g_series[i].status, g_series[i].count);
-    add(t, "# HELP phevlife_http_request_duration_seconds Time from request to response.\n"
+    phev_buffer_printf(
+        t, "# HELP phevlife_http_request_duration_seconds Time from request to response.\n"
            "# TYPE phevlife_http_request_duration_seconds histogram\n");
     long cum = 0;
     for (size_t b = 0; b < N_BUCKETS; b++) {
         cum += g_bucket[b];
-        add(t, "phevlife_http_request_duration_seconds_bucket{le=\"%g\"} %ld\n", buckets[b], cum);
+        phev_buffer_printf(t, "phevlife_http_request_duration_seconds_bucket{le=\"%g\"} %ld\n",
+                           buckets[b], cum);
     }
     cum += g_bucket[N_BUCKETS];
-    add(t, "phevlife_http_request_duration_seconds_bucket{le=\"+Inf\"} %ld\n", cum);
-    add(t, "phevlife_http_request_duration_seconds_sum %.6f\n", g_latency_sum);
-    add(t, "phevlife_http_request_duration_seconds_count %ld\n", g_latency_count);
+    phev_buffer_printf(t, "phevlife_http_request_duration_seconds_bucket{le=\"+Inf\"} %ld\n", cum);
+    phev_buffer_printf(t, "phevlife_http_request_duration_seconds_sum %.6f\n", g_latency_sum);
+    phev_buffer_printf(t, "phevlife_http_request_duration_seconds_count %ld\n", g_latency_count);
 }
 
 char *phev_metrics_render(phev_store *s, int workers, int busy, size_t *len) {
-    text t = {NULL, 0, 0};
+    phev_buffer t = {0};
     render_store(&t, s);
-    add(&t,
-        "# HELP phevlife_workers Worker threads.\n# TYPE phevlife_workers gauge\n"
-        "phevlife_workers %d\n",
-        workers);
-    add(&t,
-        "# HELP phevlife_workers_busy Workers computing a run or a bank.\n"
-        "# TYPE phevlife_workers_busy gauge\nphevlife_workers_busy %d\n",
-        busy);
+    phev_buffer_printf(&t,
+                       "# HELP phevlife_workers Worker threads.\n# TYPE phevlife_workers gauge\n"
+                       "phevlife_workers %d\n",
+                       workers);
+    phev_buffer_printf(&t,
+                       "# HELP phevlife_workers_busy Workers computing a run or a bank.\n"
+                       "# TYPE phevlife_workers_busy gauge\nphevlife_workers_busy %d\n",
+                       busy);
     pthread_mutex_lock(&g_mu);
-    add(&t,
+    phev_buffer_printf(
+        &t,
         "# HELP phevlife_days_computed_total Days computed by the workers since start.\n"
         "# TYPE phevlife_days_computed_total counter\nphevlife_days_computed_total %ld\n",
         g_days);
-    add(&t, "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
+    phev_buffer_printf(
+        &t, "# HELP phevlife_runs_finished_total Runs finished since start, by outcome.\n"
             "# TYPE phevlife_runs_finished_total counter\n");
     for (int i = 0; i < PHEV_STATUS_N; i++)
         if (phev_status_final((phev_job_status)i))
-            add(&t, "phevlife_runs_finished_total{status=\"%s\"} %ld\n",
-                phev_status_name((phev_job_status)i), g_finished[i]);
+            phev_buffer_printf(&t, "phevlife_runs_finished_total{status=\"%s\"} %ld\n",
+                               phev_status_name((phev_job_status)i), g_finished[i]);
     render_requests(&t);
     pthread_mutex_unlock(&g_mu);
+    if (t.failed) phev_buffer_free(&t); /* a partial page would read as missing series */
     *len = t.len;
-    return t.buf;
+    return t.data;
 }
