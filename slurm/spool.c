@@ -398,6 +398,55 @@ int phev_spool_create(const char *dir, const json_t *doc, char abs[PHEV_SPOOL_PA
     return write_job_once(abs, doc, err);
 }
 
+/* Empties the directory open as fd (closed here), depth first, without following links: 0 or
+ * the first errno. A spool is two levels deep; more than 8 is not one of ours. */
+static int empty_dir(int fd, int depth) {
+    DIR *d = fdopendir(fd);
+    if (!d) {
+        int e = errno;
+        close(fd);
+        return e;
+    }
+    int failed = 0;
+    for (struct dirent *e; (e = readdir(d));) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+        struct stat sb;
+        int rc = 0;
+        if (fstatat(dirfd(d), e->d_name, &sb, AT_SYMLINK_NOFOLLOW)) {
+            rc = errno;
+        } else if (!S_ISDIR(sb.st_mode)) {
+            rc = unlinkat(dirfd(d), e->d_name, 0) ? errno : 0;
+        } else if (depth >= 8) {
+            rc = ELOOP;
+        } else {
+            int sub = openat(dirfd(d), e->d_name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+            rc = sub < 0 ? errno : empty_dir(sub, depth + 1);
+            if (!rc && unlinkat(dirfd(d), e->d_name, AT_REMOVEDIR)) rc = errno;
+        }
+        if (rc == ENOENT) rc = 0; /* gone meanwhile: as wanted */
+        if (!failed) failed = rc;
+    }
+    closedir(d);
+    return failed;
+}
+
+int phev_spool_remove(const char *dir, phev_error *err) {
+    const char *field = "/spool";
+    if (strlen(dir) >= PHEV_SPOOL_PATH_MAX - 64)
+        return phev_fail(err, field, "the spool path is too long");
+    char job[PHEV_SPOOL_PATH_MAX + 16];
+    phev_spool_format(job, sizeof job, "%s/job.json", dir);
+    struct stat sb;
+    if (lstat(dir, &sb) && errno == ENOENT) return 0;
+    if (lstat(job, &sb) || !S_ISREG(sb.st_mode))
+        return phev_fail(err, field, "'%s' is not a spool (it has no job.json): not removed", dir);
+    int fd = open(dir, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    int rc = fd < 0 ? errno : empty_dir(fd, 0);
+    if (!rc && rmdir(dir)) rc = errno;
+    if (rc) return phev_fail(err, field, "cannot remove the spool '%s': %s", dir, strerror(rc));
+    return 0;
+}
+
 int phev_spool_open(const char *dir, phev_spool_job *job, phev_error *err) {
     memset(job, 0, sizeof *job);
     char path[PHEV_SPOOL_PATH_MAX + 16];

@@ -113,6 +113,10 @@ void phev_spool_job_counts(const phev_spool_job *job, long *items, int *lead_tas
  * anything or its path has '%' or control characters (Slurm reads '%' in file names). */
 int phev_spool_create(const char *dir, const json_t *doc, char abs[PHEV_SPOOL_PATH_MAX],
                       phev_error *err);
+/* Deletes the spool DIR made by phev_spool_create: everything in it, then DIR. It refuses a
+ * directory without a job.json (so that a wrong path removes nothing) and follows no links. 0
+ * also when DIR does not exist. */
+int phev_spool_remove(const char *dir, phev_error *err);
 /* Reads and decodes DIR/job.json. */
 int phev_spool_open(const char *dir, phev_spool_job *job, phev_error *err);
 

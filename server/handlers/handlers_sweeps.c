@@ -460,13 +460,28 @@ static void cancel(const study_type *t, phev_request *rq, phev_response *rs) {
     reply_study(t, rq, rs, id, released ? 200 : 202, 0);
 }
 
+static void on_slurm_record(void *ctx, const store_study_row *row) {
+    char **record = ctx;
+    *record = row->slurm ? strdup(row->slurm) : NULL;
+}
+
+/* A Slurm study's spool goes with it: nothing of the API can reach it afterwards. */
 static void delete (const study_type *t, phev_request *rq, phev_response *rs) {
     int64_t id;
     if (parse_id(t, rs, rq->params[0], &id)) return;
     phev_job_status was;
     int released;
     if (phev_job_stop(rq, rs, t->job, id, t->what, &was, &released)) return;
-    int rc = store_study_delete(phev_store_thread(), t->kind, rq->team_id, id);
+    phev_store *s = phev_store_thread();
+    char *record = NULL;
+    int rc =
+        s ? store_study_get(s, t->kind, rq->team_id, id, 0, on_slurm_record, &record) : STORE_ERROR;
+    if (rc == STORE_OK) rc = store_study_delete(s, t->kind, rq->team_id, id);
+    phev_error err;
+    if (rc == STORE_OK && phev_slurm_exec_discard(phev_queue_slurm(rq->srv->queue), record, &err))
+        fprintf(stderr, "phevlife serve: the deleted %s %s: %s\n", t->what, rq->params[0],
+                err.message);
+    free(record);
     if (rc == STORE_NOT_FOUND)
         return phev_reply_problem(rs, 404, NULL, "no %s '%s'", t->what, rq->params[0]);
     if (rc != STORE_OK) return phev_reply_store_error(rs);

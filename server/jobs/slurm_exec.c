@@ -435,12 +435,45 @@ static look_result finish(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
     return rc == STORE_ERROR && atomic_load(&x->stop) ? LOOK_GOING : LOOK_ENDED;
 }
 
-/* Cancelled through the API, or deleted: the arrays go, and the study is recorded cancelled
- * (a deleted one is not found, which is as well). */
-static look_result halt_study(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
+/* Removes a spool that is a directory of the spool root (what the executor makes), trying once
+ * more after a moment: a task that scancel is stopping may still be writing its last file. */
+static int discard_spool(const phev_slurm_exec *x, const char *dir, phev_error *err) {
+    char *real = realpath(dir, NULL);
+    if (!real) return 0; /* gone already */
+    char *slash = strrchr(real, '/');
+    size_t root_len = strlen(x->site.spool_root);
+    int ours = slash && (size_t)(slash - real) == root_len &&
+               !strncmp(real, x->site.spool_root, root_len) && slash[1];
+    int rc = ours ? phev_spool_remove(real, err)
+                  : phev_fail(err, "/slurm/spool", "'%s' is not a directory of the spool root %s",
+                              dir, x->site.spool_root);
+    if (rc && ours) {
+        const struct timespec moment = {0, 200000000L};
+        nanosleep(&moment, NULL);
+        rc = phev_spool_remove(real, err);
+    }
+    free(real);
+    return rc;
+}
+
+int phev_slurm_exec_discard(const phev_slurm_exec *x, const char *record, phev_error *err) {
+    if (!x || !record) return 0;
+    json_t *r = json_loads(record, 0, NULL);
+    const char *dir = json_string_value(json_object_get(r, "spool"));
+    int rc = dir ? discard_spool(x, dir, err) : 0;
+    json_decref(r);
+    return rc;
+}
+
+/* Cancelled through the API, or deleted: the arrays go, and the study is recorded cancelled (a
+ * deleted one is not found, which is as well, and its spool goes too: a delete that came while
+ * the study was being claimed found no spool to remove). */
+static look_result halt_study(phev_slurm_exec *x, phev_store *s, slurm_study *st, int deleted) {
     phev_error err;
     if (phev_slurm_cancel(st->w, &err))
         fprintf(stderr, "phevlife serve: scancel of %s: %s\n", st->c.public_id, err.message);
+    if (deleted && st->has_job && discard_spool(x, st->job.dir, &err))
+        fprintf(stderr, "phevlife serve: the deleted study %s: %s\n", st->c.public_id, err.message);
     save_record(s, st);
     end_study(x, s, st, PHEV_STATUS_CANCELLED, NULL);
     return LOOK_ENDED;
@@ -467,7 +500,7 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
     int requested = 0;
     int asked = store_study_cancel_requested(s, st->c.id, &requested);
     if (atomic_load(&st->halt) || asked == STORE_NOT_FOUND || requested)
-        return halt_study(x, s, st);
+        return halt_study(x, s, st, asked == STORE_NOT_FOUND);
     phev_slurm_progress p;
     phev_error err = {{0}, {0}};
     if (phev_slurm_poll(st->w, &p, &err)) {
@@ -496,7 +529,8 @@ static look_result look(phev_slurm_exec *x, phev_store *s, slurm_study *st) {
         phev_exec_error_text(&err, msg, sizeof msg);
         return fail_study(x, s, st, msg);
     }
-    if (rc_store == STORE_NOT_FOUND || cancelled) return halt_study(x, s, st);
+    if (rc_store == STORE_NOT_FOUND || cancelled)
+        return halt_study(x, s, st, rc_store == STORE_NOT_FOUND);
     save_record(s, st);
     if (rc_store != STORE_OK) return LOOK_GOING; /* stopping: resumes at restart */
     if (p.failed_for_good) {

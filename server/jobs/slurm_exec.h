@@ -60,6 +60,10 @@ void phev_slurm_exec_halt(phev_slurm_exec *x, store_study_kind kind, int64_t id)
  * latest worked). */
 int phev_slurm_exec_health(phev_slurm_exec *x, char *error, size_t n);
 const char *phev_slurm_exec_spool_root(const phev_slurm_exec *x);
+/* A deleted study's spool, named by its `slurm` record (JSON text; NULL: none), is removed
+ * when it is a directory of this executor's spool root. Nothing to do without an executor (a
+ * server without --slurm-spool knows no root to check the path against). */
+int phev_slurm_exec_discard(const phev_slurm_exec *x, const char *record, phev_error *err);
 /* Stops the thread: every study held goes back to the queue, its arrays left running. */
 void phev_slurm_exec_stop(phev_slurm_exec *x);
 void phev_slurm_exec_free(phev_slurm_exec *x);

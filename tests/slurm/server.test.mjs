@@ -4,7 +4,7 @@
 // and the sweep still ends with the same cells, as the dashboard shows (executor, task states,
 // resubmissions); kill -9 of the server while tasks run, then a restart: every cell stored once,
 // the same cells; a task out of attempts fails the study with its stderr tail; cancel and delete
-// leave nothing in Slurm's queue; a batch of lifetime runs over bank seeds and a replacement
+// leave nothing in Slurm's queue, and a delete takes the spool with it; a batch of lifetime runs over bank seeds and a replacement
 // study on Slurm equal the local ones; a submission sbatch refuses is retried, shown, cancellable
 // and failed after --slurm-give-up; 422 for "executor": "slurm" on a server without Slurm, and
 // for an unknown executor. Uses the API tests' helpers (every answer checked against
@@ -121,6 +121,10 @@ test('a 64-cell day sweep with bounds on Slurm equals the local sweep, cell by c
   const health = (await srv.get('/healthz')).json;
   assert.equal(health.status, 'ok');
   assert.deepEqual(health.slurm, { spool_root: srv.spool, studies: 0, error: null });
+  // deleting the study removes its spool, which nothing of the API reaches afterwards
+  assert.equal((await srv.del(`/api/v1/sweeps/${onSlurm.id}`)).status, 204);
+  assert.ok(!existsSync(s.spool), `${s.spool} stayed after the delete`);
+  assert.deepEqual(readdirSync(srv.spool), []);
 });
 
 test('a task killed with scancel is resubmitted; the sweep ends with the local cells; the dashboard shows it', { timeout: 300000 }, async () => {
@@ -254,10 +258,12 @@ test('cancel and delete run scancel: nothing of the study is left in the queue',
       const r = await srv.post(`/api/v1/sweeps/${sw.id}/cancel`);
       assert.equal(r.status, 200, r.text);
       assert.equal(r.json.status, 'cancelled');
+      assert.ok(existsSync(join(running.slurm.spool, 'job.json'))); // kept: its logs say what ran
     } else {
       const r = await srv.del(`/api/v1/sweeps/${sw.id}`);
       assert.equal(r.status, 204, r.text);
       assert.equal((await srv.get(`/api/v1/sweeps/${sw.id}`)).status, 404);
+      assert.ok(!existsSync(running.slurm.spool), 'the deleted sweep\'s spool is gone');
     }
     await waitFor(`the arrays of the ${how}led sweep to leave the queue`, async () => (await queued(arrays)) === 0, 30000, 200);
   }

@@ -1,7 +1,7 @@
 /* The Slurm spool without Slurm: the chunk rule, strided tasks that cover every item once, the
  * lossless codecs (infinities, NaNs with their sign, -0), a spool written, computed, reread
- * and merged, files of another job refused, sbatch options checked, commands run without a
- * shell. */
+ * and merged, files of another job refused, a spool removed whole, sbatch options checked,
+ * commands run without a shell. */
 #include "fixture.h"
 
 #include <math.h>
@@ -286,6 +286,61 @@ static void a_spool_written_computed_and_merged(void **state) {
     assert_int_equal(system(cmd), 0);
 }
 
+static void put_file(const char *path, const char *text) {
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+/* A deleted study's spool: everything in it goes, links are removed, not followed, and a
+ * directory that is not a spool is left whole. */
+static void a_spool_removed_whole_and_nothing_else(void **state) {
+    (void)state;
+    char tmpl[] = "/tmp/phev-spool-rm.XXXXXX", dir[128], abs[PHEV_SPOOL_PATH_MAX], p[256];
+    assert_non_null(mkdtemp(tmpl));
+    snprintf(dir, sizeof dir, "%s/spool", tmpl);
+    double h2[3] = {2, 5, 9};
+    phev_cli_options o;
+    json_t *doc = sweep_doc(&o, 4, h2);
+    phev_error err;
+    assert_int_equal(phev_spool_create(dir, doc, abs, &err), 0);
+    /* what a finished job leaves: results, logs, a deeper folder, and a link to a file outside */
+    snprintf(p, sizeof p, "%s/results/task-000000.json", dir), put_file(p, "{}");
+    snprintf(p, sizeof p, "%s/logs/task-0.out", dir), put_file(p, "log");
+    snprintf(p, sizeof p, "%s/logs/deeper", dir), assert_int_equal(mkdir(p, 0755), 0);
+    snprintf(p, sizeof p, "%s/logs/deeper/x", dir), put_file(p, "x");
+    char outside[160], link_path[160];
+    snprintf(outside, sizeof outside, "%s/outside.txt", tmpl), put_file(outside, "keep me");
+    snprintf(link_path, sizeof link_path, "%s/logs/link", dir);
+    assert_int_equal(symlink(outside, link_path), 0);
+    char dir_link[160];
+    snprintf(dir_link, sizeof dir_link, "%s/results/up", dir);
+    assert_int_equal(symlink(tmpl, dir_link), 0);
+    /* not a spool: refused, untouched */
+    char plain[160];
+    snprintf(plain, sizeof plain, "%s/plain", tmpl);
+    assert_int_equal(mkdir(plain, 0755), 0);
+    snprintf(p, sizeof p, "%s/data", plain), put_file(p, "data");
+    assert_int_equal(phev_spool_remove(plain, &err), -1);
+    assert_string_equal(err.field, "/spool");
+    assert_non_null(strstr(err.message, "not a spool"));
+    assert_int_equal(access(p, F_OK), 0);
+    /* the spool: gone whole; the files its links named are still there */
+    assert_int_equal(phev_spool_remove(dir, &err), 0);
+    struct stat sb;
+    assert_int_equal(lstat(dir, &sb), -1);
+    assert_int_equal(access(outside, F_OK), 0);
+    assert_int_equal(access(plain, F_OK), 0);
+    /* a spool already gone is not an error */
+    assert_int_equal(phev_spool_remove(dir, &err), 0);
+    json_decref(doc);
+    phev_cli_options_free(&o);
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpl);
+    assert_int_equal(system(cmd), 0);
+}
+
 static void sbatch_extra_words(void **state) {
     (void)state;
     phev_slurm_config cfg;
@@ -346,6 +401,7 @@ int main(void) {
         cmocka_unit_test(exact_codecs_lose_nothing),
         cmocka_unit_test(task_lists_read_as_ranges),
         cmocka_unit_test(a_spool_written_computed_and_merged),
+        cmocka_unit_test(a_spool_removed_whole_and_nothing_else),
         cmocka_unit_test(sbatch_extra_words),
         cmocka_unit_test(commands_run_without_a_shell),
     };
