@@ -3,7 +3,8 @@
 # through the service's own request path, vehicle and price JSON, cycles (CSV and JSON), bank
 # files and the CLI's option values. Built with clang and -fsanitize=fuzzer,address,undefined.
 #   make fuzz        each harness for FUZZ_SECONDS (default 60; or FUZZ_RUNS executions, if
-#                    sooner), one after the other, niced; FUZZ_ONLY="cycle request" for some;
+#                    sooner), FUZZ_PARALLEL at once (default 1; 2 on two cores), niced;
+#                    FUZZ_ONLY="cycle request" for some;
 #                    the corpus grows in build/fuzz/corpus, crashes land in build/fuzz/artifacts
 #   make fuzz-test   (part of make test) each harness replays tests/fuzz/corpus/NAME (the
 #                    seeds and every crash found, minimised) and fuzzes FUZZ_TEST_SECONDS more
@@ -12,6 +13,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_RUNS ?=
 FUZZ_TEST_SECONDS ?= 3
 FUZZ_JOBS_NICE ?= 19
+FUZZ_PARALLEL ?= 1
 FUZZ_HARNESSES := body_runs body_sweeps body_replace body_banks body_library request \
 	vehicle_json cycle bank_json cli_options
 FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=undefined
@@ -60,7 +62,7 @@ FUZZ_ONLY ?= $(FUZZ_HARNESSES)
 
 fuzz: deps fuzz-build
 	@FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_RUNS=$(FUZZ_RUNS) FUZZ_NICE=$(FUZZ_JOBS_NICE) \
-		sh tests/fuzz/run.sh long $(FUZZ_ONLY)
+		FUZZ_PARALLEL=$(FUZZ_PARALLEL) sh tests/fuzz/run.sh long $(FUZZ_ONLY)
 
 fuzz-test: fuzz-build
 	@FUZZ_SECONDS=$(FUZZ_TEST_SECONDS) FUZZ_NICE=0 sh tests/fuzz/run.sh replay $(FUZZ_HARNESSES)
