@@ -147,3 +147,36 @@ export function columnFormat(kind) {
   else if (kind === 'ratio') digits = 3;
   return (v) => (typeof v === 'number' ? fmt(v, digits) : v === null || v === undefined ? '–' : String(v));
 }
+
+/**
+ * What a view holds while it is shown, ended at once when it goes: `alive` (false after end, so
+ * that an answer arriving late draws nothing), `signal` (aborts its requests), and named timers
+ * (`later('poll', fn, ms)` replaces the pending one of that name; nothing is scheduled once
+ * ended). `end(then)` returns a view's destroy, which also runs `then` (its charts' teardown).
+ */
+export function whileShown() {
+  const ctrl = new AbortController();
+  const timers = new Map();
+  const shown = {
+    alive: true,
+    signal: ctrl.signal,
+    later(name, fn, ms) {
+      clearTimeout(timers.get(name));
+      if (shown.alive) timers.set(name, setTimeout(fn, ms));
+    },
+    cancel(name) {
+      clearTimeout(timers.get(name));
+      timers.delete(name);
+    },
+    end(then = () => {}) {
+      return () => {
+        shown.alive = false;
+        ctrl.abort();
+        for (const t of timers.values()) clearTimeout(t);
+        timers.clear();
+        then();
+      };
+    },
+  };
+  return shown;
+}

@@ -3,7 +3,8 @@
 // fully drive the commute), the difference chart against the table and the API's days, one
 // colour per run and dash-style legend keys, the unmanaged run marked everywhere, the inputs that
 // differ as columns, one number format per column, the table and picker kept in place when a run
-// is picked, a running run picked and followed live, and the PNG and CSV downloads.
+// is picked, a running run picked and followed live (and no longer polled once its pages are
+// left), and the PNG and CSV downloads.
 import { test, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
@@ -223,6 +224,25 @@ test('a running run can be picked and is followed live', async () => {
     assert.equal(await page.evaluate((lid) => document.querySelector(`#runs-table tr[data-id="${lid}"] td[data-key="actions"] button`).phevMark, live.id), 1,
       'in the live row, the cell of its buttons is kept while its progress changes');
     assert.match(await page.textContent('#compare-selected'), /\(1\)/);
+
+    // a view that is left stops its polls and requests: on the run's page (polled every second
+    // while it computes), then on the vehicles page, nothing asks for runs any more
+    const asked = [];
+    const onRequest = (rq) => { if (new URL(rq.url()).pathname.startsWith('/api/v1/runs')) asked.push(rq.url()); };
+    page.on('request', onRequest);
+    try {
+      await go(`#/runs/${live.id}`, '.detail-view[data-ready]');
+      const polls = () => asked.filter((u) => new URL(u).pathname === `/api/v1/runs/${live.id}`).length;
+      const first = polls();
+      for (let i = 0; i < 50 && polls() === first; i++) await page.waitForTimeout(100);
+      assert.ok(polls() > first, 'the run page polls the running run');
+      await go('#/vehicles', '#vehicle-form');
+      const before = asked.length;
+      await page.waitForTimeout(3500);
+      assert.deepEqual(asked.slice(before), [], 'no request for runs after the run pages were left');
+    } finally {
+      page.off('request', onRequest);
+    }
   } finally {
     await call('POST', `/runs/${live.id}/cancel`).catch(() => null);
   }

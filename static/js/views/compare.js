@@ -6,7 +6,7 @@
 // appended; every run has its own colour, and a run that did not fully drive its days (or the
 // unmanaged reference) is marked in every table row and legend.
 import { api, apiList, fetchDays } from '../api.js';
-import { h, clear, fmt, ratio, badge, progressBar, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, ratio, badge, progressBar, routeParams, setRouteParams, whileShown } from '../ui.js';
 import { chart, emptyChart, stackedBars, runStyles, lineSwatch, movingAverage, cumulative, COMPONENT } from '../charts.js';
 import { downloadBar, serverCsv } from '../download.js';
 import { runPicker } from '../picker.js';
@@ -42,12 +42,9 @@ export function compareView() {
     schema: [],
     currency: '',
   };
-  let alive = true;
+  const shown = whileShown();
   let charts = [];
   let chartKey = '';
-  let timer = null;
-  let listTimer = null;
-  const ctrl = new AbortController();
 
   const picker = runPicker({ id: 'compare-picker', styleOf: (rid) => (state.picked.includes(rid) ? styleOf(rid) : null), onToggle: (rid, on) => toggle(rid, on) });
   const search = h('input', { type: 'search', placeholder: 'filter runs', style: { width: '100%' }, oninput: () => picker.filter(search.value) });
@@ -339,7 +336,7 @@ export function compareView() {
   const pending = new Map(); // run id -> its days being fetched
   function daysOf(rid) {
     if (!pending.has(rid)) {
-      const p = fetchDays(rid, FIELDS, 1, null, ctrl.signal).then((c) => { if (!state.days.has(rid)) state.days.set(rid, c); return c; });
+      const p = fetchDays(rid, FIELDS, 1, null, shown.signal).then((c) => { if (!state.days.has(rid)) state.days.set(rid, c); return c; });
       p.catch(() => null).finally(() => pending.delete(rid));
       pending.set(rid, p);
     }
@@ -349,7 +346,7 @@ export function compareView() {
   let loadReq = 0;
   async function reload() {
     const mine = ++loadReq;
-    clearTimeout(timer);
+    shown.cancel('poll');
     if (!state.picked.length) { state.ratios = null; drawTable(); drawCharts(); return; }
     note.textContent = 'updating…';
     try {
@@ -365,17 +362,17 @@ export function compareView() {
       state.currency = (state.flats.get(baseId()) || {})['/prices/currency'] || '';
       await Promise.all([days.then(() => phase('data')), loadRatios().then(() => phase('compare')), schemaP]);
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       note.textContent = `Cannot load: ${e.message}`;
       return;
     }
-    if (!alive || mine !== loadReq) return;
+    if (!shown.alive || mine !== loadReq) return;
     note.textContent = '';
     drawTable();
     drawCharts();
     phase('drawn');
     await new Promise((res) => requestAnimationFrame(() => res()));
-    if (!alive || mine !== loadReq) return;
+    if (!shown.alive || mine !== loadReq) return;
     if (!el.dataset.ready) window.phevTimings.compare = { ms: performance.now() - t0, t0, phases, runs: state.picked.length, days: state.picked.map((rid) => state.days.get(rid).day.length) };
     el.dataset.ready = '1';
     el.dataset.picked = state.picked.join(',');
@@ -395,7 +392,7 @@ export function compareView() {
     const key = `${done.join(',')}|${base}`;
     if (state.ratios && state.ratios.key === key) return;
     try {
-      state.ratios = { key, res: await api('/compare', { query: { runs: done.join(','), baseline: base }, signal: ctrl.signal }) };
+      state.ratios = { key, res: await api('/compare', { query: { runs: done.join(','), baseline: base }, signal: shown.signal }) };
     } catch (e) {
       if (e.name === 'AbortError') throw e;
       state.ratios = null;
@@ -405,20 +402,20 @@ export function compareView() {
 
   /** Running runs: their object and new days, every POLL_MS, the table and charts updated in place. */
   function schedule() {
-    clearTimeout(timer);
-    if (state.picked.some((rid) => isActive(runById(rid) || {}))) timer = setTimeout(poll, POLL_MS);
+    shown.cancel('poll');
+    if (state.picked.some((rid) => isActive(runById(rid) || {}))) shown.later('poll', poll, POLL_MS);
   }
 
   async function poll() {
     const mine = loadReq;
     try {
       for (const rid of state.picked.filter((x) => isActive(runById(x) || {}))) {
-        const r = await api(`/runs/${encodeURIComponent(rid)}`, { signal: ctrl.signal });
+        const r = await api(`/runs/${encodeURIComponent(rid)}`, { signal: shown.signal });
         state.info.set(rid, r);
         const have = state.days.get(rid);
         const n = have ? have.day.length : 0;
         if ((r.days_done || 0) > n) {
-          const more = await fetchDays(rid, FIELDS, n + 1, null, ctrl.signal);
+          const more = await fetchDays(rid, FIELDS, n + 1, null, shown.signal);
           const cols = state.days.get(rid);
           if (cols) for (const k of Object.keys(cols)) cols[k].push(...more[k]);
         }
@@ -426,36 +423,36 @@ export function compareView() {
       }
       await loadRatios();
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       note.textContent = `Cannot update: ${e.message}`;
     }
-    if (!alive || mine !== loadReq) return;
+    if (!shown.alive || mine !== loadReq) return;
     drawTable();
     drawCharts();
     schedule();
   }
 
   async function refreshList() {
-    clearTimeout(listTimer);
+    shown.cancel('list');
     try {
       state.runs = await apiList('/runs');
       for (const r of state.runs) if (!state.picked.includes(r.id) || !isActive(state.info.get(r.id) || r)) state.info.set(r.id, r);
-      if (alive) picker.update(state.runs);
+      if (shown.alive) picker.update(state.runs);
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       picker.fail(`Cannot list runs: ${e.message}`);
     }
-    if (alive) listTimer = setTimeout(refreshList, LIST_POLL_MS);
+    if (shown.alive) shown.later('list', refreshList, LIST_POLL_MS);
   }
 
   // The picked runs' data is fetched at once (reload), the list for the picker beside it.
-  const schemaP = api('/presets', { signal: ctrl.signal }).then((p) => { state.schema = p.vehicle_schema || []; }).catch(() => null);
+  const schemaP = api('/presets', { signal: shown.signal }).then((p) => { state.schema = p.vehicle_schema || []; }).catch(() => null);
   (async () => {
     const listP = apiList('/runs').then((runs) => { state.runs = runs; for (const r of runs) if (!state.info.has(r.id)) state.info.set(r.id, r); });
     for (const rid of state.picked) daysOf(rid).catch(() => null);
     // runs named in the address that cannot be read (deleted, private) are dropped
     const named = await Promise.all(state.picked.map((rid) => api(`/runs/${encodeURIComponent(rid)}`).then((run) => { state.info.set(rid, run); return rid; }, () => null)));
-    if (!alive) return;
+    if (!shown.alive) return;
     state.picked = named.filter(Boolean);
     if (!state.picked.includes(state.baseline)) state.baseline = state.picked[0] || '';
     drawBaseline();
@@ -463,16 +460,16 @@ export function compareView() {
     try {
       await listP;
     } catch (e) {
-      if (alive) picker.fail(`Cannot list runs: ${e.message}`);
+      if (shown.alive) picker.fail(`Cannot list runs: ${e.message}`);
       return;
     }
-    if (!alive) return;
+    if (!shown.alive) return;
     phase('list');
     picker.update(state.runs);
-    listTimer = setTimeout(refreshList, LIST_POLL_MS);
+    shown.later('list', refreshList, LIST_POLL_MS);
   })();
 
-  return { el, destroy() { alive = false; ctrl.abort(); clearTimeout(timer); clearTimeout(listTimer); destroyCharts(); } };
+  return { el, destroy: shown.end(destroyCharts) };
 }
 
 const chartNames = { batt: 'battery', fc: 'fuelcell', cost: 'daily-cost', cum: 'cumulative', diff: 'difference' };

@@ -3,7 +3,7 @@
 // The days come in one request limited to the plotted fields; while the run computes, the run is
 // polled and only the new days are fetched and appended.
 import { api, fetchDays, ApiError } from '../api.js';
-import { h, clear, fmt, money, badge, progressBar, duration, when, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, money, badge, progressBar, duration, when, routeParams, setRouteParams, whileShown } from '../ui.js';
 import { chart, emptyChart, COMPONENT, movingAverage, cumulative, stack, strategyColor, STRATEGY } from '../charts.js';
 import { drawDayProfile, hasProfile, profileNote as dayNote } from '../profile.js';
 import { isMine, isActive, runProgress, runVehicle, runSource, runTeam, runInputs, currencyOf, runCaveat } from '../model.js';
@@ -21,11 +21,9 @@ export function detailView(id) {
   window.phevTimings = window.phevTimings || {};
   const params = routeParams();
   const state = { run: null, cols: null, ma: Number(params.get('ma')) || 30, profileDay: Number(params.get('day')) || null, currency: '' };
-  let alive = true;
-  let timer = null;
+  const shown = whileShown();
   let charts = [];
   let profileCharts = [];
-  const ctrl = new AbortController();
 
   const title = h('h1', null, id);
   const headBadges = h('span', { class: 'status' });
@@ -296,11 +294,11 @@ export function detailView(id) {
     if (!day) { emptyChart(panels.profile.body, 'No kept day yet.'); return; }
     profileNote.textContent = 'loading…';
     try {
-      const res = await api(`/runs/${encodeURIComponent(id)}/days/${day}`, { signal: ctrl.signal });
-      if (!alive || mine !== profileReq) return;
+      const res = await api(`/runs/${encodeURIComponent(id)}/days/${day}`, { signal: shown.signal });
+      if (!shown.alive || mine !== profileReq) return;
       drawProfile(res && (res.day !== undefined ? res : res.item || res));
     } catch (e) {
-      if (!alive || e.name === 'AbortError' || mine !== profileReq) return;
+      if (!shown.alive || e.name === 'AbortError' || mine !== profileReq) return;
       dropProfile();
       emptyChart(panels.profile.body, e instanceof ApiError && e.status === 404 ? `Day ${day} has not been computed.` : `Cannot load day ${day}: ${e.message}`);
       profileNote.textContent = '';
@@ -330,23 +328,23 @@ export function detailView(id) {
   }
 
   async function loadDays(from) {
-    const cols = await fetchDays(id, DAY_FIELDS, from, null, ctrl.signal);
+    const cols = await fetchDays(id, DAY_FIELDS, from, null, shown.signal);
     if (!state.cols || from === 1) { state.cols = cols; return cols.day.length; }
     for (const k of Object.keys(state.cols)) state.cols[k].push(...cols[k]);
     return cols.day.length;
   }
 
   async function poll() {
-    clearTimeout(timer);
-    if (!alive) return;
+    shown.cancel('poll');
+    if (!shown.alive) return;
     try {
-      const r = await api(`/runs/${encodeURIComponent(id)}`, { signal: ctrl.signal });
-      if (!alive) return;
+      const r = await api(`/runs/${encodeURIComponent(id)}`, { signal: shown.signal });
+      if (!shown.alive) return;
       const had = state.cols ? state.cols.day.length : 0;
       state.run = r;
       if ((r.days_done || 0) > had) {
         const got = await loadDays(had + 1);
-        if (!alive) return;
+        if (!shown.alive) return;
         if (got > 0) {
           updateDays();
           if (!state.profileDay) state.profileDay = profileDays()[0] || null;
@@ -355,11 +353,11 @@ export function detailView(id) {
       }
       fillDaySelect();
       drawHead();
-      if (isActive(r)) timer = setTimeout(poll, POLL_MS);
+      if (isActive(r)) shown.later('poll', poll, POLL_MS);
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       showError(e);
-      timer = setTimeout(poll, POLL_MS * 5);
+      shown.later('poll', poll, POLL_MS * 5);
     }
   }
 
@@ -367,15 +365,15 @@ export function detailView(id) {
     try {
       // The run (with its frozen inputs, for the currency and the kept days), its days and the
       // first kept day's profile, in parallel.
-      const r = await api(`/runs/${encodeURIComponent(id)}`, { query: { snapshot: 1 }, signal: ctrl.signal });
-      if (!alive) return;
+      const r = await api(`/runs/${encodeURIComponent(id)}`, { query: { snapshot: 1 }, signal: shown.signal });
+      if (!shown.alive) return;
       const hasDays = (r.days_done || 0) >= 1;
       if (!state.profileDay && hasDays) state.profileDay = 1;
       if (state.profileDay > (r.days_done || 0)) state.profileDay = hasDays ? 1 : null;
       const profP = hasDays ? loadProfile() : Promise.resolve();
       if (hasDays) await loadDays(1);
       else state.cols = emptyCols();
-      if (!alive) return;
+      if (!shown.alive) return;
       mark('data');
       state.run = r;
       state.currency = currencyOf(r, null);
@@ -394,12 +392,12 @@ export function detailView(id) {
       await profP;
       mark('profile');
       await new Promise((res) => requestAnimationFrame(() => res()));
-      if (!alive) return;
+      if (!shown.alive) return;
       window.phevTimings.detail = { ms: performance.now() - t0, t0, days: state.cols.day.length, id, phases };
       el.dataset.ready = '1';
-      if (isActive(r)) timer = setTimeout(poll, POLL_MS);
+      if (isActive(r)) shown.later('poll', poll, POLL_MS);
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       if (e instanceof ApiError && e.status === 404) {
         clear(el).append(h('div', { class: 'empty-state' }, `No run ${id} (it may have been deleted, or belong to another team and not be shared). `,
           h('a', { href: '#/runs' }, 'Back to runs')));
@@ -410,13 +408,10 @@ export function detailView(id) {
   start();
   return {
     el,
-    destroy() {
-      alive = false;
-      ctrl.abort();
-      clearTimeout(timer);
+    destroy: shown.end(() => {
       destroyCharts();
       dropProfile();
-    },
+    }),
   };
 }
 

@@ -3,7 +3,7 @@
 // speed trace beside the seed's; uploading a cycle (CSV, previewed before it is sent, then the
 // API's figures) and generating a bank on a worker (POST /banks, followed to done).
 import { api, apiList, ApiError } from '../api.js';
-import { h, clear, add, fmt, loading, duration, routeParams, setRouteParams, when } from '../ui.js';
+import { h, clear, add, fmt, loading, duration, routeParams, setRouteParams, when, whileShown } from '../ui.js';
 import { chart, emptyChart } from '../charts.js';
 import { field, numberOf, postForm } from '../form.js';
 import { parseCsv } from '../csv.js';
@@ -26,9 +26,8 @@ export function libraryView() {
   const state = { cycles: [], banks: [], sel: params.get('cycle') ? { kind: 'cycle', id: params.get('cycle') }
     : params.get('bank') ? { kind: 'bank', id: params.get('bank'), index: Number(params.get('index')) || 0 } : null,
   figure: params.get('figure') || 'mean_speed_kmh' };
-  let alive = true;
+  const shown = whileShown();
   let charts = [];
-  const ctrl = new AbortController();
   const list = h('div', { class: 'list', id: 'library-list' }, loading('cycles and banks'));
   const detail = h('div', { id: 'library-detail' }, loading());
   if (params.get('new') === 'cycle' || params.get('new') === 'bank') state.sel = { kind: params.get('new') === 'cycle' ? 'upload' : 'generate', id: '' };
@@ -78,14 +77,14 @@ export function libraryView() {
     detail.append(loading());
     try {
       if (state.sel.kind === 'cycle') {
-        const c = await api(`/cycles/${encodeURIComponent(state.sel.id)}`, { query: { samples: 1 }, signal: ctrl.signal });
-        if (alive && mine === req) showCycle(c);
+        const c = await api(`/cycles/${encodeURIComponent(state.sel.id)}`, { query: { samples: 1 }, signal: shown.signal });
+        if (shown.alive && mine === req) showCycle(c);
       } else {
-        const b = await api(`/banks/${encodeURIComponent(state.sel.id)}`, { query: { cycles: 1 }, signal: ctrl.signal });
-        if (alive && mine === req) await showBank(b, mine);
+        const b = await api(`/banks/${encodeURIComponent(state.sel.id)}`, { query: { cycles: 1 }, signal: shown.signal });
+        if (shown.alive && mine === req) await showBank(b, mine);
       }
     } catch (e) {
-      if (!alive || e.name === 'AbortError' || mine !== req) return;
+      if (!shown.alive || e.name === 'AbortError' || mine !== req) return;
       clear(detail).append(h('p', { class: 'error-text' }, e instanceof ApiError && e.status === 404 ? `Not found: ${state.sel.id}` : e.message));
     }
   }
@@ -173,10 +172,10 @@ export function libraryView() {
       if (!count || (b.status && b.status !== 'done')) { clear(traceBox); return; }
       try {
         const [cy, seed] = await Promise.all([
-          api(`/banks/${encodeURIComponent(b.id)}/cycles/${state.sel.index}`, { signal: ctrl.signal }),
-          seedSpeeds ? Promise.resolve(null) : api(`/cycles/${encodeURIComponent(b.seed_cycle)}`, { query: { samples: 1 }, signal: ctrl.signal }).catch(() => null),
+          api(`/banks/${encodeURIComponent(b.id)}/cycles/${state.sel.index}`, { signal: shown.signal }),
+          seedSpeeds ? Promise.resolve(null) : api(`/cycles/${encodeURIComponent(b.seed_cycle)}`, { query: { samples: 1 }, signal: shown.signal }).catch(() => null),
         ]);
-        if (!alive || my !== cycleReq || mine !== req) return;
+        if (!shown.alive || my !== cycleReq || mine !== req) return;
         if (seed) seedSpeeds = seed.speed_kmh || null;
         cycleStats = cy.stats || null;
         drawStats();
@@ -193,7 +192,7 @@ export function libraryView() {
         traceBox = p2;
         trace = charts[charts.length - 1];
       } catch (e) {
-        if (!alive || e.name === 'AbortError') return;
+        if (!shown.alive || e.name === 'AbortError') return;
         clear(traceBox).append(h('p', { class: 'error-text' }, `cycle ${state.sel.index}: ${e.message}`));
       }
     }
@@ -224,7 +223,7 @@ export function libraryView() {
   /** Reloads the lists and shows `sel` (after an upload or a generated bank). */
   async function reloadAndShow(sel) {
     await loadLists();
-    if (!alive) return;
+    if (!shown.alive) return;
     state.sel = sel;
     sync();
     drawList();
@@ -325,7 +324,7 @@ export function libraryView() {
         if (b.status === 'done') { reloadAndShow({ kind: 'bank', id: b.id, index: 0 }); return; }
         if (b.status === 'failed' || b.status === 'cancelled') { clear(progress, h('span', { class: 'error-text' }, `${b.id} ${b.status}: ${b.error || ''}`)); return; }
         await new Promise((r) => setTimeout(r, 500));
-        if (!alive || !form.isConnected) return;
+        if (!shown.alive || !form.isConnected) return;
         try { b = await api(`/banks/${encodeURIComponent(b.id)}`); } catch (e) { clear(progress, h('span', { class: 'error-text' }, e.message)); return; }
       }
     }
@@ -335,7 +334,7 @@ export function libraryView() {
 
   async function loadLists() {
     const [presets, cycles, banks] = await Promise.all([
-      state.presets ? state.presets : api('/presets', { signal: ctrl.signal }),
+      state.presets ? state.presets : api('/presets', { signal: shown.signal }),
       apiList('/cycles').catch(() => []),
       apiList('/banks').catch(() => []),
     ]);
@@ -351,17 +350,17 @@ export function libraryView() {
   (async () => {
     try {
       await loadLists();
-      if (!alive) return;
+      if (!shown.alive) return;
       if (!state.sel && state.cycles.length) state.sel = { kind: 'cycle', id: state.cycles[0].id || state.cycles[0].name };
       drawList();
       show();
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       clear(list, h('p', { class: 'error-text' }, e.message));
     }
   })();
 
-  return { el, destroy() { alive = false; ctrl.abort(); destroyCharts(); } };
+  return { el, destroy: shown.end(destroyCharts) };
 }
 
 function card(k, v, unit, key) {

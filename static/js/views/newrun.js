@@ -1,6 +1,6 @@
 // New run: a form over the presets and the team's vehicles, prices, cycles and banks; posts to
 // POST /runs and shows the API's validation errors next to the field their JSON pointer names.
-import { h, clear, fmt } from '../ui.js';
+import { h, clear, fmt, whileShown } from '../ui.js';
 import { STRATEGY } from '../charts.js';
 import { field, formInputs, numberOf, postForm } from '../form.js';
 import { STRATEGY_PARAMS as ALL_STRATEGY_PARAMS, dpParams } from '../params.js';
@@ -15,19 +15,19 @@ export function newRunView() {
       h('span', { class: 'muted' }, 'A lifetime run: days repeated until the battery or the fuel cell reaches end of life, or the day limit.')));
   const body = h('div', null, h('p', { class: 'muted' }, 'Loading presets and the team\u2019s inputs…'));
   el.append(body);
-  let alive = true;
+  const shown = whileShown();
 
   formInputs().then((inputs) => {
-    if (!alive) return;
+    if (!shown.alive) return;
     clear(body);
     body.append(buildForm(inputs));
   }).catch((e) => {
-    if (!alive) return;
+    if (!shown.alive) return;
     clear(body);
     body.append(h('p', { class: 'error-text' }, `Cannot load the inputs: ${e.message}`));
   });
 
-  return { el, destroy() { alive = false; } };
+  return { el, destroy: shown.end() };
 }
 
 function num(id, opts = {}) {

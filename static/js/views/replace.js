@@ -2,7 +2,7 @@
 // whenever delta_b reaches each threshold; the lifetime cost per component and in total, with and
 // without the forfeited remaining life of the packs taken out early, against the threshold.
 import { api, apiList, ApiError } from '../api.js';
-import { h, clear, fmt, badge, progressBar, duration, loading, columnFormat, when, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, badge, progressBar, duration, loading, columnFormat, when, routeParams, setRouteParams, whileShown } from '../ui.js';
 import { downloadBar, serverCsv } from '../download.js';
 import { etaTracker } from '../model.js';
 import { executorSelect, slurmStatus } from '../slurm.js';
@@ -14,8 +14,7 @@ const POLL_MS = 1500;
 export function replaceView() {
   const params = routeParams();
   const state = { studies: [], selected: params.get('id') || '', study: null, presets: null, currency: '' };
-  let alive = true;
-  let timer = null;
+  const shown = whileShown();
   let charts = [];
 
   const list = h('div', { class: 'list', id: 'replace-list' }, loading('studies'));
@@ -130,20 +129,20 @@ export function replaceView() {
   }
 
   async function loadStudy() {
-    clearTimeout(timer);
+    shown.cancel('poll');
     const id = state.selected;
     if (!id) { drawStudy(); return; }
     try {
       const s = await api(`/replace-studies/${encodeURIComponent(id)}`);
-      if (!alive || id !== state.selected) return;
+      if (!shown.alive || id !== state.selected) return;
       state.study = s;
       drawStudy();
       const i = state.studies.findIndex((x) => x.id === s.id);
       if (i >= 0 && state.studies[i].status !== s.status) { state.studies[i] = { ...state.studies[i], status: s.status }; drawList(); }
-      if (s.status === 'queued' || s.status === 'running') timer = setTimeout(loadStudy, POLL_MS);
+      if (s.status === 'queued' || s.status === 'running') shown.later('poll', loadStudy, POLL_MS);
       else el.dataset.ready = '1';
     } catch (e) {
-      if (!alive) return;
+      if (!shown.alive) return;
       state.study = null;
       drawStudy();
       emptyChart(chartBody, e instanceof ApiError && e.status === 404 ? `No study ${id}.` : `Cannot load ${id}: ${e.message}`);
@@ -158,20 +157,20 @@ export function replaceView() {
       clear(list, h('div', { class: 'item error-text' }, `Cannot list studies: ${e.message}`));
       return;
     }
-    if (!alive) return;
+    if (!shown.alive) return;
     if (!state.selected && state.studies.length) { state.selected = state.studies[0].id; sync(); }
     drawList();
   }
 
   Promise.all([api('/presets'), apiList('/vehicles').catch(() => []), apiList('/cycles').catch(() => [])]).then(([presets, vehicles, cycles]) => {
-    if (!alive) return;
+    if (!shown.alive) return;
     state.presets = presets;
     const ps = (presets.prices || []).find((p) => p.name === 'default');
     state.currency = (ps && ps.prices && ps.prices.currency) || '';
     clear(formBox, studyForm(presets, vehicles, cycles, (s) => { state.studies.unshift(s); select(s.id); }));
-  }).catch((e) => { if (alive) clear(formBox, h('p', { class: 'error-text' }, `Cannot load the presets: ${e.message}`)); });
+  }).catch((e) => { if (shown.alive) clear(formBox, h('p', { class: 'error-text' }, `Cannot load the presets: ${e.message}`)); });
   loadList().then(loadStudy);
-  return { el, destroy() { alive = false; clearTimeout(timer); destroyCharts(); } };
+  return { el, destroy: shown.end(destroyCharts) };
 }
 
 function studyForm(presets, vehicles, cycles, onCreated) {

@@ -3,7 +3,7 @@
 // that differs between the listed runs (their frozen snapshots, as the compare view's). The table
 // is updated in place: a poll or a tick leaves unchanged rows (and the pointer on them) alone.
 import { api, apiList } from '../api.js';
-import { h, clear, badge, progressBar, duration, loading, routeParams, setRouteParams, actionButton as uiActionButton } from '../ui.js';
+import { h, clear, badge, progressBar, duration, loading, routeParams, setRouteParams, actionButton as uiActionButton, whileShown } from '../ui.js';
 import { strategyColor } from '../charts.js';
 import { dataTable } from '../table.js';
 import { runTeam, isMine, runVehicle, runSource, isActive, runProgress, lifeDays, totalCost, runCaveat } from '../model.js';
@@ -27,8 +27,7 @@ export function runsView() {
     sort: params.get('sort') ? { key: params.get('sort').replace(/^-/, ''), dir: params.get('sort').startsWith('-') ? -1 : 1 } : null,
   };
   for (const k of FILTERS) state[k] = params.get(k) || '';
-  let timer = null;
-  let alive = true;
+  const shown = whileShown();
 
   const search = h('input', { type: 'search', placeholder: 'Filter name, team, vehicle, cycle, tag…', value: state.q,
     oninput: () => { state.q = search.value; sync(); draw(); } });
@@ -189,13 +188,13 @@ export function runsView() {
     const need = visible().filter((r) => !state.flats.has(r.id));
     for (let i = 0; i < need.length; i += 6) {
       await Promise.all(need.slice(i, i + 6).map((r) => runSnapshot(r.id, r).then((s) => state.flats.set(r.id, flatParams(r, s))).catch(() => null)));
-      if (!alive || mine !== paramsReq) return;
+      if (!shown.alive || mine !== paramsReq) return;
     }
     if (need.length) draw();
   }
 
   async function refresh() {
-    clearTimeout(timer);
+    shown.cancel('poll');
     try {
       state.runs = await apiList('/runs');
       state.error = null;
@@ -203,14 +202,14 @@ export function runsView() {
       state.error = e.message;
     }
     state.loaded = true;
-    if (!alive) return;
+    if (!shown.alive) return;
     draw();
     loadParams();
     const active = state.runs.some(isActive);
-    timer = setTimeout(refresh, active ? POLL_ACTIVE_MS : POLL_IDLE_MS);
+    shown.later('poll', refresh, active ? POLL_ACTIVE_MS : POLL_IDLE_MS);
   }
 
   draw();
   refresh();
-  return { el, destroy() { alive = false; clearTimeout(timer); } };
+  return { el, destroy: shown.end() };
 }

@@ -4,7 +4,7 @@
 // every strategy, and that cell's day (power split and SOC over the drive) for the strategy in
 // view, recomputed by the service. While the sweep computes it is polled and the cells fill in.
 import { api, ApiError } from '../api.js';
-import { h, clear, fmt, badge, progressBar, duration, when, routeParams, setRouteParams } from '../ui.js';
+import { h, clear, fmt, badge, progressBar, duration, when, routeParams, setRouteParams, whileShown } from '../ui.js';
 import { STRATEGY, strategyColor, emptyChart } from '../charts.js';
 import { drawDayProfile, hasProfile, profileNote } from '../profile.js';
 import { heatmap, tick } from '../heatmap.js';
@@ -52,13 +52,11 @@ export function sweepView(id) {
     fixed: {}, selected: null, cellsDone: -1, cellParam: params.has('cell') ? Number(params.get('cell')) : null,
   };
   for (const [k, v] of params) if (k.startsWith('f.')) state.fixed[k.slice(2)] = Number(v);
-  let alive = true;
-  let timer = null;
+  const shown = whileShown();
   let maps = [];
   let dayCharts = [];
   let dayKey = '';
   let dayReq = 0;
-  const ctrl = new AbortController();
 
   const title = h('h1', null, id);
   const headBadges = h('span', { class: 'status' });
@@ -418,8 +416,8 @@ export function sweepView(id) {
     dayNote.textContent = 'computing…';
     const where = axes().map((a) => `${axisInfo(a.name).label} ${tick(a.values[sel[a.name]])}`).join(', ');
     try {
-      const res = await api(`/sweeps/${encodeURIComponent(id)}/cells/${index}`, { signal: ctrl.signal });
-      if (!alive || mine !== dayReq) return;
+      const res = await api(`/sweeps/${encodeURIComponent(id)}/cells/${index}`, { signal: shown.signal });
+      if (!shown.alive || mine !== dayReq) return;
       const d = res && res.day;
       dayTitle.textContent = `${state.strategy} day at ${where}`;
       if (!hasProfile(d)) { dayNote.textContent = ''; emptyChart(dayBody, 'This day has no drive to show.'); return; }
@@ -428,7 +426,7 @@ export function sweepView(id) {
       dayCharts = drawDayProfile(dayBody, daySoc, d, `cell-day-${id}`, [`/sweeps/${encodeURIComponent(id)}/cells/${index}`]);
       dayBox.dataset.index = String(index);
     } catch (e) {
-      if (!alive || e.name === 'AbortError' || mine !== dayReq) return;
+      if (!shown.alive || e.name === 'AbortError' || mine !== dayReq) return;
       dayKey = '';
       dayNote.textContent = '';
       emptyChart(dayBody, e instanceof ApiError && e.status === 503 ? 'The service is busy computing other cell days; click again in a moment.'
@@ -472,7 +470,7 @@ export function sweepView(id) {
   }
 
   async function loadCells() {
-    const res = await api(`/sweeps/${encodeURIComponent(id)}/cells`, { signal: ctrl.signal });
+    const res = await api(`/sweeps/${encodeURIComponent(id)}/cells`, { signal: shown.signal });
     state.cells = (res && res.cells) || [];
     state.byIndex = [];
     for (const c of state.cells) state.byIndex[c.index] = c;
@@ -481,7 +479,7 @@ export function sweepView(id) {
 
   async function loadBounds() {
     try {
-      const res = await api(`/sweeps/${encodeURIComponent(id)}/bounds`, { signal: ctrl.signal });
+      const res = await api(`/sweeps/${encodeURIComponent(id)}/bounds`, { signal: shown.signal });
       state.bounds = (res && res.bounds) || [];
     } catch (e) {
       if (e.name === 'AbortError') throw e;
@@ -498,7 +496,7 @@ export function sweepView(id) {
     if (p) v = p;
     else if (name) {
       try {
-        v = await api(`/vehicles/${encodeURIComponent(name)}`, { signal: ctrl.signal });
+        v = await api(`/vehicles/${encodeURIComponent(name)}`, { signal: shown.signal });
       } catch (e) { if (e.name === 'AbortError') throw e; }
     }
     if (v && v.vehicle && v.vehicle.battery) {
@@ -512,46 +510,46 @@ export function sweepView(id) {
   }
 
   async function poll() {
-    clearTimeout(timer);
-    if (!alive) return;
+    shown.cancel('poll');
+    if (!shown.alive) return;
     try {
-      const s = await api(`/sweeps/${encodeURIComponent(id)}`, { signal: ctrl.signal });
-      if (!alive) return;
+      const s = await api(`/sweeps/${encodeURIComponent(id)}`, { signal: shown.signal });
+      if (!shown.alive) return;
       const axesBefore = JSON.stringify(axes());
       state.sweep = { ...s, axes: s.axes || axes() };
       if ((s.cells_done || 0) !== state.cellsDone || !isActiveSweep(s)) {
         state.cellsDone = s.cells_done || 0;
         await loadCells();
         if (s.bounds_ready && !state.bounds) { await loadBounds(); drawBounds(); }
-        if (!alive) return;
+        if (!shown.alive) return;
         if (JSON.stringify(axes()) !== axesBefore) { settle(); drawControls(); }
         drawMaps();
         drawCell();
       }
       drawHead();
-      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) timer = setTimeout(poll, POLL_MS);
+      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) shown.later('poll', poll, POLL_MS);
       else el.dataset.ready = '1';
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       showError(e);
-      timer = setTimeout(poll, POLL_MS * 5);
+      shown.later('poll', poll, POLL_MS * 5);
     }
   }
 
   async function start() {
     try {
       const [s, presets] = await Promise.all([
-        api(`/sweeps/${encodeURIComponent(id)}`, { signal: ctrl.signal }),
-        api('/presets', { signal: ctrl.signal }),
+        api(`/sweeps/${encodeURIComponent(id)}`, { signal: shown.signal }),
+        api('/presets', { signal: shown.signal }),
       ]);
-      if (!alive) return;
+      if (!shown.alive) return;
       state.sweep = s;
       state.presets = presets;
       await vehicleInfo();
       await loadCells();
       state.cellsDone = s.cells_done || 0;
       if (s.bounds_ready) await loadBounds();
-      if (!alive) return;
+      if (!shown.alive) return;
       settle();
       if (state.cellParam !== null) state.selected = axesOfIndex(state.cellParam);
       syncUrl();
@@ -561,10 +559,10 @@ export function sweepView(id) {
       drawCell();
       drawBounds();
       loadCellDay();
-      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) timer = setTimeout(poll, POLL_MS);
+      if (isActiveSweep(s) || (s.bounds_requested && !s.bounds_ready && s.status === 'done')) shown.later('poll', poll, POLL_MS);
       else el.dataset.ready = '1';
     } catch (e) {
-      if (!alive || e.name === 'AbortError') return;
+      if (!shown.alive || e.name === 'AbortError') return;
       if (e instanceof ApiError && e.status === 404) {
         clear(el, h('div', { class: 'empty-state' }, `No sweep ${id} (it may have been deleted, or belong to another team). `,
           h('a', { href: '#/sweeps' }, 'Back to sweeps')));
@@ -575,12 +573,9 @@ export function sweepView(id) {
   start();
   return {
     el,
-    destroy() {
-      alive = false;
-      ctrl.abort();
-      clearTimeout(timer);
+    destroy: shown.end(() => {
       destroyMaps();
       dropDay();
-    },
+    }),
   };
 }

@@ -3,7 +3,7 @@
 // strategies, axes over prices and component sizes (ranges start:stop:step or lists), the horizon
 // and optional battery:H2 ratio bounds; the API's validation errors are shown at their fields.
 import { api, apiList } from '../api.js';
-import { h, clear, fmt, badge, progressBar, duration, loading, when, actionButton as uiActionButton } from '../ui.js';
+import { h, clear, fmt, badge, progressBar, duration, loading, when, actionButton as uiActionButton, whileShown } from '../ui.js';
 import { etaTracker } from '../model.js';
 import { STRATEGY, strategyColor } from '../charts.js';
 import { field, formInputs, numberOf, postForm } from '../form.js';
@@ -38,8 +38,7 @@ export function axisLabel(key, currency) {
 export function sweepsView() {
   const state = { sweeps: [], error: null, loaded: false };
   const etas = new Map(); // sweep id -> time-left estimator
-  let timer = null;
-  let alive = true;
+  const shown = whileShown();
   const count = h('span', { class: 'muted' });
   const tbody = h('tbody');
   const msg = h('div');
@@ -102,7 +101,7 @@ export function sweepsView() {
   }
 
   async function refresh() {
-    clearTimeout(timer);
+    shown.cancel('poll');
     try {
       state.sweeps = await apiList('/sweeps');
       state.error = null;
@@ -110,14 +109,14 @@ export function sweepsView() {
       state.error = e.message;
     }
     state.loaded = true;
-    if (!alive) return;
+    if (!shown.alive) return;
     draw();
-    timer = setTimeout(refresh, state.sweeps.some(isActiveSweep) ? POLL_ACTIVE_MS : POLL_IDLE_MS);
+    shown.later('poll', refresh, state.sweeps.some(isActiveSweep) ? POLL_ACTIVE_MS : POLL_IDLE_MS);
   }
 
   draw();
   refresh();
-  return { el, destroy() { alive = false; clearTimeout(timer); } };
+  return { el, destroy: shown.end() };
 }
 
 export function isActiveSweep(s) {
@@ -163,15 +162,15 @@ export function newSweepView() {
       h('span', { class: 'muted' }, 'every combination of the axes\u2019 values, for each strategy: one optimised day per cell (projected life = 1 / daily wear), or a full lifetime')));
   const body = h('div', null, h('p', { class: 'muted' }, 'Loading presets and the team\u2019s inputs…'));
   el.append(body);
-  let alive = true;
+  const shown = whileShown();
   formInputs().then((inputs) => {
-    if (!alive) return;
+    if (!shown.alive) return;
     clear(body, buildForm(inputs));
   }).catch((e) => {
-    if (!alive) return;
+    if (!shown.alive) return;
     clear(body, h('p', { class: 'error-text' }, `Cannot load the inputs: ${e.message}`));
   });
-  return { el, destroy() { alive = false; } };
+  return { el, destroy: shown.end() };
 }
 
 function num(id, opts = {}) {

@@ -3,7 +3,7 @@
 // (POST /vehicles) with the API's validation error shown at the field its JSON pointer names, or
 // take it away as a vehicle file for `phevlife --vehicle`; the same for price sets (POST /prices).
 import { api, apiList } from '../api.js';
-import { h, clear, add, loading, when, routeParams, setRouteParams, actionButton } from '../ui.js';
+import { h, clear, add, loading, when, routeParams, setRouteParams, actionButton, whileShown } from '../ui.js';
 import { field, numberOf, postForm } from '../form.js';
 import { saveBlob } from '../download.js';
 import { PRICE_FIELDS } from '../params.js';
@@ -15,7 +15,7 @@ const GROUPS = [
 export function vehiclesView() {
   const params = routeParams();
   const state = { presets: null, vehicles: [], prices: [], from: params.get('from') || '', pricesFrom: params.get('prices') || '' };
-  let alive = true;
+  const shown = whileShown();
   const list = h('div', { class: 'list', id: 'vehicles-list' }, loading('vehicles and prices'));
   const editor = h('div', { id: 'vehicle-editor' }, loading('the vehicle schema'));
   const pricesBox = h('div', { id: 'prices-editor' });
@@ -67,10 +67,10 @@ export function vehiclesView() {
     clear(editor, loading('the vehicle'));
     let start;
     try { start = await startVehicle(state.from); } catch (e) {
-      if (alive && mine === editReq) clear(editor, h('p', { class: 'error-text' }, `Cannot load ${state.from}: ${e.message}`));
+      if (shown.alive && mine === editReq) clear(editor, h('p', { class: 'error-text' }, `Cannot load ${state.from}: ${e.message}`));
       return;
     }
-    if (!alive || mine !== editReq) return;
+    if (!shown.alive || mine !== editReq) return;
     clear(editor, vehicleForm(state.presets.vehicle_schema || [], start, state.from, (res) => {
       state.from = res.id;
       sync();
@@ -91,7 +91,7 @@ export function vehiclesView() {
 
   async function reloadLists() {
     const [vehicles, prices] = await Promise.all([apiList('/vehicles').catch(() => []), apiList('/prices').catch(() => [])]);
-    if (!alive) return;
+    if (!shown.alive) return;
     state.vehicles = vehicles;
     state.prices = prices;
     drawList();
@@ -102,10 +102,10 @@ export function vehiclesView() {
       state.presets = await api('/presets');
       await reloadLists();
     } catch (e) {
-      if (alive) clear(list, h('p', { class: 'error-text' }, `Cannot load the presets: ${e.message}`));
+      if (shown.alive) clear(list, h('p', { class: 'error-text' }, `Cannot load the presets: ${e.message}`));
       return;
     }
-    if (!alive) return;
+    if (!shown.alive) return;
     if (!state.from) state.from = (state.presets.vehicles || [])[0].name;
     if (!state.pricesFrom) state.pricesFrom = (state.presets.prices || [])[0].name;
     drawList();
@@ -113,7 +113,7 @@ export function vehiclesView() {
     drawPrices();
   })();
 
-  return { el, destroy() { alive = false; } };
+  return { el, destroy: shown.end() };
 }
 
 const idOf = (path) => `veh${path.replace(/\//g, '-')}`;
