@@ -53,22 +53,25 @@ static char *line(char **p) {
 
 /* A request the fixture's resources answer with 200: the harness checks at start-up that such
  * requests pass every check in front of their handlers (the body harnesses once did not). */
-static void expect_ok(const char *path, const char *const *args) {
+static void expect(const char *method, const char *path, const char *const *args, int want,
+                   const char *why) {
     size_t n;
     char *target = fuzz_expand(path, strlen(path), &n), *token = fuzz_expand("{token}", 7, &n);
     char auth[128];
     snprintf(auth, sizeof auth, "Bearer %s", token);
     const char *headers[] = {"Authorization", auth, NULL};
-    int status = fuzz_request("GET", target, args, headers, "", 0);
-    if (status != 200) {
-        fprintf(stderr,
-                "fuzz_request: GET %s answered %d, not 200: the inputs would not reach "
-                "the handlers\n",
-                target, status);
+    int status = fuzz_request(method, target, args, headers, "", 0);
+    if (status != want) {
+        fprintf(stderr, "fuzz_request: %s %s answered %d, not %d: %s\n", method, target, status,
+                want, why);
         abort();
     }
     free(target);
     free(token);
+}
+
+static void expect_ok(const char *path, const char *const *args) {
+    expect("GET", path, args, 200, "the inputs would not reach the handlers");
 }
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
@@ -80,6 +83,9 @@ int LLVMFuzzerInitialize(int *argc, char ***argv) {
     expect_ok("/api/v1/runs/{run}/days", days);
     expect_ok("/api/v1/sweeps/{sweep}/cells", NULL);
     expect_ok("/api/v1/banks/{bank}", NULL);
+    /* an input that deletes the run must not take it from the inputs after it */
+    expect("DELETE", "/api/v1/runs/{run}", NULL, 204, "the fixture's run cannot be deleted");
+    expect("GET", "/api/v1/runs/{run}", NULL, 200, "the store was not put back after a delete");
     return 0;
 }
 

@@ -21,7 +21,7 @@
 #define ADMIN_TOKEN "fuzz-admin-token-0123456789abcdef"
 
 static phev_server g_srv;
-static char g_dir[256], g_db[320];
+static char g_dir[256], g_db[320], g_pristine[340];
 static char g_token[PHEV_TOKEN_MAX];
 /* the placeholders and what they stand for now */
 static const char *const g_names[] = {"{run}", "{bank}", "{sweep}", "{study}", "{veh}",
@@ -82,11 +82,25 @@ static json_t *answer(const char *method, const char *path, const char *const *a
     return j;
 }
 
+static void restore_store(void);
+
+/* A request that deleted, cancelled or changed a resource: the inputs after it would otherwise
+ * find it gone (a 404 for every later input that names it, until the next reset). */
+static int changes_resources(const char *method, const char *path, int status) {
+    if (status < 200 || status > 299) return 0;
+    size_t n = strlen(path);
+    return !strcmp(method, "DELETE") || !strcmp(method, "PATCH") ||
+           (n >= 7 && !strcmp(path + n - 7, "/cancel"));
+}
+
 int fuzz_request(const char *method, const char *path, const char *const *args,
                  const char *const *headers, const char *body, size_t body_len) {
     int status;
     json_decref(answer(method, path, args, headers, body, body_len, &status));
-    fuzz_server_tick();
+    if (changes_resources(method, path, status))
+        restore_store();
+    else
+        fuzz_server_tick();
     return status;
 }
 
@@ -166,6 +180,43 @@ static void make_resources(void) {
     snprintf(g_values[8], sizeof g_values[8], "%s", ADMIN_TOKEN);
 }
 
+static void copy_file(const char *from, const char *to) {
+    FILE *in = fopen(from, "rb"), *out = in ? fopen(to, "wb") : NULL;
+    if (!in || !out) die("cannot copy the store");
+    char buf[1 << 16];
+    for (size_t n; (n = fread(buf, 1, sizeof buf, in)) > 0;)
+        if (fwrite(buf, 1, n, out) != n) die("cannot copy the store");
+    if (ferror(in) || fclose(out)) die("cannot copy the store");
+    fclose(in);
+}
+
+static void unlink_wal(void) {
+    static const char *const suffixes[] = {"-wal", "-shm"};
+    for (int i = 0; i < 2; i++) {
+        char p[400];
+        snprintf(p, sizeof p, "%s%s", g_db, suffixes[i]);
+        unlink(p);
+    }
+}
+
+/* The store as make_resources left it, ids and all: copied back after a request that changed a
+ * resource and every FUZZ_STORE_RESET_EVERY requests, in a millisecond instead of computing the
+ * resources again. The last connection's close has written the WAL into the file. */
+static void keep_pristine(void) {
+    phev_store_close_thread();
+    char wal[400];
+    snprintf(wal, sizeof wal, "%s-wal", g_db);
+    if (access(wal, F_OK) == 0) die("the store's WAL outlived its last connection");
+    copy_file(g_db, g_pristine);
+}
+
+static void restore_store(void) {
+    phev_store_close_thread();
+    unlink_wal();
+    copy_file(g_pristine, g_db);
+    if (!phev_store_thread()) die("no store connection after the restore");
+}
+
 static void open_store(void) {
     char err[1024];
     int created;
@@ -176,16 +227,14 @@ static void open_store(void) {
     if (rc) die(err);
     if (!phev_store_thread()) die("no store connection");
     make_resources();
+    keep_pristine();
 }
 
 static void remove_store(void) {
     phev_store_close_thread();
-    static const char *const suffixes[] = {"", "-wal", "-shm"};
-    for (int i = 0; i < 3; i++) {
-        char p[400];
-        snprintf(p, sizeof p, "%s%s", g_db, suffixes[i]);
-        unlink(p);
-    }
+    unlink_wal();
+    unlink(g_db);
+    unlink(g_pristine);
 }
 
 static void at_exit(void) {
@@ -199,6 +248,7 @@ void fuzz_server_init(void) {
     snprintf(g_dir, sizeof g_dir, "%s/phevlife-fuzz-XXXXXX", base);
     if (!mkdtemp(g_dir)) die("cannot make a temporary directory");
     snprintf(g_db, sizeof g_db, "%s/fuzz.db", g_dir);
+    snprintf(g_pristine, sizeof g_pristine, "%s/pristine.db", g_dir);
     atexit(at_exit);
     phev_config *c = &g_srv.cfg;
     c->port = 0;
@@ -225,8 +275,7 @@ void fuzz_server_init(void) {
 
 void fuzz_server_tick(void) {
     if (++g_requests % FUZZ_STORE_RESET_EVERY) return;
-    remove_store();
-    open_store();
+    restore_store();
 }
 
 char *fuzz_expand(const char *text, size_t n, size_t *out_len) {

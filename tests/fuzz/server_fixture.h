@@ -20,9 +20,11 @@ void fuzz_server_init(void);
 phev_server *fuzz_server(void);
 /* Replaces the placeholders of text[0..n) into a NUL-terminated malloc'd string. */
 char *fuzz_expand(const char *text, size_t n, size_t *out_len);
-/* The database grows with every accepted body: it is made anew every this many requests. */
+/* The database grows with every accepted body: it is put back as it was made every this many
+ * requests, and at once after a request that deleted, cancelled or changed a resource (2xx to
+ * DELETE, PATCH or .../cancel), so that every input finds the same resources. */
 #define FUZZ_STORE_RESET_EVERY 4000
-/* Counts a request, and makes the store anew when it is time. */
+/* Counts a request, and puts the store back when it is time. */
 void fuzz_server_tick(void);
 
 /* One request: method, path (decoded), NUL-terminated key/value pairs of query arguments and
