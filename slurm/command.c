@@ -1,8 +1,6 @@
 #define _GNU_SOURCE /* pipe2 */
 #include "command.h"
 
-#include "buffer.h"
-
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -14,6 +12,8 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+
+#include "buffer.h"
 
 extern char **environ;
 

@@ -1,12 +1,12 @@
 #include "metrics.h"
 
-#include "buffer.h"
-
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "buffer.h"
 
 #define MAX_SERIES 512
 
