@@ -7,7 +7,8 @@
 #                    FUZZ_ONLY="cycle request" for some;
 #                    the corpus grows in build/fuzz/corpus, crashes land in build/fuzz/artifacts
 #   make fuzz-test   (part of make test) each harness replays tests/fuzz/corpus/NAME (the
-#                    seeds and every crash found, minimised) and fuzzes FUZZ_TEST_SECONDS more
+#                    seeds, every crash found, minimised, and the latest campaign's merged
+#                    corpus) and fuzzes FUZZ_TEST_SECONDS more
 FUZZ_CC ?= $(shell command -v clang-14 || command -v clang)
 FUZZ_SECONDS ?= 60
 FUZZ_RUNS ?=
